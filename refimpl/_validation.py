@@ -40,9 +40,7 @@ def check_int(name: str, value: Any, *, minimum: int | None = None) -> int:
     return value
 
 
-def check_real_array(
-    name: str, value: Any, *, ndim: int | None = None, finite: bool = True
-) -> np.ndarray:
+def check_real_array(name: str, value: Any, *, ndim: int | None = None, finite: bool = True) -> np.ndarray:
     """Return ``value`` as a float64 array; reject non-numeric input, wrong rank and non-finite entries."""
     if isinstance(value, (str, bytes)):
         fail(name, value, "must be an array of real numbers", TypeError)
