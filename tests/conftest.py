@@ -1,4 +1,4 @@
-"""Shared test configuration: Hypothesis profiles (``HYPOTHESIS_PROFILE=ci`` is derandomised)."""
+"""Shared test configuration: Hypothesis profiles (``ci`` is derandomised and chosen when CI is set)."""
 
 import os
 
@@ -6,4 +6,4 @@ from hypothesis import settings
 
 settings.register_profile("dev", deadline=None)
 settings.register_profile("ci", deadline=None, derandomize=True, database=None, print_blob=True)
-settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "dev"))
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci" if os.environ.get("CI") else "dev"))
