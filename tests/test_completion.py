@@ -143,3 +143,11 @@ def test_eq12_rejects_bad_input(kwargs, exc, match):
 def test_eq11_rejects_bad_ended(ended, exc, match):
     with pytest.raises(exc, match=match):
         record_end(distribution_matrix(5, 2), ended)
+
+
+def test_equation_reading_fires_at_once_when_a_subenvironment_starts_below_l():
+    # 25 rooms and 4 agents give counts [2, 1, 1]; with l = 2, N_3 = 1 < l before any end.
+    initial = agent_counts(4, 3)
+    assert initial.tolist() == [2, 1, 1]
+    assert mission_complete(initial, 2)
+    assert not mission_complete(initial, 2, reading="example", initial_counts=initial)
