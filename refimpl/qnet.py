@@ -190,16 +190,19 @@ class QNetwork:
         with zipfile.ZipFile(buffer, "w", zipfile.ZIP_STORED) as archive:
             for name, array in arrays.items():
                 member = zipfile.ZipInfo(f"{name}.npy", date_time=_ZIP_DATE)
+                member.create_system = 3  # the Unix value on every platform
+                little_endian = array.astype(array.dtype.newbyteorder("<"), copy=False)
                 with archive.open(member, "w") as stream:
-                    np.lib.format.write_array(stream, array, allow_pickle=False)
+                    np.lib.format.write_array(stream, little_endian, allow_pickle=False)
         return buffer.getvalue()
 
     def save(self, path: str | os.PathLike[str]) -> None:
         """Write the network to ``path`` exactly (no suffix is added) as an ``.npz`` archive; A-057.
 
         Members: ``format_version`` (int64 scalar), ``layer_sizes`` (int64), ``activations``
-        (fixed-width unicode, one per layer) and ``W0, b0, W1, b1, ...`` (float64). No object
-        arrays, no pickle; the same network always gives the same bytes.
+        (fixed-width unicode, one per layer) and ``W0, b0, W1, b1, ...`` (float64), all stored
+        little-endian, uncompressed, with fixed zip timestamps. No object arrays, no pickle; the same
+        network always gives the same bytes.
         """
         with open(_check_path(path), "wb") as handle:
             handle.write(self.to_bytes())
@@ -286,7 +289,12 @@ def _decode(data: bytes, source: str) -> QNetwork:
     if int(version) != FORMAT_VERSION:
         raise ValueError(f"{source}: unsupported format_version {int(version)}, expected {FORMAT_VERSION}")
     sizes = arrays["layer_sizes"]
-    if sizes.dtype != np.int64 or sizes.ndim != 1 or sizes.size < 2 or np.any(sizes < 1):
+    if (
+        (sizes.dtype.kind, sizes.dtype.itemsize) != ("i", 8)
+        or sizes.ndim != 1
+        or sizes.size < 2
+        or np.any(sizes < 1)
+    ):
         raise ValueError(
             f"{source}: layer_sizes must be int64 of length >= 2 with entries >= 1, got {sizes!r}"
         )
@@ -306,7 +314,7 @@ def _decode(data: bytes, source: str) -> QNetwork:
         shapes = {f"W{i}": (sizes[i], sizes[i + 1]), f"b{i}": (sizes[i + 1],)}
         for key, shape in shapes.items():
             array = arrays[key]
-            if array.dtype != np.float64:
+            if (array.dtype.kind, array.dtype.itemsize) != ("f", 8):  # float64, either byte order
                 raise ValueError(f"{source}: {key} must be float64, got {array.dtype}")
             if array.shape != shape:
                 raise ValueError(

@@ -446,6 +446,12 @@ def test_valid_arrays_fixture_loads():
     assert QNetwork.from_bytes(npz_bytes(**valid_arrays())).layer_sizes == (2, 3, 1)
 
 
+def test_big_endian_arrays_load():
+    arrays = {key: value.astype(value.dtype.newbyteorder(">")) for key, value in valid_arrays().items()}
+    net = QNetwork.from_bytes(npz_bytes(**arrays))
+    assert net.to_bytes() == QNetwork.from_bytes(npz_bytes(**valid_arrays())).to_bytes()
+
+
 def pickled_object_bytes():
     return pickle.dumps({"W0": np.ones((2, 2))})
 
