@@ -1,0 +1,326 @@
+"""The mission loop of the extended Co-RL-POMDP: §III run over the fire-search case study of §IV.
+
+One mission, step by step, written for reading next to the paper:
+
+1. partition the building into η sub-environments of at most Δ_S rooms (eq. (5));
+2. distribute the r agents (eqs. (8)–(9)): agent i goes to sub-environment i mod η and is the
+   ``i // η``-th agent there; it uses the team's decision rule ``i // η`` (cyclically, A-060);
+3. every step, before acting, the counts N_w of eq. (10) decide the coordinated end (eq. (12), A-061);
+   otherwise each active agent asks its decision rule (with ASRP in smaller sub-environments, eq. (7));
+4. scouting agents move, observe and update their own belief (Bayes filter); agents that chose ``end``
+   are recorded in D (eq. (11));
+5. the scouting agents of each sub-environment agree on a belief (consensus, §II-C, A-063);
+6. an agent that has taken ``max_steps`` steps retires as if it had ended (A-064).
+
+The mission ends when no agent is active; it succeeds when the most confident agent names the fire's
+room (A-062). Randomness: the fire's room and one uniform number per (step, agent) are drawn up front
+from the mission's generator, so a mission is a pure function of its seed, and the trace (the realised
+observations) replays it exactly without any generator.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+
+from ._validation import check_int, fail
+from .completion import READINGS, Reading, mission_complete, record_end
+from .consensus import average_consensus, novelty_biased_consensus
+from .distribution import counts_from_matrix, distribution_matrix
+from .firesearch import END, FireSearch
+from .policies import DecisionRule, PolicyError, as_decision_rule
+from .subenvironments import partition_states
+
+__all__ = ["CONSENSUS_RULES", "Mission", "MissionRecord", "StepRecord", "replay_mission", "run_mission"]
+
+Consensus = Literal["nb", "average", "none"]
+CONSENSUS_RULES: tuple[Consensus, ...] = ("nb", "average", "none")
+NOT_ACTING = -1  # action / observation entry of an agent that did not act or observe in a step
+
+
+@dataclass(frozen=True)
+class StepRecord:
+    """What happened in one global step: per agent the executed action and the observation (or -1),
+    and, when kept, every agent's belief after the step (over its own sub-environment)."""
+
+    actions: tuple[int, ...]
+    observations: tuple[int, ...]
+    beliefs: tuple[tuple[float, ...], ...] | None
+
+
+@dataclass(frozen=True)
+class MissionRecord:
+    """The outcome of one mission and its trace; equal records mean identical missions."""
+
+    n_rooms: int
+    n_agents: int
+    pse_rooms: int
+    l: int
+    reading: Reading
+    max_steps: int
+    consensus: Consensus
+    fire_room: int
+    claimed_room: int | None
+    claimant: int | None
+    success: bool
+    iterations: int
+    trace: tuple[StepRecord, ...]
+
+    def to_dict(self) -> dict[str, Any]:
+        """A JSON-ready dict (floats kept exact: Python's float repr round-trips)."""
+        out = {name: getattr(self, name) for name in self.__dataclass_fields__ if name != "trace"}
+        out["trace"] = [
+            {"actions": list(s.actions), "observations": list(s.observations)}
+            | ({} if s.beliefs is None else {"beliefs": [list(b) for b in s.beliefs]})
+            for s in self.trace
+        ]
+        return out
+
+    @property
+    def observation_table(self) -> np.ndarray:
+        """Realised observations as an (iterations, r) int array, -1 where an agent did not observe."""
+        return np.array([s.observations for s in self.trace], dtype=np.int64).reshape(-1, self.n_agents)
+
+
+class Mission:
+    """One mission in a building of ``n_rooms`` rooms with ``n_agents`` agents (the reference loop).
+
+    ``team`` is a sequence of decision rules (or plain callables from the policy input to action values,
+    wrapped as :class:`refimpl.policies.QPolicy`); the j-th agent of every sub-environment uses
+    ``team[j % len(team)]`` (A-060). ``pse_rooms`` is Δ_S, the PSE's number of rooms (eq. (4)); a building
+    no larger than that is a single environment (η = 1). ``l`` and ``reading`` select eq. (12) (A-005).
+
+    Exactly one of ``rng`` (a fresh mission) and ``replay`` (a ``(fire_room, observation_table)`` pair
+    taken from a record) must be given.
+    """
+
+    def __init__(
+        self,
+        n_rooms: int,
+        n_agents: int,
+        team: Sequence[Any],
+        *,
+        pse_rooms: int = 10,
+        l: int = 2,
+        reading: Reading = "equation",
+        max_steps: int = 30,
+        consensus: Consensus = "nb",
+        keep_beliefs: bool = True,
+        rng: np.random.Generator | None = None,
+        replay: tuple[int, np.ndarray] | None = None,
+    ) -> None:
+        self.n_rooms = check_int("n_rooms", n_rooms, minimum=1)
+        self.n_agents = check_int("n_agents", n_agents, minimum=1)
+        self.pse_rooms = check_int("pse_rooms", pse_rooms, minimum=1)
+        self.l = check_int("l", l, minimum=1)
+        self.max_steps = check_int("max_steps", max_steps, minimum=1)
+        if reading not in READINGS:
+            fail("reading", reading, f"must be one of {READINGS}")
+        if consensus not in CONSENSUS_RULES:
+            fail("consensus", consensus, f"must be one of {CONSENSUS_RULES}")
+        self.reading, self.consensus, self.keep_beliefs = reading, consensus, bool(keep_beliefs)
+
+        self.blocks = partition_states(self.n_rooms, self.pse_rooms)  # eq. (5)
+        self.models = [FireSearch(len(block)) for block in self.blocks]
+        eta = len(self.blocks)
+        self.D = distribution_matrix(self.n_agents, eta)  # eqs. (8)-(9)
+        self.initial_counts = counts_from_matrix(self.D)
+        self.subenv = np.argmax(self.D, axis=1)  # i mod eta
+        self.local = np.arange(self.n_agents) // eta  # index of the agent within its sub-environment
+        self.rules = self._assign(team)
+
+        self.fire_room, self._uniforms, self._replayed = self._randomness(rng, replay)
+        self.true_states = [
+            1 + self.fire_room - block.start if self.fire_room in block else 0 for block in self.blocks
+        ]
+        self.locations = [self.models[w].home for w in self.subenv]
+        self.beliefs = [self.models[w].initial_belief() for w in self.subenv]
+        self.steps_taken = np.zeros(self.n_agents, dtype=np.int64)
+        self.t = 0
+        self.trace: list[StepRecord] = []
+
+    def _assign(self, team: Sequence[Any]) -> list[DecisionRule]:
+        if isinstance(team, (str, bytes)) or not isinstance(team, Sequence) or len(team) == 0:
+            fail("team", team, "must be a non-empty sequence of decision rules or callables", TypeError)
+        rules = [as_decision_rule(member, self.pse_rooms) for member in team]
+        return [rules[j % len(rules)] for j in self.local]
+
+    def _randomness(
+        self, rng: np.random.Generator | None, replay: tuple[int, np.ndarray] | None
+    ) -> tuple[int, np.ndarray | None, np.ndarray | None]:
+        if (rng is None) == (replay is None):
+            fail("rng", rng, "give exactly one of rng (a new mission) and replay (a recorded one)")
+        if rng is not None:
+            if not isinstance(rng, np.random.Generator):
+                fail("rng", rng, "must be a numpy.random.Generator", TypeError)
+            fire_room = int(rng.integers(self.n_rooms))  # uniform over the building's rooms (A-065)
+            return fire_room, rng.random((self.max_steps, self.n_agents)), None
+        fire_room, table = replay
+        fire_room = check_int("replay fire_room", fire_room, minimum=0)
+        if fire_room >= self.n_rooms:
+            fail("replay fire_room", fire_room, f"must be < n_rooms = {self.n_rooms}")
+        table = np.asarray(table)
+        if table.ndim != 2 or table.shape[1] != self.n_agents or not np.issubdtype(table.dtype, np.integer):
+            fail("replay observations", table, f"must be an integer (steps, {self.n_agents}) table")
+        return fire_room, None, table
+
+    # -- state ---------------------------------------------------------------------------------------
+    @property
+    def active(self) -> np.ndarray:
+        """Agents still in the mission: those whose row of D holds a 1 (eq. (11))."""
+        return self.D.sum(axis=1) == 1
+
+    @property
+    def done(self) -> bool:
+        return not self.active.any()
+
+    @property
+    def counts(self) -> np.ndarray:
+        """N_w of eq. (10) for the current D."""
+        return counts_from_matrix(self.D)
+
+    def e(self, agent: int) -> int:
+        """Number of actions e of the agent's sub-environment (eq. (6))."""
+        return self.models[self.subenv[agent]].n_actions
+
+    # -- one step ------------------------------------------------------------------------------------
+    def step(self) -> StepRecord:
+        """Advance every active agent by one global step and return its record."""
+        if self.done:
+            raise RuntimeError("the mission is over: every agent has retired")
+        active = np.flatnonzero(self.active)
+        complete = mission_complete(
+            self.counts, self.l, reading=self.reading, initial_counts=self.initial_counts
+        )  # eq. (12), on the D communicated at the end of the previous step (A-061)
+        actions = np.full(self.n_agents, NOT_ACTING, dtype=np.int64)
+        for i in active:
+            actions[i] = END if complete else self._decide(i)
+
+        observations = np.full(self.n_agents, NOT_ACTING, dtype=np.int64)
+        for i in active[actions[active] != END]:
+            observations[i] = self._observe(i, int(actions[i]))
+            model = self.models[self.subenv[i]]
+            self.locations[i] = int(actions[i]) - 1
+            self.beliefs[i] = model.belief_update(self.beliefs[i], int(actions[i]), int(observations[i]))
+        self.D = record_end(self.D, actions == END)  # eq. (11)
+        self._agree(observations != NOT_ACTING)
+
+        self.steps_taken[active] += 1
+        capped = self.active & (self.steps_taken >= self.max_steps)
+        self.D = record_end(self.D, capped)  # the step cap retires an agent like `end` (A-064)
+        self.t += 1
+        beliefs = tuple(tuple(b.tolist()) for b in self.beliefs) if self.keep_beliefs else None
+        record = StepRecord(tuple(actions.tolist()), tuple(observations.tolist()), beliefs)
+        self.trace.append(record)
+        return record
+
+    def _decide(self, i: int) -> int:
+        """π_i of eq. (2) (with ASRP inside QPolicy); a failing or invalid policy fails the mission."""
+        model = self.models[self.subenv[i]]
+        n_local = int(self.initial_counts[self.subenv[i]])
+        try:
+            action = self.rules[i].act(model, self.locations[i], self.beliefs[i], int(self.local[i]), n_local)
+        except Exception as exc:
+            raise PolicyError(f"agent {i} at step {self.t + 1}: its policy failed: {exc}") from exc
+        if isinstance(action, bool) or not isinstance(action, (int, np.integer)):
+            raise PolicyError(f"agent {i} at step {self.t + 1}: action {action!r} is not an integer")
+        if not 0 <= action < model.n_actions:
+            raise PolicyError(
+                f"agent {i} at step {self.t + 1}: action {action} outside 0..{model.n_actions - 1}"
+            )
+        return int(action)
+
+    def _observe(self, i: int, action: int) -> int:
+        w = self.subenv[i]
+        if self._replayed is not None:
+            if self.t >= self._replayed.shape[0]:
+                fail("replay observations", self._replayed.shape, f"has no row for step {self.t + 1}")
+            return int(self._replayed[self.t, i])
+        return self.models[w].sample_observation(self.true_states[w], action, self._uniforms[self.t, i])
+
+    def _agree(self, observed: np.ndarray) -> None:
+        """Consensus among the agents of each sub-environment that observed this step (§II-C, A-063)."""
+        if self.consensus == "none":
+            return
+        for w in range(len(self.blocks)):
+            members = np.flatnonzero(observed & (self.subenv == w))
+            if members.size < 2:
+                continue
+            stacked = np.stack([self.beliefs[i] for i in members])
+            if self.consensus == "nb":
+                components = np.array([1 + self.locations[i] for i in members])
+                common = novelty_biased_consensus(stacked, components)
+                agreed = np.broadcast_to(common, stacked.shape)
+            else:
+                adjacency = ~np.eye(members.size, dtype=bool)
+                agreed = average_consensus(stacked, adjacency).beliefs
+            for row, i in enumerate(members):
+                self.beliefs[i] = np.array(agreed[row])
+
+    # -- outcome -------------------------------------------------------------------------------------
+    def record(self) -> MissionRecord:
+        """The finished mission's record (A-062 for the success rule)."""
+        if not self.done:
+            raise RuntimeError("the mission is still running")
+        claimant, claimed = self._claim()
+        return MissionRecord(
+            n_rooms=self.n_rooms,
+            n_agents=self.n_agents,
+            pse_rooms=self.pse_rooms,
+            l=self.l,
+            reading=self.reading,
+            max_steps=self.max_steps,
+            consensus=self.consensus,
+            fire_room=self.fire_room,
+            claimed_room=claimed,
+            claimant=claimant,
+            success=claimed == self.fire_room,
+            iterations=self.t,
+            trace=tuple(self.trace),
+        )
+
+    def _claim(self) -> tuple[int | None, int | None]:
+        """The most confident agent names the fire's room in its sub-environment; all others are `u`.
+        A belief led by `u` claims no room (confidence 0); ties go to the lowest agent index (A-062)."""
+        best, best_confidence = None, 0.0
+        for i in range(self.n_agents):
+            model = self.models[self.subenv[i]]
+            confidence = model.confidence(self.beliefs[i])
+            if confidence > best_confidence:
+                best, best_confidence = i, confidence
+        if best is None:
+            return None, None
+        room = self.models[self.subenv[best]].claimed_room(self.beliefs[best])
+        return best, self.blocks[self.subenv[best]].start + room
+
+
+def run_mission(
+    n_rooms: int, n_agents: int, team: Sequence[Any], *, rng: np.random.Generator, **options: Any
+) -> MissionRecord:
+    """Run one mission to the end with the reference loop; ``options`` as for :class:`Mission`."""
+    mission = Mission(n_rooms, n_agents, team, rng=rng, **options)
+    while not mission.done:
+        mission.step()
+    return mission.record()
+
+
+def replay_mission(record: MissionRecord, team: Sequence[Any]) -> MissionRecord:
+    """Re-run a recorded mission from its fire room and realised observations (no generator)."""
+    mission = Mission(
+        record.n_rooms,
+        record.n_agents,
+        team,
+        pse_rooms=record.pse_rooms,
+        l=record.l,
+        reading=record.reading,
+        max_steps=record.max_steps,
+        consensus=record.consensus,
+        keep_beliefs=record.trace[0].beliefs is not None if record.trace else True,
+        replay=(record.fire_room, record.observation_table),
+    )
+    while not mission.done:
+        mission.step()
+    return mission.record()

@@ -1,0 +1,77 @@
+"""Decision rules: how an agent turns its location and belief into an action.
+
+A decision rule is what eq. (2), §II-B, calls π_i. Two kinds exist: :class:`QPolicy` wraps any callable
+from the policy input vector to action values (a trained PSE network, eq. (7) applied on top), and the
+greedy baseline :class:`refimpl.baselines.Greedy` (§IV-A). The mission loop only talks to the protocol.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+from ._validation import check_int
+from .firesearch import FireSearch
+from .subenvironments import asrp_action
+
+__all__ = ["DecisionRule", "PolicyError", "QPolicy", "as_decision_rule"]
+
+
+class PolicyError(RuntimeError):
+    """A policy raised, or returned action values that are not usable (wrong shape, NaN, inf)."""
+
+
+@runtime_checkable
+class DecisionRule(Protocol):
+    """π_i of eq. (2): the action index (0 = ``end``, 1 + k = scout room k) for one agent.
+
+    ``model`` is the agent's (sub-)environment, ``location`` and ``belief`` its own, ``agent`` its index
+    among the ``n_agents`` agents of the sub-environment.
+    """
+
+    def act(self, model: FireSearch, location: int, belief: np.ndarray, agent: int, n_agents: int) -> int: ...
+
+
+@dataclass(frozen=True)
+class QPolicy:
+    """A trained policy of the PSE, applied with the Action-Space Reduced Policy.
+
+    Eqs. (2), (6)–(7), §III-A: builds the PSE-sized input (padded, A-008), asks ``q_function`` for the
+    ``pse_rooms + 1`` action values and takes the argmax of the first e = model.n_actions of them (ASRP;
+    ``end`` first, A-007). In a sub-environment as large as the PSE this is the plain greedy policy.
+    """
+
+    q_function: Callable[[np.ndarray], np.ndarray]
+    pse_rooms: int
+
+    def __post_init__(self) -> None:
+        check_int("pse_rooms", self.pse_rooms, minimum=1)
+        if not callable(self.q_function):
+            raise TypeError(
+                f"q_function={self.q_function!r}: must be callable (input vector -> action values)"
+            )
+
+    def act(self, model: FireSearch, location: int, belief: np.ndarray, agent: int, n_agents: int) -> int:
+        if model.n_rooms > self.pse_rooms:
+            raise ValueError(
+                f"model.n_rooms={model.n_rooms}: a sub-environment may not exceed the PSE's "
+                f"{self.pse_rooms} rooms (eq. (5))"
+            )
+        q = np.asarray(self.q_function(model.input_vector(location, belief, size=self.pse_rooms)))
+        if q.shape != (self.pse_rooms + 1,) or not np.all(np.isfinite(q)):
+            raise PolicyError(
+                f"q_function returned {q!r}: expected {self.pse_rooms + 1} finite action values"
+            )
+        return asrp_action(q, model.n_actions)
+
+
+def as_decision_rule(policy: object, pse_rooms: int) -> DecisionRule:
+    """A decision rule as it is, or a plain callable (input vector → action values) as a :class:`QPolicy`."""
+    if isinstance(policy, DecisionRule):
+        return policy
+    if callable(policy):
+        return QPolicy(policy, pse_rooms)
+    raise TypeError(f"policy={policy!r}: must be a DecisionRule or a callable returning action values")

@@ -1,0 +1,195 @@
+"""The mission loop: §III over the case study, checked step by step."""
+
+import json
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.stateful import RuleBasedStateMachine, initialize, invariant, precondition, rule
+
+from refimpl.baselines import Greedy
+from refimpl.completion import READINGS
+from refimpl.firesearch import END
+from refimpl.mission import CONSENSUS_RULES, NOT_ACTING, Mission, replay_mission, run_mission
+from refimpl.policies import PolicyError, QPolicy
+
+
+def random_q_function(pse_rooms, seed):
+    """A fixed random linear map input -> action values: a stand-in for a trained network."""
+    weights = np.random.default_rng(seed).normal(size=(2 * (pse_rooms + 1), pse_rooms + 1))
+    return lambda x: x @ weights
+
+
+def team_of(kind, pse_rooms, seed):
+    if kind == "greedy":
+        return [Greedy()]
+    return [random_q_function(pse_rooms, seed + j) for j in range(3)]
+
+
+class MissionMachine(RuleBasedStateMachine):
+    """Drives Mission.step() and checks the invariants of §III after every step."""
+
+    @initialize(
+        pse_rooms=st.integers(1, 10),
+        extra_rooms=st.integers(0, 25),
+        extra_agents=st.integers(0, 4),
+        kind=st.sampled_from(["greedy", "q"]),
+        reading=st.sampled_from(READINGS),
+        l=st.integers(1, 3),
+        consensus=st.sampled_from(CONSENSUS_RULES),
+        max_steps=st.integers(1, 12),
+        seed=st.integers(0, 2**32 - 1),
+    )
+    def start(self, pse_rooms, extra_rooms, extra_agents, kind, reading, l, consensus, max_steps, seed):
+        n_rooms = pse_rooms + extra_rooms
+        eta = -(-n_rooms // pse_rooms)
+        self.team = team_of(kind, pse_rooms, seed)
+        self.options = dict(
+            pse_rooms=pse_rooms, l=l, reading=reading, consensus=consensus, max_steps=max_steps
+        )
+        self.mission = Mission(
+            n_rooms, eta + extra_agents, self.team, rng=np.random.default_rng(seed), **self.options
+        )
+        self.ended = np.zeros(self.mission.n_agents, dtype=bool)
+        self.seed = seed
+
+    @precondition(lambda self: not self.mission.done)
+    @rule()
+    def step(self):
+        m = self.mission
+        record = m.step()
+        actions = np.array(record.actions)
+        assert np.all(actions[self.ended] == NOT_ACTING), "an agent acted after it ended"
+        for i in np.flatnonzero(actions != NOT_ACTING):
+            assert actions[i] < m.e(i), "an action index reached e (eq. (7))"
+        self.ended |= actions == END
+        assert np.all(~m.active[self.ended])
+        assert np.all(m.steps_taken <= m.max_steps)
+
+    @invariant()
+    def agents_sit_in_one_subenvironment(self):
+        m = self.mission
+        assert np.all(m.D.sum(axis=1) <= 1)
+        active = np.flatnonzero(m.active)
+        assert np.all(m.D[active, m.subenv[active]] == 1)
+        per_subenv = np.bincount(m.subenv[active], minlength=len(m.blocks))
+        assert np.array_equal(m.counts, per_subenv)  # eq. (10) of the current D
+
+    @invariant()
+    def beliefs_stay_on_the_simplex(self):
+        for belief in self.mission.beliefs:
+            assert np.all(belief >= 0) and abs(belief.sum() - 1) < 1e-9
+
+    @precondition(lambda self: self.mission.done)
+    @rule()
+    def replay(self):
+        record = self.mission.record()
+        assert record.iterations <= record.max_steps
+        assert replay_mission(record, self.team) == record
+        again = run_mission(
+            record.n_rooms, record.n_agents, self.team, rng=np.random.default_rng(self.seed), **self.options
+        )
+        assert again == record
+
+
+TestMissionMachine = MissionMachine.TestCase
+TestMissionMachine.settings = settings(max_examples=60, stateful_step_count=35, deadline=None)
+
+
+@pytest.mark.parametrize(("rooms", "agents"), [(10, 3), (18, 5), (25, 8)])
+def test_same_seed_same_record_bytes(rooms, agents):
+    team = team_of("q", 10, 7)
+    a = run_mission(rooms, agents, team, rng=np.random.default_rng(3))
+    b = run_mission(rooms, agents, team, rng=np.random.default_rng(3))
+    assert json.dumps(a.to_dict()) == json.dumps(b.to_dict())
+
+
+def test_single_environment_is_eta_one():
+    m = Mission(7, 3, [Greedy()], rng=np.random.default_rng(0), pse_rooms=10)
+    assert len(m.blocks) == 1 and m.D.shape == (3, 1)
+    assert [model.n_rooms for model in m.models] == [7]
+
+
+def test_extended_building_layout():
+    m = Mission(25, 8, team_of("q", 10, 0), rng=np.random.default_rng(0))
+    assert [len(b) for b in m.blocks] == [10, 10, 5]
+    assert m.counts.tolist() == [3, 3, 2]
+    assert [m.e(i) for i in range(8)] == [11, 11, 6, 11, 11, 6, 11, 11]
+    assert m.local.tolist() == [0, 0, 0, 1, 1, 1, 2, 2]
+
+
+def test_coordinated_end_in_18x5():
+    """18 rooms x 5 agents: the second sub-environment holds agents 1 and 3; once one of them ends,
+    the equation reading of eq. (12) ends everyone at the next step."""
+
+    class EndsAtOnce:
+        def act(self, model, location, belief, agent, n_agents):
+            return END if model.n_rooms == 8 and agent == 0 else 1
+
+    m = Mission(18, 5, [EndsAtOnce()], rng=np.random.default_rng(0))
+    first = m.step()
+    assert first.actions == (1, END, 1, 1, 1)
+    second = m.step()
+    assert second.actions == (END, NOT_ACTING, END, END, END)
+    assert m.done and m.record().iterations == 2
+
+
+def test_step_cap_retires_agents():
+    class NeverEnds:
+        def act(self, model, location, belief, agent, n_agents):
+            return 1 + (location + 1) % model.n_rooms
+
+    record = run_mission(10, 3, [NeverEnds()], rng=np.random.default_rng(0), max_steps=4)
+    assert record.iterations == 4
+    assert all(a != END for step in record.trace for a in step.actions)
+
+
+def test_a_failing_policy_names_agent_and_step():
+    def broken(x):
+        raise ZeroDivisionError("boom")
+
+    with pytest.raises(PolicyError, match=r"agent 0 at step 1: its policy failed: boom"):
+        run_mission(10, 3, [broken], rng=np.random.default_rng(0))
+
+
+def test_a_nan_policy_fails_loudly():
+    with pytest.raises(PolicyError, match=r"agent 0 at step 1: .*finite action values"):
+        run_mission(10, 3, [lambda x: np.full(11, np.nan)], rng=np.random.default_rng(0))
+
+
+def test_a_policy_larger_than_the_building_is_rejected():
+    with pytest.raises(PolicyError, match=r"agent 0 at step 1.*may not exceed the PSE"):
+        run_mission(
+            12, 3, [QPolicy(random_q_function(10, 0), 10)], rng=np.random.default_rng(0), pse_rooms=12
+        )
+
+
+@given(seed=st.integers(0, 2**32 - 1))
+@settings(max_examples=20)
+def test_success_rule(seed):
+    record = run_mission(20, 6, [Greedy()], rng=np.random.default_rng(seed))
+    assert record.success == (record.claimed_room == record.fire_room)
+    if record.claimant is None:
+        assert not record.success
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "exc", "match"),
+    [
+        ({"n_rooms": 0}, ValueError, r"n_rooms=0: must be >= 1"),
+        ({"n_agents": 2, "n_rooms": 25}, ValueError, r"r=2: must be >= eta = 3"),
+        ({"l": 0}, ValueError, r"l=0"),
+        ({"max_steps": 0}, ValueError, r"max_steps=0"),
+        ({"reading": "vote"}, ValueError, r"reading='vote'"),
+        ({"consensus": "majority"}, ValueError, r"consensus='majority'"),
+        ({"team": []}, TypeError, r"team=\[\]"),
+        ({"team": [3]}, TypeError, r"policy=3"),
+        ({"rng": None}, ValueError, r"exactly one of rng"),
+        ({"rng": 7}, TypeError, r"rng=7: must be a numpy.random.Generator"),
+    ],
+)
+def test_mission_rejects_bad_input(kwargs, exc, match):
+    args = {"n_rooms": 10, "n_agents": 3, "team": [Greedy()], "rng": np.random.default_rng(0)} | kwargs
+    with pytest.raises(exc, match=match):
+        Mission(args.pop("n_rooms"), args.pop("n_agents"), args.pop("team"), **args)
