@@ -1,0 +1,257 @@
+"""§II-B: independent learners — one Q-network per agent, trained by Q-learning with experience replay.
+
+Eq. (2), §II-B: every agent i learns its own policy π_i. Training follows [1] as the note describes it:
+an episode places the fire in one room, chosen uniformly; every agent starts at home with the initial
+belief; each step every active agent picks an ε-greedy action from its own network, receives the reward of
+[1] for its belief and location, scouts (or ends), updates its belief, and the scouting agents agree on a
+novelty-biased belief (§II-C). The transition (input, action, reward, next input, ended) goes to the agent's
+replay memory. Every ``replay_every`` episodes each network takes ``updates_per_replay`` gradient steps on
+minibatches with the target of [1]
+
+    target = (1 − β) Q(s, a) + β (r + γ max_a' Q(s', a')),     (r alone when a = end)
+
+and ε decays by ``epsilon_decay`` down to ``epsilon_min``. The same network predicts Q(s', ·) (no target
+network, A-081). The eq. (12) coordinated end is not part of training (A-082).
+
+The budget is a number of agent transitions, the same for every scenario (A-080): larger buildings with
+more agents complete fewer episodes in it, as in Fig. 2. Everything random is drawn from generators spawned
+from one seed, so the same config and seed give byte-identical networks.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ._validation import check_int, fail
+from .consensus import novelty_biased_consensus
+from .firesearch import END, FireSearch
+from .qnet import Adam, QNetwork, train_step
+
+__all__ = ["ReplayMemory", "TrainingConfig", "TrainingResult", "q_target", "train"]
+
+
+@dataclass(frozen=True)
+class TrainingConfig:
+    """Hyper-parameters of the training of [1] (note, "The Q-network and training of [1]")."""
+
+    n_rooms: int = 10
+    n_agents: int = 3
+    transitions: int = 300_000  # budget in agent transitions (A-080)
+    hidden: tuple[int, ...] = (64, 64)  # A-050
+    learning_rate: float = 1e-3
+    beta: float = 0.98
+    gamma: float = 0.001
+    epsilon_start: float = 1.0
+    epsilon_decay: float = 0.995
+    epsilon_min: float = 0.01
+    replay_every: int = 10  # episodes
+    updates_per_replay: int = 8
+    batch_size: int = 64
+    memory_size: int = 20_000
+    max_steps: int = 150  # per agent per episode
+
+    def __post_init__(self) -> None:
+        for name in ("n_rooms", "n_agents", "transitions", "replay_every", "updates_per_replay"):
+            check_int(name, getattr(self, name), minimum=1)
+        for name in ("batch_size", "memory_size", "max_steps"):
+            check_int(name, getattr(self, name), minimum=1)
+        if not isinstance(self.hidden, tuple) or not self.hidden:
+            fail("hidden", self.hidden, "must be a non-empty tuple of layer widths")
+        for width in self.hidden:
+            check_int("hidden", width, minimum=1)
+        for name in ("learning_rate", "beta", "gamma", "epsilon_start", "epsilon_decay", "epsilon_min"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                fail(name, value, "must be a real number", TypeError)
+            if not 0.0 <= value <= 1.0:
+                fail(name, value, "must lie in [0.0, 1.0]")
+        if self.learning_rate == 0:
+            fail("learning_rate", self.learning_rate, "must be > 0")
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self) | {"hidden": list(self.hidden)}
+
+
+class ReplayMemory:
+    """A ring buffer of one agent's transitions (input, action, reward, next input, ended)."""
+
+    def __init__(self, capacity: int, n_inputs: int) -> None:
+        self.capacity = check_int("capacity", capacity, minimum=1)
+        self.inputs = np.zeros((capacity, n_inputs))
+        self.next_inputs = np.zeros((capacity, n_inputs))
+        self.actions = np.zeros(capacity, dtype=np.int64)
+        self.rewards = np.zeros(capacity)
+        self.ended = np.zeros(capacity, dtype=bool)
+        self.size = 0
+        self._next = 0
+
+    def add(self, x: np.ndarray, action: int, reward: float, x_next: np.ndarray, ended: bool) -> None:
+        k = self._next
+        self.inputs[k], self.actions[k], self.rewards[k] = x, action, reward
+        self.next_inputs[k], self.ended[k] = x_next, ended
+        self._next = (k + 1) % self.capacity
+        self.size = min(self.size + 1, self.capacity)
+
+    def sample(self, rng: np.random.Generator, batch_size: int) -> np.ndarray:
+        """Indices of a minibatch drawn uniformly with replacement."""
+        return rng.integers(self.size, size=batch_size)
+
+
+def q_target(
+    q: np.ndarray,
+    q_next: np.ndarray,
+    actions: np.ndarray,
+    rewards: np.ndarray,
+    ended: np.ndarray,
+    beta: float,
+    gamma: float,
+) -> np.ndarray:
+    """Training targets of [1] for a minibatch: Q(s, ·) with the taken action's entry replaced by
+    (1 − β) Q(s, a) + β (r + γ max Q(s', ·)), the bootstrap term dropped at ``end`` (§II-B; note)."""
+    targets = q.copy()
+    rows = np.arange(len(actions))
+    bootstrap = np.where(ended, 0.0, gamma * q_next.max(axis=1))
+    targets[rows, actions] = (1.0 - beta) * q[rows, actions] + beta * (rewards + bootstrap)
+    return targets
+
+
+@dataclass(frozen=True)
+class TrainingResult:
+    """The trained networks (one per agent) and the per-episode team reward (Fig. 2)."""
+
+    config: TrainingConfig
+    seed: int
+    networks: tuple[QNetwork, ...]
+    episode_rewards: np.ndarray = field(repr=False)
+    transitions: int
+
+    @property
+    def episodes(self) -> int:
+        return int(self.episode_rewards.size)
+
+
+class _Episode:
+    """One training episode of the PSE (or of a whole building, for dedicated policies)."""
+
+    def __init__(self, model: FireSearch, n_agents: int, fire_room: int) -> None:
+        self.model, self.n_agents = model, n_agents
+        self.true_state = 1 + fire_room
+        self.locations = [model.home] * n_agents
+        self.beliefs = [model.initial_belief() for _ in range(n_agents)]
+        self.active = [True] * n_agents
+        self.steps = 0
+
+    def inputs(self, agent: int) -> np.ndarray:
+        return self.model.input_vector(self.locations[agent], self.beliefs[agent])
+
+
+def _choose(
+    network: QNetwork, x: np.ndarray, epsilon: float, n_actions: int, rng: np.random.Generator
+) -> int:
+    """ε-greedy: a uniformly random action with probability ε, else the argmax of Q (ties lowest)."""
+    if rng.random() < epsilon:
+        return int(rng.integers(n_actions))
+    return int(np.argmax(network(x)))
+
+
+def _run_episode(
+    episode: _Episode,
+    networks: tuple[QNetwork, ...],
+    memories: list[ReplayMemory],
+    epsilon: float,
+    max_steps: int,
+    rng: np.random.Generator,
+) -> tuple[float, int]:
+    """Play one episode, storing every agent transition; returns the team reward and the transitions."""
+    model, total, count = episode.model, 0.0, 0
+    while any(episode.active) and episode.steps < max_steps:
+        acting = [j for j in range(episode.n_agents) if episode.active[j]]
+        inputs = {j: episode.inputs(j) for j in acting}
+        actions = {j: _choose(networks[j], inputs[j], epsilon, model.n_actions, rng) for j in acting}
+        rewards = {
+            j: float(model.reward(episode.beliefs[j], episode.locations[j], j, episode.n_agents)[actions[j]])
+            for j in acting
+        }
+        scouts = [j for j in acting if actions[j] != END]
+        for j in scouts:
+            observation = model.sample_observation(episode.true_state, actions[j], float(rng.random()))
+            episode.locations[j] = actions[j] - 1
+            episode.beliefs[j] = model.belief_update(episode.beliefs[j], actions[j], observation)
+        if len(scouts) > 1:
+            common = novelty_biased_consensus(
+                np.stack([episode.beliefs[j] for j in scouts]),
+                np.array([1 + episode.locations[j] for j in scouts]),
+            )
+            for j in scouts:
+                episode.beliefs[j] = common.copy()
+        episode.steps += 1
+        for j in acting:
+            ended = actions[j] == END
+            episode.active[j] = not ended
+            memories[j].add(inputs[j], actions[j], rewards[j], episode.inputs(j), ended)
+            total += rewards[j]
+            count += 1
+    return total, count
+
+
+def _replay(
+    network: QNetwork, optimizer: Adam, memory: ReplayMemory, config: TrainingConfig, rng: np.random.Generator
+) -> None:
+    for _ in range(config.updates_per_replay):
+        batch = memory.sample(rng, config.batch_size)
+        x, x_next = memory.inputs[batch], memory.next_inputs[batch]
+        actions = memory.actions[batch]
+        targets = q_target(
+            network(x),
+            network(x_next),
+            actions,
+            memory.rewards[batch],
+            memory.ended[batch],
+            config.beta,
+            config.gamma,
+        )
+        mask = np.zeros_like(targets)
+        mask[np.arange(len(batch)), actions] = 1.0
+        train_step(network, optimizer, x, targets, mask)
+
+
+def train(
+    config: TrainingConfig, seed: int, *, progress: Callable[[int], None] | None = None
+) -> TrainingResult:
+    """Train one Q-network per agent within ``config.transitions`` agent transitions (§II-B, eq. (2)).
+
+    ``progress`` is called with the number of transitions done after each episode (for a progress bar).
+    The same config and seed give byte-identical networks and rewards.
+    """
+    if not isinstance(config, TrainingConfig):
+        fail("config", config, "must be a TrainingConfig", TypeError)
+    seed = check_int("seed", seed, minimum=0)
+    init_seed, env_seed, replay_seed = np.random.SeedSequence(seed).spawn(3)
+    init_rng = np.random.default_rng(init_seed)
+    env_rng, replay_rng = np.random.default_rng(env_seed), np.random.default_rng(replay_seed)
+
+    model = FireSearch(config.n_rooms)
+    n_inputs = 2 * (config.n_rooms + 1)
+    networks = tuple(
+        QNetwork.init(n_inputs, model.n_actions, config.hidden, rng=init_rng) for _ in range(config.n_agents)
+    )
+    optimizers = [Adam(lr=config.learning_rate) for _ in networks]
+    memories = [ReplayMemory(config.memory_size, n_inputs) for _ in networks]
+
+    epsilon, done, rewards = config.epsilon_start, 0, []
+    while done < config.transitions:
+        episode = _Episode(model, config.n_agents, int(env_rng.integers(config.n_rooms)))
+        total, count = _run_episode(episode, networks, memories, epsilon, config.max_steps, env_rng)
+        rewards.append(total)
+        done += count
+        if len(rewards) % config.replay_every == 0:
+            for network, optimizer, memory in zip(networks, optimizers, memories, strict=True):
+                _replay(network, optimizer, memory, config, replay_rng)
+            epsilon = max(config.epsilon_min, epsilon * config.epsilon_decay)
+        if progress is not None:
+            progress(done)
+    return TrainingResult(config, seed, networks, np.array(rewards), done)

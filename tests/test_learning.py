@@ -1,0 +1,79 @@
+"""§II-B: independent learners, the target of [1], replay memory, deterministic training."""
+
+import numpy as np
+import pytest
+
+from refimpl.learning import ReplayMemory, TrainingConfig, q_target, train
+
+SMALL = TrainingConfig(n_rooms=4, n_agents=2, transitions=600, hidden=(8,), batch_size=16, memory_size=200)
+
+
+def test_q_target_worked_example():
+    q = np.array([[1.0, 2.0, 3.0], [0.0, -1.0, 5.0]])
+    q_next = np.array([[10.0, 0.0, 0.0], [4.0, 8.0, 2.0]])
+    targets = q_target(
+        q, q_next, np.array([1, 0]), np.array([100.0, -50.0]), np.array([False, True]), 0.98, 0.001
+    )
+    # row 0: (1 - 0.98) * 2 + 0.98 * (100 + 0.001 * 10) = 0.04 + 98.0098; other entries kept
+    assert targets[0].tolist() == pytest.approx([1.0, 0.04 + 0.98 * 100.01, 3.0], abs=1e-12)
+    # row 1 ended: no bootstrap: 0.02 * 0 + 0.98 * -50
+    assert targets[1].tolist() == pytest.approx([-49.0, -1.0, 5.0], abs=1e-12)
+
+
+def test_replay_memory_is_a_ring():
+    memory = ReplayMemory(3, 2)
+    for k in range(5):
+        memory.add(np.full(2, k), k, float(k), np.full(2, k + 1), k == 4)
+    assert memory.size == 3
+    assert sorted(memory.actions.tolist()) == [2, 3, 4]
+    assert memory.ended.tolist().count(True) == 1
+    batch = memory.sample(np.random.default_rng(0), 50)
+    assert batch.min() >= 0 and batch.max() < 3
+
+
+def test_training_is_deterministic_to_the_byte():
+    a, b = train(SMALL, seed=5), train(SMALL, seed=5)
+    assert [n.to_bytes() for n in a.networks] == [n.to_bytes() for n in b.networks]
+    assert a.episode_rewards.tobytes() == b.episode_rewards.tobytes()
+    assert a.transitions == b.transitions >= SMALL.transitions
+    c = train(SMALL, seed=6)
+    assert [n.to_bytes() for n in c.networks] != [n.to_bytes() for n in a.networks]
+
+
+def test_training_shapes_and_progress():
+    seen = []
+    result = train(SMALL, seed=0, progress=seen.append)
+    assert len(result.networks) == 2
+    assert all(n.n_inputs == 10 and n.n_outputs == 5 for n in result.networks)
+    assert seen == sorted(seen) and seen[-1] == result.transitions
+    assert result.episodes == len(seen)
+
+
+def test_training_improves_the_reward():
+    config = TrainingConfig(n_rooms=10, n_agents=3, transitions=20_000, hidden=(32, 32))
+    rewards = train(config, seed=0).episode_rewards
+    quarter = rewards.size // 4
+    assert rewards[-quarter:].mean() > rewards[:quarter].mean() + 500
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "exc", "match"),
+    [
+        ({"n_rooms": 0}, ValueError, r"n_rooms=0: must be >= 1"),
+        ({"transitions": 1.5}, TypeError, r"transitions=1.5: must be an integer"),
+        ({"hidden": ()}, ValueError, r"hidden=\(\): must be a non-empty tuple"),
+        ({"beta": 1.5}, ValueError, r"beta=1.5: must lie in \[0.0, 1.0\]"),
+        ({"learning_rate": 0.0}, ValueError, r"learning_rate=0.0"),
+        ({"gamma": "0.1"}, TypeError, r"gamma='0.1': must be a real number"),
+    ],
+)
+def test_config_rejects_bad_values(kwargs, exc, match):
+    with pytest.raises(exc, match=match):
+        TrainingConfig(**kwargs)
+
+
+def test_train_rejects_bad_arguments():
+    with pytest.raises(TypeError, match=r"config=.*TrainingConfig"):
+        train({"n_rooms": 10}, seed=0)
+    with pytest.raises(ValueError, match=r"seed=-1: must be >= 0"):
+        train(SMALL, seed=-1)
