@@ -1,0 +1,280 @@
+"""Tests of refimpl.batch: every batched function is bitwise equal to its reference row by row."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from refimpl.batch import (
+    batch_belief_update,
+    batch_greedy,
+    batch_input_vectors,
+    batch_novelty_biased,
+    batch_reward,
+    batch_sample_observations,
+)
+from refimpl.consensus import novelty_biased_consensus
+from refimpl.firesearch import END, UNKNOWN, FireSearch
+
+FAST = settings(max_examples=60, deadline=None)
+
+
+@st.composite
+def belief_rows(draw, model: FireSearch, max_rows: int = 6) -> np.ndarray:
+    """(B, S) beliefs: coarse ones with zeros and exact ties, fine ones near the 1e-4 rank tolerance,
+    and generic random ones."""
+    rows = []
+    for _ in range(draw(st.integers(1, max_rows))):
+        kind = draw(st.sampled_from(["coarse", "near_ties", "random"]))
+        if kind == "coarse":
+            weights = draw(st.lists(st.integers(0, 6), min_size=model.n_states, max_size=model.n_states))
+            weights[0] += sum(weights) == 0
+            rows.append(np.array(weights, dtype=float) / sum(weights))
+        elif kind == "near_ties":
+            steps = draw(st.lists(st.integers(0, 4), min_size=model.n_rooms, max_size=model.n_rooms))
+            rooms = 0.4 / model.n_rooms + 5e-5 * np.array(steps, dtype=float)
+            rows.append(np.concatenate([[1.0 - rooms.sum()], rooms]))
+        else:
+            seed = draw(st.integers(0, 2**32 - 1))
+            values = np.random.default_rng(seed).random(model.n_states) ** 3
+            rows.append(values / values.sum())
+    return np.array(rows)
+
+
+models = st.integers(1, 14).map(FireSearch)
+
+
+# --- belief update ---------------------------------------------------------------------------------------
+
+
+@FAST
+@given(st.data())
+def test_belief_update_is_bitwise_the_reference(data):
+    model = data.draw(models)
+    beliefs = data.draw(belief_rows(model))
+    actions = np.array(
+        data.draw(st.lists(st.integers(0, model.n_rooms), min_size=len(beliefs), max_size=len(beliefs)))
+    )
+    observations = np.array(
+        [UNKNOWN if a == END else data.draw(st.integers(0, UNKNOWN)) for a in actions], dtype=np.int64
+    )
+    batched = batch_belief_update(model, beliefs, actions, observations)
+    for i in range(len(beliefs)):
+        expected = model.belief_update(beliefs[i], int(actions[i]), int(observations[i]))
+        assert batched[i].tobytes() == expected.tobytes()
+
+
+def test_belief_update_names_the_impossible_row():
+    model = FireSearch(3)
+    beliefs = np.tile(model.initial_belief(), (3, 1))
+    with pytest.raises(ValueError, match=r"observations\[2\]=0: has probability 0 after actions\[2\]=0"):
+        batch_belief_update(model, beliefs, np.array([1, 2, 0]), np.array([0, 1, 0]))
+
+
+@pytest.mark.parametrize(
+    ("beliefs", "actions", "observations", "error", "pattern"),
+    [
+        ([[0.5, 0.5]], [1], [0], ValueError, r"beliefs=.*rows must have length n_rooms \+ 1 = 4"),
+        ([0.25, 0.25, 0.25, 0.25], [1], [0], ValueError, r"beliefs=.*must be 2-dimensional"),
+        ([[0.5, 0.5, 0.5, -0.5]], [1], [0], ValueError, r"beliefs\[0\]=.*entries must be >= 0"),
+        ([[0.25] * 4, [0.3] * 4], [1, 1], [0, 0], ValueError, r"beliefs\[1\]=.*must sum to 1"),
+        ([[0.25] * 4], [1.0], [0], TypeError, r"actions=.*must be an array of integers"),
+        ([[0.25] * 4], [True], [0], TypeError, r"actions=.*must be an array of integers"),
+        ([[0.25] * 4], [1, 2], [0], ValueError, r"actions=.*must have shape \(1,\)"),
+        ([[0.25] * 4], [4], [0], ValueError, r"actions\[0\]=4: must lie in 0 … 3"),
+        ([[0.25] * 4], [1], [4], ValueError, r"observations\[0\]=4: must lie in 0 … 3"),
+        ([[0.25] * 4], [-1], [0], ValueError, r"actions\[0\]=-1: must lie in 0 … 3"),
+        ([["a"] * 4], [1], [0], TypeError, r"beliefs=.*must be an array of real numbers"),
+    ],
+)
+def test_belief_update_rejects(beliefs, actions, observations, error, pattern):
+    with pytest.raises(error, match=pattern):
+        batch_belief_update(FireSearch(3), beliefs, np.array(actions), np.array(observations))
+
+
+def test_model_must_be_firesearch():
+    with pytest.raises(TypeError, match=r"model=3: must be a refimpl.firesearch.FireSearch"):
+        batch_belief_update(3, [[0.5, 0.5]], np.array([1]), np.array([0]))
+
+
+# --- observations and inputs ------------------------------------------------------------------------------
+
+
+@FAST
+@given(st.data())
+def test_sample_observations_match_the_reference(data):
+    model = data.draw(models)
+    n = data.draw(st.integers(1, 8))
+    states = np.array(data.draw(st.lists(st.integers(0, model.n_rooms), min_size=n, max_size=n)))
+    actions = np.array(data.draw(st.lists(st.integers(0, model.n_rooms), min_size=n, max_size=n)))
+    edges = st.sampled_from([0.0, 0.045, 0.09, 0.45, 0.9, 0.99, np.nextafter(1.0, 0.0)])
+    u = np.array(data.draw(st.lists(st.floats(0.0, 1.0, exclude_max=True) | edges, min_size=n, max_size=n)))
+    drawn = batch_sample_observations(model, states, actions, u)
+    expected = [
+        model.sample_observation(int(s), int(a), float(x)) for s, a, x in zip(states, actions, u, strict=True)
+    ]
+    assert drawn.tolist() == expected
+
+
+@pytest.mark.parametrize(
+    ("states", "actions", "uniforms", "pattern"),
+    [
+        ([0], [0], [1.0], r"uniforms\[0\]=1.0: must lie in \[0, 1\)"),
+        ([0, 0], [0, 0], [0.5, -0.1], r"uniforms\[1\]=-0.1: must lie in \[0, 1\)"),
+        ([5], [0], [0.5], r"true_states\[0\]=5: must lie in 0 … 3"),
+        ([0], [0, 1], [0.5], r"actions=.*must have shape \(1,\)"),
+        ([0], [0], [[0.5]], r"uniforms=.*must be 1-dimensional"),
+    ],
+)
+def test_sample_observations_reject(states, actions, uniforms, pattern):
+    with pytest.raises(ValueError, match=pattern):
+        batch_sample_observations(FireSearch(3), np.array(states), np.array(actions), uniforms)
+
+
+@FAST
+@given(st.data())
+def test_input_vectors_match_the_reference(data):
+    model = data.draw(models)
+    beliefs = data.draw(belief_rows(model))
+    locations = np.array(
+        data.draw(st.lists(st.integers(0, model.home), min_size=len(beliefs), max_size=len(beliefs)))
+    )
+    size = model.n_rooms + data.draw(st.integers(0, 3))
+    vectors = batch_input_vectors(model, locations, beliefs, size)
+    for i in range(len(beliefs)):
+        assert vectors[i].tobytes() == model.input_vector(int(locations[i]), beliefs[i], size).tobytes()
+
+
+def test_input_vectors_reject_a_small_size():
+    model = FireSearch(3)
+    with pytest.raises(ValueError, match=r"size=2: must be >= 3"):
+        batch_input_vectors(model, np.array([3]), [model.initial_belief()], 2)
+    with pytest.raises(ValueError, match=r"locations\[0\]=4: must lie in 0 … 3"):
+        batch_input_vectors(model, np.array([4]), [model.initial_belief()], 3)
+
+
+# --- reward and BM ----------------------------------------------------------------------------------------
+
+
+@FAST
+@given(st.data())
+def test_reward_and_greedy_are_bitwise_the_reference(data):
+    model = data.draw(models)
+    beliefs = data.draw(belief_rows(model))
+    n = len(beliefs)
+    locations = np.array(data.draw(st.lists(st.integers(0, model.home), min_size=n, max_size=n)))
+    team = np.array(data.draw(st.lists(st.integers(1, 7), min_size=n, max_size=n)))
+    agents = np.array([data.draw(st.integers(0, t - 1)) for t in team])
+    rewards = batch_reward(model, beliefs, locations, agents, team)
+    greedy = batch_greedy(model, beliefs, locations, agents, team)
+    for i in range(n):
+        args = (beliefs[i], int(locations[i]), int(agents[i]), int(team[i]))
+        assert rewards[i].tobytes() == model.reward(*args).tobytes()
+        assert greedy[i] == model.greedy_action(*args)
+
+
+def test_reward_takes_scalar_team_arguments():
+    model = FireSearch(5)
+    beliefs = np.tile(model.initial_belief(), (2, 1))
+    rewards = batch_reward(model, beliefs, np.array([5, 2]), 1, 3)
+    assert rewards[1].tobytes() == model.reward(beliefs[1], 2, 1, 3).tobytes()
+
+
+@pytest.mark.parametrize(
+    ("agent", "n_agents", "error", "pattern"),
+    [
+        (3, 3, ValueError, r"agent=3: must lie in 0 … n_agents - 1 \(n_agents=3\)"),
+        (-1, 3, ValueError, r"agent=-1: must lie in 0 … n_agents - 1"),
+        (0, 0, ValueError, r"n_agents=0: must be >= 1"),
+        (0, 2.0, TypeError, r"n_agents=2.0: must be an integer"),
+        (np.array([0, 0]), 2, ValueError, r"agent=.*must have shape \(1,\)"),
+    ],
+)
+def test_reward_rejects_team_arguments(agent, n_agents, error, pattern):
+    model = FireSearch(3)
+    with pytest.raises(error, match=pattern):
+        batch_reward(model, [model.initial_belief()], np.array([3]), agent, n_agents)
+
+
+# --- novelty-biased consensus ------------------------------------------------------------------------------
+
+
+@FAST
+@given(st.data())
+def test_novelty_biased_is_bitwise_the_reference_on_members(data):
+    model = data.draw(st.integers(1, 12).map(FireSearch))
+    n_agents = data.draw(st.integers(1, 12))
+    rows = data.draw(st.integers(1, 5))
+    drawn = [data.draw(belief_rows(model, n_agents)) for _ in range(rows)]
+    beliefs = np.stack([np.resize(b, (n_agents, model.n_states)) for b in drawn])
+    components = np.array(
+        data.draw(
+            st.lists(
+                st.lists(st.integers(-1, model.n_rooms), min_size=n_agents, max_size=n_agents),
+                min_size=rows,
+                max_size=rows,
+            )
+        )
+    )
+    members = np.array(
+        data.draw(
+            st.lists(
+                st.lists(st.booleans(), min_size=n_agents, max_size=n_agents), min_size=rows, max_size=rows
+            )
+        )
+    )
+    weight = data.draw(st.sampled_from([0.8, 0.5, 0.3]))
+    common = batch_novelty_biased(beliefs, components, members, focus_weight=weight)
+    for r in range(rows):
+        chosen = np.flatnonzero(members[r])
+        if chosen.size == 0:
+            expected = beliefs[r, 0]
+        else:
+            expected = novelty_biased_consensus(
+                beliefs[r, chosen], components[r, chosen], focus_weight=weight
+            )
+        assert common[r].tobytes() == expected.tobytes()
+
+
+def test_novelty_biased_many_members():
+    """Sixteen members cross numpy's 8-wide pairwise-sum blocks; still bitwise."""
+    rng = np.random.default_rng(7)
+    beliefs = rng.random((2, 16, 6)) ** 2
+    beliefs /= beliefs.sum(axis=2, keepdims=True)
+    components = rng.integers(-1, 6, size=(2, 16))
+    members = np.ones((2, 16), dtype=bool)
+    common = batch_novelty_biased(beliefs, components, members)
+    for r in range(2):
+        assert common[r].tobytes() == novelty_biased_consensus(beliefs[r], components[r]).tobytes()
+
+
+@pytest.mark.parametrize(
+    ("components", "members", "weight", "error", "pattern"),
+    [
+        ([[0, 1]], [[True, True]], 1.0, ValueError, r"focus_weight=1.0: must lie in \(0, 1\)"),
+        ([[0, 1]], [[1, 1]], 0.8, TypeError, r"members=.*must be a bool array"),
+        ([[0, 1]], [[True]], 0.8, ValueError, r"members=.*must have shape \(B, N\)=\(1, 2\)"),
+        ([[0.0, 1.0]], [[True, True]], 0.8, TypeError, r"components=.*must be an array of integers"),
+        ([[0, 1, 2]], [[True, True]], 0.8, ValueError, r"components=.*must have shape \(B, N\)=\(1, 2\)"),
+        (
+            [[0, 3]],
+            [[True, True]],
+            0.8,
+            ValueError,
+            r"components=.*entries must lie in \[-1, S - 1\] with S=3",
+        ),
+    ],
+)
+def test_novelty_biased_rejects(components, members, weight, error, pattern):
+    beliefs = np.full((1, 2, 3), 1 / 3)
+    with pytest.raises(error, match=pattern):
+        batch_novelty_biased(beliefs, np.array(components), np.array(members), focus_weight=weight)
+
+
+def test_novelty_biased_rejects_bad_beliefs():
+    with pytest.raises(ValueError, match=r"beliefs\[0, 1\]=.*must sum to 1"):
+        batch_novelty_biased(np.array([[[0.5, 0.5], [0.5, 0.6]]]), np.array([[0, 1]]), np.ones((1, 2), bool))
+    with pytest.raises(ValueError, match=r"beliefs=.*must hold at least one agent per row"):
+        batch_novelty_biased(np.zeros((1, 0, 2)), np.zeros((1, 0), int), np.zeros((1, 0), bool))
