@@ -1,0 +1,118 @@
+"""The mission plot: the data it draws (no matplotlib needed) and the figure itself (the plot extra)."""
+
+import sys
+
+import numpy as np
+import pytest
+
+from refimpl.baselines import Greedy
+from refimpl.firesearch import END, FireSearch
+from refimpl.mission import Mission, run_mission
+from refimpl.plotting import HOME, agent_paths, belief_history, plot_mission
+
+
+class ScoutFirstRoom:
+    """Every agent scouts room 0 of its sub-environment; agent 0 of the 8-room one ends at once."""
+
+    def act(self, model, location, belief, agent, n_agents):
+        return END if model.n_rooms == 8 and agent == 0 else 1
+
+
+def scripted_record(**options):
+    mission = Mission(18, 5, [ScoutFirstRoom()], rng=np.random.default_rng(0), **options)
+    while not mission.done:
+        mission.step()
+    return mission.record()
+
+
+@pytest.fixture
+def figure_module():
+    pytest.importorskip("matplotlib")
+    from matplotlib.figure import Figure
+
+    return Figure
+
+
+def test_agent_paths_map_subenvironment_rooms_to_building_rooms():
+    """18 × 5: agents 0, 2, 4 scout building room 0, agent 3 room 10; agent 1 ends at step 1, and
+    eq. (12) (equation reading, l = 2) ends everyone at step 2."""
+    paths = agent_paths(scripted_record())
+    nan = np.nan
+    expected = [[HOME] * 5, [0, nan, 0, 10, 0], [nan] * 5]
+    np.testing.assert_array_equal(paths, np.array(expected, dtype=float))
+
+
+def test_agent_paths_follow_the_step_cap():
+    paths = agent_paths(scripted_record(reading="example", max_steps=3))
+    assert paths.shape == (4, 5)
+    np.testing.assert_array_equal(paths[1:, 0], [0, 0, 0])
+    np.testing.assert_array_equal(paths[1:, 3], [10, 10, 10])
+
+
+@pytest.mark.parametrize("consensus", ["nb", "average", "none"])
+def test_belief_history_averages_each_subenvironment(consensus):
+    record = run_mission(25, 8, [Greedy()], rng=np.random.default_rng(5), consensus=consensus)
+    history = belief_history(record)
+    assert history.shape == (25, record.iterations + 1)
+    np.testing.assert_array_equal(history[:10, 0], FireSearch(10).initial_belief()[1:])
+    np.testing.assert_array_equal(history[20:, 0], FireSearch(5).initial_belief()[1:])
+    for t, step in enumerate(record.trace, start=1):
+        third = np.mean([step.beliefs[i][1:] for i in (2, 5)], axis=0)
+        np.testing.assert_array_equal(history[20:, t], third)
+    assert np.all((history >= 0) & (history <= 1))
+
+
+def test_nb_agents_share_the_plotted_belief():
+    record = run_mission(10, 3, [Greedy()], rng=np.random.default_rng(2))
+    last = record.trace[0]
+    assert all(o >= 0 for o in last.observations)  # everyone observed, so NB made them agree
+    np.testing.assert_array_equal(belief_history(record)[:, 1], np.array(last.beliefs[0][1:]))
+
+
+def test_plot_mission_draws_paths_and_beliefs(figure_module):
+    record = run_mission(18, 5, [Greedy()], rng=np.random.default_rng(1))
+    figure = plot_mission(record)
+    assert isinstance(figure, figure_module)
+    paths_axes, belief_axes, _colorbar = figure.axes
+    lines = {line.get_label(): line for line in paths_axes.lines}
+    paths = agent_paths(record)
+    for i in range(5):
+        np.testing.assert_array_equal(lines[f"agent {i}"].get_ydata(), paths[:, i])
+    np.testing.assert_array_equal(belief_axes.images[0].get_array(), belief_history(record))
+    outcome = "success" if record.success else "failure"
+    assert f"18 rooms × 5 agents: {outcome} after {record.iterations} steps" in figure.get_suptitle()
+
+
+@pytest.mark.parametrize(("suffix", "magic"), [(".png", b"\x89PNG"), (".svg", b"<?xml"), (".pdf", b"%PDF")])
+def test_plot_mission_writes_the_file(figure_module, tmp_path, suffix, magic):
+    path = tmp_path / f"mission{suffix}"
+    plot_mission(scripted_record(), path=path)
+    assert path.read_bytes().startswith(magic)
+    plot_mission(scripted_record(), path=str(path))
+    assert path.stat().st_size > 0
+
+
+@pytest.mark.parametrize("function", [plot_mission, agent_paths, belief_history])
+def test_a_record_is_required(function):
+    with pytest.raises(TypeError, match=r"record=\{'n_rooms': 3\}: must be a refimpl.mission.MissionRecord"):
+        function({"n_rooms": 3})
+
+
+def test_beliefs_are_required():
+    record = run_mission(10, 3, [Greedy()], rng=np.random.default_rng(0), keep_beliefs=False)
+    for function in (plot_mission, belief_history):
+        with pytest.raises(ValueError, match=r"record=.*: has no beliefs in its trace: .*keep_beliefs=True"):
+            function(record)
+    assert agent_paths(record).shape == (record.iterations + 1, 3)
+
+
+def test_path_must_be_a_path():
+    with pytest.raises(TypeError, match=r"path=3: must be None, a str or an os.PathLike"):
+        plot_mission(scripted_record(), path=3)
+
+
+def test_without_matplotlib_the_error_names_the_extra(monkeypatch):
+    for name in ("matplotlib", "matplotlib.figure", "matplotlib.ticker"):
+        monkeypatch.setitem(sys.modules, name, None)
+    with pytest.raises(ImportError, match=r"plot_mission needs matplotlib, .*pip install 'refimpl\[plot\]'"):
+        plot_mission(scripted_record())
