@@ -11,11 +11,16 @@ products for the Q-network). ``tests/test_batch.py`` checks the identity on rand
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from ._validation import check_int, check_probability_vector, check_real_array, fail
+from .baselines import Greedy
+from .consensus import average_consensus
+from .evaluation import Evaluation, mission_generators, summarise
 from .firesearch import (
     DETECTION,
     END,
@@ -37,7 +42,10 @@ from .firesearch import (
     FireSearch,
     K,
 )
+from .mission import NOT_ACTING, Mission, MissionRecord, StepRecord
+from .policies import DecisionRule, PolicyError, QPolicy
 from .pomdp import PROBABILITY_ATOL
+from .qnet import QNetwork
 
 __all__ = [
     "batch_belief_update",
@@ -46,6 +54,8 @@ __all__ = [
     "batch_novelty_biased",
     "batch_reward",
     "batch_sample_observations",
+    "evaluate_many",
+    "run_missions",
 ]
 
 # Observation distributions as rows: 0 = the scouted room holds the fire, 1 = it does not, 2 = after end.
@@ -336,3 +346,358 @@ def _nb_common(stacks: np.ndarray, on: np.ndarray, w: float) -> np.ndarray:
         columns[:, :, 0] = stacks[row, :, c]
         common[row, c] = np.matmul(weights[:, None, :], columns[:, :, :1])[:, 0, 0]
     return common / common.sum(axis=1, keepdims=True)
+
+
+# --- the mission loop, many missions at once ---------------------------------------------------------------
+
+_FOCUS_WEIGHT = 0.8  # the default of novelty_biased_consensus, which the reference loop uses
+
+
+@dataclass(frozen=True)
+class _Group:
+    """The agents whose sub-environments have one size: their model and layouts (fixed per scenario).
+
+    ``agents`` are global agent indices (ascending); ``slots[k]`` lists, in agent order, the positions
+    (within ``agents``) of sub-environment ``subenvs[k]``'s agents, padded where ``filled`` is False.
+    """
+
+    model: FireSearch
+    agents: np.ndarray
+    subenvs: np.ndarray
+    slots: np.ndarray
+    filled: np.ndarray
+
+
+def _groups(template: Mission) -> list[_Group]:
+    sizes = np.array([len(block) for block in template.blocks])
+    groups = []
+    for size in np.unique(sizes):
+        agents = np.flatnonzero(sizes[template.subenv] == size)
+        subenvs = np.flatnonzero(sizes == size)
+        members = [np.flatnonzero(template.subenv[agents] == w) for w in subenvs]
+        width = max(len(m) for m in members)
+        slots = np.zeros((len(subenvs), width), dtype=np.int64)
+        filled = np.zeros((len(subenvs), width), dtype=bool)
+        for k, m in enumerate(members):
+            slots[k, : len(m)], filled[k, : len(m)] = m, True
+        groups.append(_Group(FireSearch(int(size)), agents, subenvs, slots, filled))
+    return groups
+
+
+class _Missions:
+    """The state of M missions of one scenario, advanced one global step at a time (the twin of
+    :class:`refimpl.mission.Mission`, same order of operations: decide, observe and update, record the
+    ends, agree, cap)."""
+
+    def __init__(self, template: Mission, rngs: Sequence[np.random.Generator]) -> None:
+        self.template, self.groups = template, _groups(template)
+        self.fires, self.uniforms = _draw(template, rngs)
+        starts = np.array([block.start for block in template.blocks])
+        fire_subenv = np.searchsorted(starts, self.fires, side="right") - 1
+        self.true_states = np.zeros((len(rngs), len(starts)), dtype=np.int64)
+        self.true_states[np.arange(len(rngs)), fire_subenv] = 1 + self.fires - starts[fire_subenv]
+        shape = (len(rngs), template.n_agents)
+        self.active = np.ones(shape, dtype=bool)
+        self.steps_taken = np.zeros(shape, dtype=np.int64)
+        self.locations = np.array([template.models[w].home for w in template.subenv])[None].repeat(
+            len(rngs), 0
+        )
+        self.beliefs = [np.tile(g.model.initial_belief(), (len(rngs), len(g.agents), 1)) for g in self.groups]
+        self.t = np.zeros(len(rngs), dtype=np.int64)
+        self.traces: list[list[StepRecord]] = [[] for _ in rngs]
+
+    # -- one step ------------------------------------------------------------------------------------------
+    def step(self) -> None:
+        running = self.active.any(axis=1)
+        actions = np.where(self.active, END, NOT_ACTING)
+        deciding = self.active & ~self._complete()[:, None]
+        self._decide(deciding, actions)
+        observations = np.full(actions.shape, NOT_ACTING, dtype=np.int64)
+        scouting = self.active & (actions != END)
+        for g, group in enumerate(self.groups):
+            self._observe_and_update(g, group, scouting, actions, observations)
+        acted = self.active.copy()
+        self.active &= actions != END  # eq. (11)
+        self._agree(scouting)
+        self.steps_taken[acted] += 1
+        self.active &= self.steps_taken < self.template.max_steps  # the step cap (A-064)
+        self.t[running] += 1
+        self._record(np.flatnonzero(running), actions, observations)
+
+    def _complete(self) -> np.ndarray:
+        """Eq. (12) per mission on the counts N_w of the active agents (A-005, A-061)."""
+        template = self.template
+        onehot = template.subenv[:, None] == np.arange(len(template.blocks))
+        counts = self.active.astype(np.int64) @ onehot.astype(np.int64)
+        initial = template.initial_counts
+        if template.reading == "equation":
+            return np.any(counts < template.l, axis=1)
+        if template.reading == "example":
+            return np.any(initial - counts >= template.l, axis=1)
+        return np.any(2 * counts < initial, axis=1)
+
+    def _decide(self, deciding: np.ndarray, actions: np.ndarray) -> None:
+        """π_i of eq. (2) for every deciding agent, batched per (group, team member); the earliest
+        failing (mission, agent) raises as the reference loop would."""
+        failures: list[tuple[int, int, PolicyError]] = []
+        for g, group in enumerate(self.groups):
+            rules = self.template.rules
+            for rule_agents in _by_rule(group.agents, rules):
+                positions = np.searchsorted(group.agents, rule_agents)
+                missions, k = np.nonzero(deciding[:, rule_agents])
+                if missions.size == 0:
+                    continue
+                agents = rule_agents[k]
+                chosen, failed = self._act(rules[agents[0]], group, g, missions, positions[k], agents)
+                actions[missions, agents] = chosen
+                failures.extend(failed)
+        if failures:
+            m, _, error = min(failures, key=lambda f: (f[0], f[1]))
+            raise PolicyError(f"mission {m}: {error}") from error
+
+    def _act(
+        self,
+        rule: DecisionRule,
+        group: _Group,
+        g: int,
+        missions: np.ndarray,
+        positions: np.ndarray,
+        agents: np.ndarray,
+    ) -> tuple[np.ndarray, list[tuple[int, int, PolicyError]]]:
+        template, model = self.template, group.model
+        beliefs = self.beliefs[g][missions, positions]
+        locations = self.locations[missions, agents]
+        local = template.local[agents]
+        n_local = template.initial_counts[template.subenv[agents]]
+        if type(rule) is Greedy:
+            return np.argmax(_reward(model.n_rooms, beliefs, locations, local, n_local), axis=1), []
+        network = _network(rule, model)
+        if network is not None:
+            size = rule.pse_rooms
+            q = _q_values(network, _input_vectors(model.n_rooms, locations, beliefs, size))
+            chosen = np.argmax(q[:, : model.n_actions], axis=1)  # ASRP, eq. (7)
+            suspect = np.flatnonzero(~np.all(np.isfinite(q), axis=1))
+        else:
+            chosen, suspect = np.zeros(len(agents), dtype=np.int64), np.arange(len(agents))
+        failures = []
+        for row in suspect:  # rules without a batched form, and rows the batch cannot vouch for
+            try:
+                chosen[row] = _decide_one(
+                    rule,
+                    model,
+                    int(locations[row]),
+                    beliefs[row],
+                    int(local[row]),
+                    int(n_local[row]),
+                    int(agents[row]),
+                    int(self.t[missions[row]]) + 1,
+                )
+            except PolicyError as error:
+                failures.append((int(missions[row]), int(agents[row]), error))
+        return chosen, failures
+
+    def _observe_and_update(
+        self, g: int, group: _Group, scouting: np.ndarray, actions: np.ndarray, observations: np.ndarray
+    ) -> None:
+        missions, k = np.nonzero(scouting[:, group.agents])
+        agents = group.agents[k]
+        chosen = actions[missions, agents]
+        states = self.true_states[missions, self.template.subenv[agents]]
+        u = self.uniforms[missions, self.t[missions], agents]
+        observed = _sample_observations(states, chosen, u)
+        observations[missions, agents] = observed
+        self.locations[missions, agents] = chosen - 1
+        # Sampled observations always have positive probability (every scout likelihood is > 0).
+        self.beliefs[g][missions, k], _ = _belief_update(
+            group.model.n_rooms, self.beliefs[g][missions, k], chosen, observed
+        )
+
+    def _agree(self, observed: np.ndarray) -> None:
+        """Consensus of each sub-environment's observing agents (§II-C, A-063), all missions at once."""
+        if self.template.consensus == "none":
+            return
+        for g, group in enumerate(self.groups):
+            members = observed[:, group.agents][:, group.slots] & group.filled  # (M, W, width)
+            missions, k = np.nonzero(members.sum(axis=2) >= 2)
+            if missions.size == 0:
+                continue
+            slots, taking_part = group.slots[k], members[missions, k]
+            stacks = self.beliefs[g][missions[:, None], slots]
+            if self.template.consensus == "nb":
+                components = 1 + self.locations[missions[:, None], group.agents[slots]]
+                common = _novelty_biased(stacks, components, taking_part, _FOCUS_WEIGHT)
+                row, column = np.nonzero(taking_part)
+                self.beliefs[g][missions[row], slots[row, column]] = common[row]
+            else:
+                for p in range(len(missions)):
+                    chosen = slots[p, taking_part[p]]
+                    stacked = self.beliefs[g][missions[p], chosen]
+                    adjacency = ~np.eye(len(chosen), dtype=bool)
+                    self.beliefs[g][missions[p], chosen] = average_consensus(stacked, adjacency).beliefs
+
+    def _record(self, missions: np.ndarray, actions: np.ndarray, observations: np.ndarray) -> None:
+        beliefs = self._agent_beliefs(missions) if self.template.keep_beliefs else None
+        for p, m in enumerate(missions):
+            held = None if beliefs is None else tuple(tuple(b) for b in beliefs[p])
+            self.traces[m].append(
+                StepRecord(tuple(actions[m].tolist()), tuple(observations[m].tolist()), held)
+            )
+
+    def _agent_beliefs(self, missions: np.ndarray) -> list[list[list[float]]]:
+        """Every agent's belief (as lists, agent order) for each given mission."""
+        out: list[list[Any]] = [[None] * self.template.n_agents for _ in missions]
+        for g, group in enumerate(self.groups):
+            for p, rows in enumerate(self.beliefs[g][missions].tolist()):
+                for agent, row in zip(group.agents.tolist(), rows, strict=True):
+                    out[p][agent] = row
+        return out
+
+    # -- outcome -------------------------------------------------------------------------------------------
+    def records(self) -> list[MissionRecord]:
+        """Each finished mission's record; the claim as in the reference (A-062)."""
+        confidence = np.zeros(self.active.shape)
+        rooms = np.zeros(self.active.shape, dtype=np.int64)
+        for g, group in enumerate(self.groups):
+            beliefs = self.beliefs[g]
+            confidence[:, group.agents] = _confidence(beliefs)
+            rooms[:, group.agents] = np.argmax(beliefs[:, :, 1:], axis=2)
+        template = self.template
+        starts = np.array([block.start for block in template.blocks])
+        out = []
+        for m, fire in enumerate(self.fires.tolist()):
+            best = int(np.argmax(confidence[m]))
+            claimant = best if confidence[m, best] > 0.0 else None
+            claimed = None if claimant is None else int(starts[template.subenv[best]] + rooms[m, best])
+            out.append(
+                MissionRecord(
+                    n_rooms=template.n_rooms,
+                    n_agents=template.n_agents,
+                    pse_rooms=template.pse_rooms,
+                    l=template.l,
+                    reading=template.reading,
+                    max_steps=template.max_steps,
+                    consensus=template.consensus,
+                    fire_room=fire,
+                    claimed_room=claimed,
+                    claimant=claimant,
+                    success=claimed == fire,
+                    iterations=int(self.t[m]),
+                    trace=tuple(self.traces[m]),
+                )
+            )
+        return out
+
+
+def _draw(template: Mission, rngs: Sequence[np.random.Generator]) -> tuple[np.ndarray, np.ndarray]:
+    """Per mission, exactly the reference's draws: the fire's room (A-065), then the (max_steps, r)
+    uniforms."""
+    fires, uniforms = [], []
+    for k, rng in enumerate(rngs):
+        if not isinstance(rng, np.random.Generator):
+            fail(f"rngs[{k}]", rng, "must be a numpy.random.Generator", TypeError)
+        fires.append(int(rng.integers(template.n_rooms)))
+        uniforms.append(rng.random((template.max_steps, template.n_agents)))
+    empty = np.zeros((0, template.max_steps, template.n_agents))
+    return np.array(fires, dtype=np.int64), np.array(uniforms) if uniforms else empty
+
+
+def _by_rule(agents: np.ndarray, rules: Sequence[DecisionRule]) -> list[np.ndarray]:
+    """The given agents split by the decision-rule object they use, in order of first use."""
+    keys = [id(rules[i]) for i in agents.tolist()]
+    return [agents[[k == key for k in keys]] for key in dict.fromkeys(keys)]
+
+
+def _network(rule: DecisionRule, model: FireSearch) -> QNetwork | None:
+    """The QNetwork behind a QPolicy, when the batch can evaluate it exactly as the policy would."""
+    if type(rule) is not QPolicy or model.n_rooms > rule.pse_rooms:
+        return None
+    q = rule.q_function
+    network = q if isinstance(q, QNetwork) else getattr(q, "__self__", None)
+    if not isinstance(network, QNetwork) or (q is not network and q.__func__ is not QNetwork.forward):
+        return None
+    size = rule.pse_rooms + 1
+    return network if network.layer_sizes[0] == 2 * size and network.n_outputs == size else None
+
+
+def _q_values(network: QNetwork, x: np.ndarray) -> np.ndarray:
+    """Row-wise :meth:`QNetwork.forward`: a stack of (1, n) inputs makes numpy call the same
+    vector-matrix BLAS kernel per row as the single forward does, so the values are bitwise equal."""
+    h = x[:, None, :]
+    for W, b in network.layers[:-1]:
+        h = np.matmul(h, W)
+        h += b
+        np.maximum(h, 0.0, out=h)
+    W, b = network.layers[-1]
+    q = np.matmul(h, W)
+    q += b
+    return q[:, 0, :]
+
+
+def _decide_one(
+    rule: DecisionRule,
+    model: FireSearch,
+    location: int,
+    belief: np.ndarray,
+    local: int,
+    n_local: int,
+    agent: int,
+    step: int,
+) -> int:
+    """One agent's decision with the reference loop's checks and messages (a failing or invalid policy
+    fails the mission)."""
+    try:
+        action = rule.act(model, location, belief, local, n_local)
+    except Exception as exc:
+        raise PolicyError(f"agent {agent} at step {step}: its policy failed: {exc}") from exc
+    if isinstance(action, bool) or not isinstance(action, (int, np.integer)):
+        raise PolicyError(f"agent {agent} at step {step}: action {action!r} is not an integer")
+    if not 0 <= action < model.n_actions:
+        raise PolicyError(f"agent {agent} at step {step}: action {action} outside 0..{model.n_actions - 1}")
+    return int(action)
+
+
+def _confidence(b: np.ndarray) -> np.ndarray:
+    """:meth:`FireSearch.confidence` over the last axis: top / second, +inf if the second is 0, 0 when
+    ``u`` leads (A-043)."""
+    u_leads = b[..., 0] >= b[..., 1:].max(axis=-1)
+    top_two = -np.partition(-b, 1, axis=-1)[..., :2]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(top_two[..., 1] == 0.0, np.inf, top_two[..., 0] / top_two[..., 1])
+    return np.where(u_leads, 0.0, ratio)
+
+
+def run_missions(
+    n_rooms: int, n_agents: int, team: Sequence[Any], rngs: Sequence[np.random.Generator], **options: Any
+) -> list[MissionRecord]:
+    """The vectorised twin of :func:`refimpl.mission.run_mission`: one mission per generator, all at once.
+
+    ``options`` as for :class:`refimpl.mission.Mission` (not ``rng``/``replay``). Record k equals
+    ``run_mission(n_rooms, n_agents, team, rng=rngs[k], **options)`` (A-090): each mission draws from
+    its generator as the reference does. Greedy and QNetwork-backed QPolicy members are batched; other
+    rules are asked agent by agent. A failing policy raises ``PolicyError`` for the earliest step,
+    lowest mission and agent (A-092).
+    """
+    for name in ("rng", "replay"):
+        if name in options:
+            fail(
+                name,
+                options[name],
+                "is not an option of run_missions (pass one generator per mission in rngs)",
+                TypeError,
+            )
+    if isinstance(rngs, (str, bytes)) or not isinstance(rngs, Sequence):
+        fail("rngs", rngs, "must be a sequence of numpy.random.Generator", TypeError)
+    template = Mission(
+        n_rooms, n_agents, team, replay=(0, np.zeros((0, n_agents), dtype=np.int64)), **options
+    )
+    missions = _Missions(template, rngs)
+    while missions.active.any():
+        missions.step()
+    return missions.records()
+
+
+def evaluate_many(
+    n_rooms: int, n_agents: int, team: Sequence[Any], *, missions: int = 100, seed: int = 0, **options: Any
+) -> Evaluation:
+    """:func:`refimpl.evaluation.evaluate` run by the twin: the same generators, records and summary."""
+    return summarise(run_missions(n_rooms, n_agents, team, mission_generators(seed, missions), **options))

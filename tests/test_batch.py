@@ -7,6 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from refimpl.baselines import Greedy
 from refimpl.batch import (
     batch_belief_update,
     batch_greedy,
@@ -14,9 +15,16 @@ from refimpl.batch import (
     batch_novelty_biased,
     batch_reward,
     batch_sample_observations,
+    evaluate_many,
+    run_missions,
 )
+from refimpl.completion import READINGS
 from refimpl.consensus import novelty_biased_consensus
+from refimpl.evaluation import evaluate, mission_generators
 from refimpl.firesearch import END, UNKNOWN, FireSearch
+from refimpl.mission import CONSENSUS_RULES, run_mission
+from refimpl.policies import PolicyError, QPolicy
+from refimpl.qnet import QNetwork
 
 FAST = settings(max_examples=60, deadline=None)
 
@@ -278,3 +286,121 @@ def test_novelty_biased_rejects_bad_beliefs():
         batch_novelty_biased(np.array([[[0.5, 0.5], [0.5, 0.6]]]), np.array([[0, 1]]), np.ones((1, 2), bool))
     with pytest.raises(ValueError, match=r"beliefs=.*must hold at least one agent per row"):
         batch_novelty_biased(np.zeros((1, 0, 2)), np.zeros((1, 0), int), np.zeros((1, 0), bool))
+
+
+# --- the mission twin ---------------------------------------------------------------------------------------
+
+
+def _scouting_network(pse_rooms: int, seed: int, hidden: tuple[int, ...] = (8,)) -> QNetwork:
+    """A random QNetwork of the PSE's shape whose ``end`` output is pushed down, so missions run on."""
+    net = QNetwork.init(2 * (pse_rooms + 1), pse_rooms + 1, hidden, rng=np.random.default_rng(seed))
+    layers = [(W, b.copy()) for W, b in net.layers]
+    layers[-1][1][0] -= 2.0
+    return QNetwork(layers)
+
+
+class _LowestRoom:
+    """A decision rule without a batched form: scout room 0 of the sub-environment, then end."""
+
+    def act(self, model, location, belief, agent, n_agents):
+        return END if location == 0 else 1
+
+
+@st.composite
+def scenarios(draw):
+    pse_rooms = draw(st.integers(1, 10))
+    n_rooms = draw(st.integers(1, 30))
+    eta = -(-n_rooms // pse_rooms)
+    n_agents = draw(st.integers(eta, eta + 8))
+    kinds = draw(
+        st.lists(
+            st.sampled_from(["greedy", "net", "net.forward", "callable", "rule"]), min_size=1, max_size=3
+        )
+    )
+    seed = draw(st.integers(0, 2**16))
+    members = {
+        "greedy": lambda: Greedy(),
+        "net": lambda: _scouting_network(pse_rooms, seed),
+        "net.forward": lambda: QPolicy(_scouting_network(pse_rooms, seed + 1, (6, 5)).forward, pse_rooms),
+        "callable": lambda: lambda x: x[: pse_rooms + 1] - x[pse_rooms + 1 :],
+        "rule": lambda: _LowestRoom(),
+    }
+    options = {
+        "pse_rooms": pse_rooms,
+        "l": draw(st.integers(1, 3)),
+        "reading": draw(st.sampled_from(READINGS)),
+        "max_steps": draw(st.integers(1, 30)),
+        "consensus": draw(st.sampled_from(CONSENSUS_RULES)),
+        "keep_beliefs": draw(st.booleans()),
+    }
+    return n_rooms, n_agents, [members[k]() for k in kinds], options
+
+
+@settings(max_examples=40, deadline=None)
+@given(scenarios(), st.integers(0, 2**32 - 1), st.integers(1, 5))
+def test_run_missions_records_equal_the_reference_loop(scenario, seed, count):
+    n_rooms, n_agents, team, options = scenario
+    expected = [
+        run_mission(n_rooms, n_agents, team, rng=g, **options) for g in mission_generators(seed, count)
+    ]
+    assert run_missions(n_rooms, n_agents, team, mission_generators(seed, count), **options) == expected
+
+
+def test_run_missions_equal_on_table_one_scenarios():
+    net = _scouting_network(10, 3, (16, 16))
+    for n_rooms, n_agents in [(10, 3), (18, 5), (20, 6), (25, 8)]:
+        for team, pse in [([net], 10), ([Greedy()], n_rooms)]:
+            rngs = mission_generators(11, 8)
+            twin = run_missions(n_rooms, n_agents, team, rngs, pse_rooms=pse)
+            expected = [
+                run_mission(n_rooms, n_agents, team, rng=g, pse_rooms=pse) for g in mission_generators(11, 8)
+            ]
+            assert twin == expected
+
+
+def test_evaluate_many_equals_evaluate():
+    team = [_scouting_network(10, 5)]
+    assert evaluate_many(18, 5, team, missions=12, seed=4) == evaluate(18, 5, team, missions=12, seed=4)
+
+
+def test_run_missions_of_no_generators():
+    assert run_missions(10, 3, [Greedy()], []) == []
+
+
+def test_run_missions_reports_the_policy_error_of_the_reference():
+    wrong_shape = _scouting_network(10, 1)  # 22 inputs, but the PSE below has 3 rooms
+    with pytest.raises(PolicyError) as reference:
+        run_mission(7, 9, [Greedy(), wrong_shape], rng=mission_generators(2, 1)[0], pse_rooms=3)
+    with pytest.raises(PolicyError, match=r"^mission 0: agent 3 at step 1: its policy failed: x=") as twin:
+        run_missions(7, 9, [Greedy(), wrong_shape], mission_generators(2, 2), pse_rooms=3)
+    assert str(twin.value) == f"mission 0: {reference.value}"
+
+
+def test_run_missions_reports_an_invalid_action():
+    class Outside:
+        def act(self, model, location, belief, agent, n_agents):
+            return model.n_actions
+
+    with pytest.raises(PolicyError, match=r"^mission 0: agent 0 at step 1: action 4 outside 0..3$"):
+        run_missions(3, 2, [Outside()], mission_generators(0, 2))
+
+
+@pytest.mark.parametrize(
+    ("rngs", "options", "pattern"),
+    [
+        ([np.random.default_rng(0), 3], {}, r"rngs\[1\]=3: must be a numpy.random.Generator"),
+        ("seed", {}, r"rngs='seed': must be a sequence of numpy.random.Generator"),
+        ([], {"rng": np.random.default_rng(0)}, r"rng=Generator.*: is not an option of run_missions"),
+        ([], {"replay": (0, [])}, r"replay=\(0, \[\]\): is not an option of run_missions"),
+    ],
+)
+def test_run_missions_rejects(rngs, options, pattern):
+    with pytest.raises(TypeError, match=pattern):
+        run_missions(10, 3, [Greedy()], rngs, **options)
+
+
+def test_run_missions_checks_the_scenario_like_the_reference():
+    with pytest.raises(ValueError, match=r"n_agents=0: must be >= 1"):
+        run_missions(10, 0, [Greedy()], [])
+    with pytest.raises(ValueError, match=r"consensus='vote': must be one of"):
+        run_missions(10, 3, [Greedy()], [], consensus="vote")
