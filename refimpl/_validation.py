@@ -22,7 +22,7 @@ __all__ = [
 
 def _show(value: Any) -> str:
     text = repr(value)
-    return text if len(text) <= 80 else text[:77] + "..."
+    return text if len(text) <= 200 else text[:197] + "..."
 
 
 def fail(name: str, value: Any, rule: str, kind: type[Exception] = ValueError) -> None:

@@ -7,13 +7,32 @@ Every command has ``--help`` with an example; errors print one line (``refimpl: 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import sys
+import time
 from collections.abc import Callable, Sequence
+from pathlib import Path
+from types import SimpleNamespace
+from typing import Any
 
+from .baselines import Greedy
 from .completion import READINGS
 from .evaluation import Evaluation, evaluate
+from .experiments import (
+    BUDGET,
+    EVALUATION_SEED,
+    PSE,
+    SCENARIOS,
+    TRAINING_SEED,
+    format_table,
+    table_one,
+    train_scenarios,
+    write_figures,
+)
 from .mission import CONSENSUS_RULES
+from .policies import QPolicy
+from .policy_store import SHIPPED, load_policies, save_policies, scenario_label
 
 __all__ = ["main"]
 
@@ -35,13 +54,28 @@ def _mission_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--max-steps", type=int, default=30, help="per-agent step cap (A-064)")
 
 
-def _team(policy: str, rooms: int, agents: int) -> tuple[list[object], int]:
-    """The decision rules and the PSE size for a named policy."""
-    from .baselines import Greedy
+POLICIES = ("bm", "extended", "dedicated")
 
+
+def _team(policy: str, rooms: int, agents: int, weights: Path) -> tuple[list[object], int]:
+    """The decision rules and the PSE size for a named policy."""
     if policy == "bm":
         return [Greedy()], rooms
-    raise CliError(f"--policy={policy!r}: must be one of bm")
+    stored = load_policies(weights)
+    label = scenario_label(*PSE) if policy == "extended" else scenario_label(rooms, agents)
+    if label not in stored:
+        raise CliError(f"--policy={policy!r}: no trained {label} team in {weights} (have {sorted(stored)})")
+    pse_rooms = PSE[0] if policy == "extended" else rooms
+    return [QPolicy(network, pse_rooms) for network in stored[label].networks], pse_rooms
+
+
+def _progress_bar(total: int, description: str) -> Any:
+    """A tqdm bar on stderr when the ``progress`` extra is installed, else a silent stand-in."""
+    try:
+        from tqdm import tqdm
+    except ImportError:
+        return contextlib.nullcontext(SimpleNamespace(update=lambda n=1: None, set_postfix_str=print))
+    return tqdm(total=total, desc=description, unit="row", file=sys.stderr, leave=False)
 
 
 def _print_evaluation(title: str, result: Evaluation, as_json: bool) -> None:
@@ -57,7 +91,9 @@ def _print_evaluation(title: str, result: Evaluation, as_json: bool) -> None:
 
 
 def _cmd_evaluate(args: argparse.Namespace) -> int:
-    team, pse_rooms = _team(args.policy, args.rooms, args.agents)
+    if args.policy not in POLICIES:
+        raise CliError(f"--policy={args.policy!r}: must be one of {', '.join(POLICIES)}")
+    team, pse_rooms = _team(args.policy, args.rooms, args.agents, args.weights)
     result = evaluate(
         args.rooms,
         args.agents,
@@ -71,6 +107,60 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
         max_steps=args.max_steps,
     )
     _print_evaluation(f"{args.rooms}L x {args.agents}A, {args.policy}", result, args.json)
+    return 0
+
+
+def _train(args: argparse.Namespace, folder: Path) -> None:
+    print(
+        f"training {len(SCENARIOS)} scenarios, {args.budget:,} agent transitions each, seed {args.seed} "
+        f"-> {folder}",
+        file=sys.stderr,
+    )
+    started = time.perf_counter()
+    results = train_scenarios(args.budget, args.seed)
+    save_policies(results, folder)
+    print(f"trained in {time.perf_counter() - started:.0f} s", file=sys.stderr)
+
+
+def _cmd_train(args: argparse.Namespace) -> int:
+    _train(args, args.out)
+    return 0
+
+
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    weights = args.out / "weights" if args.train else args.weights
+    if args.train:
+        _train(args, weights)
+    policies = load_policies(weights)
+    started = time.perf_counter()
+    n_rows = sum(2 if s == PSE else 3 for s in SCENARIOS)
+    with _progress_bar(n_rows, "Table I") as bar:
+
+        def advance(label: str) -> None:
+            bar.update(1)
+
+        rows = table_one(policies, missions=args.missions, seed=args.eval_seed, progress=advance)
+    seconds = time.perf_counter() - started
+    if args.json:
+        print(
+            json.dumps(
+                [
+                    {"rooms": r.rooms, "agents": r.agents, "policy": r.policy, "paper": list(r.paper)}
+                    | r.result.to_dict()
+                    for r in rows
+                ]
+            )
+        )
+    else:
+        print(f"Table I — {args.missions} missions per row, l = 2, evaluation seed {args.eval_seed}")
+        print(format_table(rows))
+        print(f"({seconds:.1f} s)")
+    try:
+        paths = write_figures(policies, rows, args.out)
+    except ImportError as exc:
+        print(f"figures skipped: {exc}", file=sys.stderr)
+    else:
+        print("figures: " + ", ".join(str(p) for p in paths), file=sys.stderr)
     return 0
 
 
@@ -94,14 +184,58 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate_parser.add_argument(
         "--policy",
         default="bm",
-        help="bm (the greedy baseline of §IV-A)",
+        help="bm (greedy baseline, §IV-A), extended (the 10Lx3A policy, §III) or dedicated (the policy "
+        "trained for this building)",
+    )
+    evaluate_parser.add_argument(
+        "--weights", type=Path, default=SHIPPED, help="policy set (default: shipped)"
     )
     evaluate_parser.add_argument("--missions", type=int, default=100, help="number of missions (default 100)")
     evaluate_parser.add_argument("--seed", type=int, default=0, help="evaluation seed (default 0)")
     evaluate_parser.add_argument("--json", action="store_true", help="print one JSON object")
     _mission_options(evaluate_parser)
     evaluate_parser.set_defaults(handler=_cmd_evaluate)
+
+    reproduce_parser = sub.add_parser(
+        "reproduce",
+        help="Table I and Figs. 2-3 of the paper",
+        description="Evaluate all 11 rows of Table I (100 missions each, l = 2) beside the paper's numbers "
+        "and write Fig. 2 and Fig. 3 as PNG files. With --train, retrain every policy first.",
+        epilog="examples:\n  refimpl reproduce\n  refimpl reproduce --train --out out/",
+        formatter_class=_formatter,
+    )
+    reproduce_parser.add_argument(
+        "--train", action="store_true", help="retrain the PSE and dedicated policies"
+    )
+    reproduce_parser.add_argument(
+        "--out", type=Path, default=Path("out"), help="output folder (default out/)"
+    )
+    reproduce_parser.add_argument(
+        "--weights", type=Path, default=SHIPPED, help="policy set (default: shipped)"
+    )
+    reproduce_parser.add_argument("--missions", type=int, default=100, help="missions per row (default 100)")
+    reproduce_parser.add_argument("--eval-seed", type=int, default=EVALUATION_SEED, help="evaluation seed")
+    _training_options(reproduce_parser)
+    reproduce_parser.add_argument("--json", action="store_true", help="print the table as JSON")
+    reproduce_parser.set_defaults(handler=_cmd_reproduce)
+
+    train_parser = sub.add_parser(
+        "train",
+        help="train the PSE and dedicated policies into a policy set",
+        description="Train one Q-network per agent for 10Lx3A, 18Lx5A, 20Lx6A and 25Lx8A (§II-B) with the "
+        "same budget of agent transitions, and write the policy set (the shipped one is made this way).",
+        epilog="example (regenerates the shipped weights):\n  refimpl train --out refimpl/weights",
+        formatter_class=_formatter,
+    )
+    train_parser.add_argument("--out", type=Path, required=True, help="folder for the policy set")
+    _training_options(train_parser)
+    train_parser.set_defaults(handler=_cmd_train)
     return parser
+
+
+def _training_options(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--budget", type=int, default=BUDGET, help=f"agent transitions (default {BUDGET:,})")
+    parser.add_argument("--seed", type=int, default=TRAINING_SEED, help="training seed (default 0)")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
