@@ -391,6 +391,7 @@ class _Missions:
 
     def __init__(self, template: Mission, rngs: Sequence[np.random.Generator]) -> None:
         self.template, self.groups = template, _groups(template)
+        self.order = np.argsort(np.concatenate([g.agents for g in self.groups])).tolist()
         self.fires, self.uniforms = _draw(template, rngs)
         starts = np.array([block.start for block in template.blocks])
         fire_subenv = np.searchsorted(starts, self.fires, side="right") - 1
@@ -537,19 +538,19 @@ class _Missions:
 
     def _record(self, missions: np.ndarray, actions: np.ndarray, observations: np.ndarray) -> None:
         beliefs = self._agent_beliefs(missions) if self.template.keep_beliefs else None
-        for p, m in enumerate(missions):
-            held = None if beliefs is None else tuple(tuple(b) for b in beliefs[p])
-            self.traces[m].append(
-                StepRecord(tuple(actions[m].tolist()), tuple(observations[m].tolist()), held)
-            )
+        rows = zip(actions[missions].tolist(), observations[missions].tolist(), strict=True)
+        for p, (m, (acted, observed)) in enumerate(zip(missions.tolist(), rows, strict=True)):
+            held = None if beliefs is None else beliefs[p]
+            self.traces[m].append(StepRecord(tuple(acted), tuple(observed), held))
 
-    def _agent_beliefs(self, missions: np.ndarray) -> list[list[list[float]]]:
-        """Every agent's belief (as lists, agent order) for each given mission."""
-        out: list[list[Any]] = [[None] * self.template.n_agents for _ in missions]
-        for g, group in enumerate(self.groups):
-            for p, rows in enumerate(self.beliefs[g][missions].tolist()):
-                for agent, row in zip(group.agents.tolist(), rows, strict=True):
-                    out[p][agent] = row
+    def _agent_beliefs(self, missions: np.ndarray) -> list[tuple[tuple[float, ...], ...]]:
+        """Every agent's belief as tuples, in agent order, for each given mission (one ``tolist`` per
+        group; the groups' rows are put in agent order by ``self.order``)."""
+        per_group = [self.beliefs[g][missions].tolist() for g in range(len(self.groups))]
+        out = []
+        for p in range(len(missions)):
+            rows = [row for group_rows in per_group for row in group_rows[p]]
+            out.append(tuple(tuple(rows[k]) for k in self.order))
         return out
 
     # -- outcome -------------------------------------------------------------------------------------------
