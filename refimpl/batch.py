@@ -11,6 +11,7 @@ products for the Q-network). ``tests/test_batch.py`` checks the identity on rand
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -19,7 +20,9 @@ import numpy as np
 
 from ._validation import check_int, check_probability_vector, check_real_array, fail
 from .baselines import Greedy
+from .completion import READINGS, Reading
 from .consensus import average_consensus
+from .distribution import agent_counts
 from .evaluation import Evaluation, mission_generators, summarise
 from .firesearch import (
     DETECTION,
@@ -42,10 +45,11 @@ from .firesearch import (
     FireSearch,
     K,
 )
-from .mission import NOT_ACTING, Mission, MissionRecord, StepRecord
-from .policies import DecisionRule, PolicyError, QPolicy
+from .mission import CONSENSUS_RULES, NOT_ACTING, Consensus, Mission, MissionRecord, StepRecord
+from .policies import DecisionRule, PolicyError, QPolicy, as_decision_rule
 from .pomdp import PROBABILITY_ATOL
 from .qnet import QNetwork
+from .subenvironments import partition_states
 
 __all__ = [
     "batch_belief_update",
@@ -368,18 +372,89 @@ class _Group:
     filled: np.ndarray
 
 
-def _groups(template: Mission) -> list[_Group]:
-    sizes = np.array([len(block) for block in template.blocks])
+_MISSION_OPTIONS = {
+    name: parameter.default
+    for name, parameter in inspect.signature(Mission).parameters.items()
+    if parameter.kind is inspect.Parameter.KEYWORD_ONLY and name not in ("rng", "replay")
+}  # the reference loop's options and their defaults
+
+
+@dataclass(frozen=True)
+class _Scenario:
+    """What every mission of a run shares: the checked options, the partition (eq. (5)), each agent's
+    sub-environment i mod η and index i // η within it (eqs. (8)–(9), A-010), and its decision rule
+    (A-060). D itself is not stored: an agent's row is its sub-environment plus an active flag (A-094)."""
+
+    n_rooms: int
+    n_agents: int
+    pse_rooms: int
+    l: int
+    reading: Reading
+    max_steps: int
+    consensus: Consensus
+    keep_beliefs: bool
+    starts: np.ndarray
+    sizes: np.ndarray
+    subenv: np.ndarray
+    local: np.ndarray
+    initial_counts: np.ndarray
+    rules: tuple[DecisionRule, ...]
+
+
+def _scenario(n_rooms: Any, n_agents: Any, team: Any, options: dict[str, Any]) -> _Scenario:
+    """Check the arguments as :class:`refimpl.mission.Mission` does and lay out the scenario."""
+    unknown = sorted(set(options) - set(_MISSION_OPTIONS))
+    if unknown:
+        fail(unknown[0], options[unknown[0]], "is not an option of run_missions (see Mission)", TypeError)
+    chosen = _MISSION_OPTIONS | options
+    n_rooms = check_int("n_rooms", n_rooms, minimum=1)
+    n_agents = check_int("n_agents", n_agents, minimum=1)
+    pse_rooms = check_int("pse_rooms", chosen["pse_rooms"], minimum=1)
+    l = check_int("l", chosen["l"], minimum=1)
+    max_steps = check_int("max_steps", chosen["max_steps"], minimum=1)
+    if chosen["reading"] not in READINGS:
+        fail("reading", chosen["reading"], f"must be one of {READINGS}")
+    if chosen["consensus"] not in CONSENSUS_RULES:
+        fail("consensus", chosen["consensus"], f"must be one of {CONSENSUS_RULES}")
+    blocks = partition_states(n_rooms, pse_rooms)  # eq. (5)
+    initial_counts = agent_counts(n_agents, len(blocks))  # eq. (8); also checks r >= η
+    agents = np.arange(n_agents)
+    if isinstance(team, (str, bytes)) or not isinstance(team, Sequence) or len(team) == 0:
+        fail("team", team, "must be a non-empty sequence of decision rules or callables", TypeError)
+    members = [as_decision_rule(member, pse_rooms) for member in team]
+    local = agents // len(blocks)
+    return _Scenario(
+        n_rooms,
+        n_agents,
+        pse_rooms,
+        l,
+        chosen["reading"],
+        max_steps,
+        chosen["consensus"],
+        bool(chosen["keep_beliefs"]),
+        np.array([block.start for block in blocks]),
+        np.array([len(block) for block in blocks]),
+        agents % len(blocks),
+        local,
+        initial_counts,
+        tuple(members[j % len(members)] for j in local.tolist()),
+    )
+
+
+def _groups(scenario: _Scenario) -> list[_Group]:
+    """One group per sub-environment size (at most two: Δ_S and the remainder of eq. (5))."""
     groups = []
-    for size in np.unique(sizes):
-        agents = np.flatnonzero(sizes[template.subenv] == size)
-        subenvs = np.flatnonzero(sizes == size)
-        members = [np.flatnonzero(template.subenv[agents] == w) for w in subenvs]
-        width = max(len(m) for m in members)
+    for size in np.unique(scenario.sizes):
+        agents = np.flatnonzero(scenario.sizes[scenario.subenv] == size)
+        subenvs = np.flatnonzero(scenario.sizes == size)
+        of_agent = np.searchsorted(subenvs, scenario.subenv[agents])  # index into subenvs
+        order = np.argsort(of_agent, kind="stable")  # positions grouped by sub-environment, agent order
+        counts = np.bincount(of_agent, minlength=len(subenvs))
+        width = int(counts.max())
+        rank = np.arange(len(agents)) - np.repeat(np.cumsum(counts) - counts, counts)
         slots = np.zeros((len(subenvs), width), dtype=np.int64)
         filled = np.zeros((len(subenvs), width), dtype=bool)
-        for k, m in enumerate(members):
-            slots[k, : len(m)], filled[k, : len(m)] = m, True
+        slots[of_agent[order], rank], filled[of_agent[order], rank] = order, True
         groups.append(_Group(FireSearch(int(size)), agents, subenvs, slots, filled))
     return groups
 
@@ -389,20 +464,18 @@ class _Missions:
     :class:`refimpl.mission.Mission`, same order of operations: decide, observe and update, record the
     ends, agree, cap)."""
 
-    def __init__(self, template: Mission, rngs: Sequence[np.random.Generator]) -> None:
-        self.template, self.groups = template, _groups(template)
+    def __init__(self, scenario: _Scenario, rngs: Sequence[np.random.Generator]) -> None:
+        self.scenario, self.groups = scenario, _groups(scenario)
         self.order = np.argsort(np.concatenate([g.agents for g in self.groups])).tolist()
-        self.fires, self.uniforms = _draw(template, rngs)
-        starts = np.array([block.start for block in template.blocks])
+        self.fires, self.uniforms = _draw(scenario, rngs)
+        starts = scenario.starts
         fire_subenv = np.searchsorted(starts, self.fires, side="right") - 1
         self.true_states = np.zeros((len(rngs), len(starts)), dtype=np.int64)
         self.true_states[np.arange(len(rngs)), fire_subenv] = 1 + self.fires - starts[fire_subenv]
-        shape = (len(rngs), template.n_agents)
+        shape = (len(rngs), scenario.n_agents)
         self.active = np.ones(shape, dtype=bool)
         self.steps_taken = np.zeros(shape, dtype=np.int64)
-        self.locations = np.array([template.models[w].home for w in template.subenv])[None].repeat(
-            len(rngs), 0
-        )
+        self.locations = np.tile(scenario.sizes[scenario.subenv], (len(rngs), 1))  # home h = Δ of each
         self.beliefs = [np.tile(g.model.initial_belief(), (len(rngs), len(g.agents), 1)) for g in self.groups]
         self.t = np.zeros(len(rngs), dtype=np.int64)
         self.traces: list[list[StepRecord]] = [[] for _ in rngs]
@@ -421,20 +494,21 @@ class _Missions:
         self.active &= actions != END  # eq. (11)
         self._agree(scouting)
         self.steps_taken[acted] += 1
-        self.active &= self.steps_taken < self.template.max_steps  # the step cap (A-064)
+        self.active &= self.steps_taken < self.scenario.max_steps  # the step cap (A-064)
         self.t[running] += 1
         self._record(np.flatnonzero(running), actions, observations)
 
     def _complete(self) -> np.ndarray:
         """Eq. (12) per mission on the counts N_w of the active agents (A-005, A-061)."""
-        template = self.template
-        onehot = template.subenv[:, None] == np.arange(len(template.blocks))
-        counts = self.active.astype(np.int64) @ onehot.astype(np.int64)
-        initial = template.initial_counts
-        if template.reading == "equation":
-            return np.any(counts < template.l, axis=1)
-        if template.reading == "example":
-            return np.any(initial - counts >= template.l, axis=1)
+        scenario = self.scenario
+        eta = len(scenario.starts)
+        cells = (np.arange(len(self.active))[:, None] * eta + scenario.subenv)[self.active]
+        counts = np.bincount(cells, minlength=len(self.active) * eta).reshape(-1, eta)  # eq. (10)
+        initial = scenario.initial_counts
+        if scenario.reading == "equation":
+            return np.any(counts < scenario.l, axis=1)
+        if scenario.reading == "example":
+            return np.any(initial - counts >= scenario.l, axis=1)
         return np.any(2 * counts < initial, axis=1)
 
     def _decide(self, deciding: np.ndarray, actions: np.ndarray) -> None:
@@ -442,7 +516,7 @@ class _Missions:
         failing (mission, agent) raises as the reference loop would."""
         failures: list[tuple[int, int, PolicyError]] = []
         for g, group in enumerate(self.groups):
-            rules = self.template.rules
+            rules = self.scenario.rules
             for rule_agents in _by_rule(group.agents, rules):
                 positions = np.searchsorted(group.agents, rule_agents)
                 missions, k = np.nonzero(deciding[:, rule_agents])
@@ -465,11 +539,11 @@ class _Missions:
         positions: np.ndarray,
         agents: np.ndarray,
     ) -> tuple[np.ndarray, list[tuple[int, int, PolicyError]]]:
-        template, model = self.template, group.model
+        scenario, model = self.scenario, group.model
         beliefs = self.beliefs[g][missions, positions]
         locations = self.locations[missions, agents]
-        local = template.local[agents]
-        n_local = template.initial_counts[template.subenv[agents]]
+        local = scenario.local[agents]
+        n_local = scenario.initial_counts[scenario.subenv[agents]]
         if type(rule) is Greedy:
             return np.argmax(_reward(model.n_rooms, beliefs, locations, local, n_local), axis=1), []
         network = _network(rule, model)
@@ -503,7 +577,7 @@ class _Missions:
         missions, k = np.nonzero(scouting[:, group.agents])
         agents = group.agents[k]
         chosen = actions[missions, agents]
-        states = self.true_states[missions, self.template.subenv[agents]]
+        states = self.true_states[missions, self.scenario.subenv[agents]]
         u = self.uniforms[missions, self.t[missions], agents]
         observed = _sample_observations(states, chosen, u)
         observations[missions, agents] = observed
@@ -515,7 +589,7 @@ class _Missions:
 
     def _agree(self, observed: np.ndarray) -> None:
         """Consensus of each sub-environment's observing agents (§II-C, A-063), all missions at once."""
-        if self.template.consensus == "none":
+        if self.scenario.consensus == "none":
             return
         for g, group in enumerate(self.groups):
             members = observed[:, group.agents][:, group.slots] & group.filled  # (M, W, width)
@@ -524,7 +598,7 @@ class _Missions:
                 continue
             slots, taking_part = group.slots[k], members[missions, k]
             stacks = self.beliefs[g][missions[:, None], slots]
-            if self.template.consensus == "nb":
+            if self.scenario.consensus == "nb":
                 components = 1 + self.locations[missions[:, None], group.agents[slots]]
                 common = _novelty_biased(stacks, components, taking_part, _FOCUS_WEIGHT)
                 row, column = np.nonzero(taking_part)
@@ -537,7 +611,7 @@ class _Missions:
                     self.beliefs[g][missions[p], chosen] = average_consensus(stacked, adjacency).beliefs
 
     def _record(self, missions: np.ndarray, actions: np.ndarray, observations: np.ndarray) -> None:
-        beliefs = self._agent_beliefs(missions) if self.template.keep_beliefs else None
+        beliefs = self._agent_beliefs(missions) if self.scenario.keep_beliefs else None
         rows = zip(actions[missions].tolist(), observations[missions].tolist(), strict=True)
         for p, (m, (acted, observed)) in enumerate(zip(missions.tolist(), rows, strict=True)):
             held = None if beliefs is None else beliefs[p]
@@ -562,22 +636,23 @@ class _Missions:
             beliefs = self.beliefs[g]
             confidence[:, group.agents] = _confidence(beliefs)
             rooms[:, group.agents] = np.argmax(beliefs[:, :, 1:], axis=2)
-        template = self.template
-        starts = np.array([block.start for block in template.blocks])
+        scenario = self.scenario
         out = []
         for m, fire in enumerate(self.fires.tolist()):
             best = int(np.argmax(confidence[m]))
             claimant = best if confidence[m, best] > 0.0 else None
-            claimed = None if claimant is None else int(starts[template.subenv[best]] + rooms[m, best])
+            claimed = (
+                None if claimant is None else int(scenario.starts[scenario.subenv[best]] + rooms[m, best])
+            )
             out.append(
                 MissionRecord(
-                    n_rooms=template.n_rooms,
-                    n_agents=template.n_agents,
-                    pse_rooms=template.pse_rooms,
-                    l=template.l,
-                    reading=template.reading,
-                    max_steps=template.max_steps,
-                    consensus=template.consensus,
+                    n_rooms=scenario.n_rooms,
+                    n_agents=scenario.n_agents,
+                    pse_rooms=scenario.pse_rooms,
+                    l=scenario.l,
+                    reading=scenario.reading,
+                    max_steps=scenario.max_steps,
+                    consensus=scenario.consensus,
                     fire_room=fire,
                     claimed_room=claimed,
                     claimant=claimant,
@@ -589,16 +664,16 @@ class _Missions:
         return out
 
 
-def _draw(template: Mission, rngs: Sequence[np.random.Generator]) -> tuple[np.ndarray, np.ndarray]:
+def _draw(scenario: _Scenario, rngs: Sequence[np.random.Generator]) -> tuple[np.ndarray, np.ndarray]:
     """Per mission, exactly the reference's draws: the fire's room (A-065), then the (max_steps, r)
     uniforms."""
     fires, uniforms = [], []
     for k, rng in enumerate(rngs):
         if not isinstance(rng, np.random.Generator):
             fail(f"rngs[{k}]", rng, "must be a numpy.random.Generator", TypeError)
-        fires.append(int(rng.integers(template.n_rooms)))
-        uniforms.append(rng.random((template.max_steps, template.n_agents)))
-    empty = np.zeros((0, template.max_steps, template.n_agents))
+        fires.append(int(rng.integers(scenario.n_rooms)))
+        uniforms.append(rng.random((scenario.max_steps, scenario.n_agents)))
+    empty = np.zeros((0, scenario.max_steps, scenario.n_agents))
     return np.array(fires, dtype=np.int64), np.array(uniforms) if uniforms else empty
 
 
@@ -680,18 +755,11 @@ def run_missions(
     """
     for name in ("rng", "replay"):
         if name in options:
-            fail(
-                name,
-                options[name],
-                "is not an option of run_missions (pass one generator per mission in rngs)",
-                TypeError,
-            )
+            rule = "is not an option of run_missions (pass one generator per mission in rngs)"
+            fail(name, options[name], rule, TypeError)
     if isinstance(rngs, (str, bytes)) or not isinstance(rngs, Sequence):
         fail("rngs", rngs, "must be a sequence of numpy.random.Generator", TypeError)
-    template = Mission(
-        n_rooms, n_agents, team, replay=(0, np.zeros((0, n_agents), dtype=np.int64)), **options
-    )
-    missions = _Missions(template, rngs)
+    missions = _Missions(_scenario(n_rooms, n_agents, team, options), rngs)
     while missions.active.any():
         missions.step()
     return missions.records()

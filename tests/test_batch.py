@@ -404,3 +404,32 @@ def test_run_missions_checks_the_scenario_like_the_reference():
         run_missions(10, 0, [Greedy()], [])
     with pytest.raises(ValueError, match=r"consensus='vote': must be one of"):
         run_missions(10, 3, [Greedy()], [], consensus="vote")
+
+
+@pytest.mark.parametrize(
+    ("n_rooms", "n_agents", "team", "options"),
+    [
+        (0, 3, [Greedy()], {}),
+        (10, True, [Greedy()], {}),
+        (10, 3, [Greedy()], {"pse_rooms": 0}),
+        (10, 3, [Greedy()], {"l": 0}),
+        (10, 3, [Greedy()], {"max_steps": 0}),
+        (10, 3, [Greedy()], {"reading": "vote"}),
+        (10, 3, [Greedy()], {"consensus": "vote"}),
+        (30, 2, [Greedy()], {}),
+        (10, 3, [], {}),
+        (10, 3, "ab", {}),
+        (10, 3, [3], {}),
+    ],
+)
+def test_run_missions_rejects_a_scenario_as_the_reference_does(n_rooms, n_agents, team, options):
+    with pytest.raises((TypeError, ValueError)) as reference:
+        run_mission(n_rooms, n_agents, team, rng=np.random.default_rng(0), **options)
+    with pytest.raises(type(reference.value)) as twin:
+        run_missions(n_rooms, n_agents, team, [np.random.default_rng(0)], **options)
+    assert str(twin.value) == str(reference.value)
+
+
+def test_run_missions_rejects_an_unknown_option():
+    with pytest.raises(TypeError, match=r"speed=2: is not an option of run_missions \(see Mission\)"):
+        run_missions(10, 3, [Greedy()], [], speed=2)
