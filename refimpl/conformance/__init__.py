@@ -1,0 +1,29 @@
+"""Conformance vectors and the harness that checks another implementation against refimpl.
+
+- :mod:`.vectors`: the JSON vector files (schema ``vectors/schema.json``), loading and canonical writing;
+- :mod:`.generate`: the cases, with expected outcomes computed by refimpl (``refimpl vectors generate``);
+- :mod:`.adapter`: the :class:`Adapter` protocol an implementation plugs in through, and refimpl's own;
+- :mod:`.harness`: running an adapter on the cases, pass / fail / skip, reproductions, reports
+  (``refimpl conformance --adapter module:factory``);
+- :mod:`.commands`: the two CLI subcommands.
+
+docs/conformance.md explains the files field by field and how to write an adapter.
+"""
+
+from .adapter import Adapter, ReferenceAdapter, load_adapter
+from .harness import Report, Result, run_case, run_cases
+from .vectors import VECTORS_DIR, Case, load_case, load_vectors
+
+__all__ = [
+    "VECTORS_DIR",
+    "Adapter",
+    "Case",
+    "ReferenceAdapter",
+    "Report",
+    "Result",
+    "load_adapter",
+    "load_case",
+    "load_vectors",
+    "run_case",
+    "run_cases",
+]

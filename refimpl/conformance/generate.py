@@ -1,0 +1,78 @@
+"""Writing the vector files: each file's header, its cases (:mod:`.cases`), canonical bytes.
+
+``refimpl vectors generate DIR`` calls :func:`write_vectors`. The output depends only on the refimpl
+version and the cases, so regenerating gives identical bytes (a test checks the shipped files).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from .. import __version__
+from .._validation import fail
+from .cases import FILES, FLAGS, VectorFile
+from .vectors import SCHEMA_FILE, SCHEMA_NAME, VECTORS_DIR, dumps
+
+__all__ = ["ATOL", "GENERATOR_VERSION", "PAPER", "RTOL", "build_files", "write_vectors"]
+
+GENERATOR_VERSION = 1
+PAPER = "Extending Decision-Making Policies in Partially Observable Environments for Active Perception"
+RTOL, ATOL = 1e-9, 1e-12
+TOLERANCE_RULE = (
+    "a float output matches when |actual - expected| <= atol + rtol * |expected|; "
+    "integers, booleans, strings and null must match exactly (A-102)"
+)
+VERDICTS = {
+    "valid": "the input is in the paper's domain and the output is the only answer",
+    "invalid": "the input is outside the domain: the implementation must reject it with the error (A-100)",
+    "acceptable": "the paper allows more than one outcome: the given one (refimpl's) or any of "
+    "'alternatives' conforms (A-101)",
+}
+
+
+def _document(spec: VectorFile) -> dict[str, Any]:
+    cases = spec.cases()
+    used = sorted({flag for case in cases for flag in case["flags"]})
+    return {
+        "schema": SCHEMA_NAME,
+        "file": spec.name,
+        "title": spec.title,
+        "spec": {"paper": PAPER, "implementation": "refimpl", "version": __version__},
+        "generator": {"name": "refimpl.conformance.generate", "version": GENERATOR_VERSION},
+        "notes": list(spec.notes),
+        "verdicts": VERDICTS,
+        "functions": {
+            name: {"equation": f.equation, "arguments": f.arguments, "returns": f.returns}
+            for name, f in spec.functions.items()
+        },
+        "flags": {
+            flag: {"description": FLAGS[flag][0], "ambiguities": list(FLAGS[flag][1])} for flag in used
+        },
+        "tolerances": {"rtol": RTOL, "atol": ATOL, "rule": TOLERANCE_RULE},
+        "cases": cases,
+    }
+
+
+def build_files() -> dict[str, str]:
+    """The text of every vector file by file name (``<name>.json``), and of ``schema.json``."""
+    texts = {f"{spec.name}.json": dumps(_document(spec)) for spec in FILES}
+    texts[SCHEMA_FILE] = (VECTORS_DIR / SCHEMA_FILE).read_text(encoding="utf-8")
+    return texts
+
+
+def write_vectors(directory: str | Path) -> list[Path]:
+    """Write every vector file and the schema into ``directory`` (created if missing); return the paths."""
+    if isinstance(directory, bool) or not isinstance(directory, (str, Path)):
+        fail("directory", directory, "must be a str or pathlib.Path", TypeError)
+    folder = Path(directory)
+    if folder.exists() and not folder.is_dir():
+        fail("directory", str(folder), "must be a directory")
+    texts = build_files()
+    folder.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for name, text in texts.items():
+        path = folder / name
+        path.write_text(text, encoding="utf-8", newline="\n")
+        paths.append(path)
+    return paths

@@ -1,0 +1,69 @@
+"""Deliberately broken adapters: each gets one rule of the paper wrong and must be caught by a named case.
+
+Each runs refimpl's own checks first (so invalid inputs still raise as they should) and then returns
+the wrong answer for valid input.
+"""
+
+import numpy as np
+
+from refimpl.conformance.adapter import ReferenceAdapter
+
+
+class RoundRobinOffByOne(ReferenceAdapter):
+    """Eq. (9): deals the agents after the initial allocation from sub-environment 1 instead of 0."""
+
+    def distribution_matrix(self, r, eta):
+        super().distribution_matrix(r, eta)
+        matrix = np.zeros((r, eta), dtype=np.int64)
+        for i in range(r):
+            matrix[i, i if i < eta else (i - eta + 1) % eta] = 1
+        return matrix
+
+
+class AsrpOverEPlusOne(ReferenceAdapter):
+    """Eq. (7): takes the argmax over the first e + 1 outputs."""
+
+    def asrp_action(self, q, e):
+        super().asrp_action(q, e)
+        return int(np.argmax(np.asarray(q, dtype=float)[: e + 1]))
+
+
+class UnnormalisedBeliefUpdate(ReferenceAdapter):
+    """§II-A: returns O(o | s', a) Σ_s T(s' | s, a) b(s) without dividing by its sum."""
+
+    def belief_update(self, belief, action, observation, T, O):
+        super().belief_update(belief, action, observation, T, O)
+        T, O = np.asarray(T, dtype=float), np.asarray(O, dtype=float)
+        return O[action, :, observation] * (np.asarray(belief, dtype=float) @ T[action])
+
+
+class OnlyEtaAdapter:
+    """Implements one function: every other case must be skipped."""
+
+    def num_subenvironments(self, dim_s_env, delta_s):
+        return ReferenceAdapter().num_subenvironments(dim_s_env, delta_s)
+
+
+class EquationReadingOnly(ReferenceAdapter):
+    """Implements eq. (12) under the 'equation' reading only; the others raise NotImplementedError."""
+
+    def mission_complete(self, counts, l, reading, initial_counts):
+        if reading != "equation":
+            raise NotImplementedError(f"reading {reading!r}")
+        return super().mission_complete(counts, l, reading, initial_counts)
+
+
+class OtherTieBreak(ReferenceAdapter):
+    """Breaks ASRP ties towards the highest index and rejects e = Δ_A: both are acceptable answers."""
+
+    def asrp_action(self, q, e):
+        super().asrp_action(q, e)
+        if e == len(q):
+            raise ValueError(f"e={e}: must be < len(q) (eq. (6))")
+        values = np.asarray(q, dtype=float)[:e]
+        return int(e - 1 - np.argmax(values[::-1]))
+
+
+def make_round_robin_off_by_one():
+    """A factory function (not a class) for the CLI tests."""
+    return RoundRobinOffByOne()
