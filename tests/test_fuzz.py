@@ -42,6 +42,7 @@ from hypothesis.extra.numpy import array_shapes, arrays
 
 from refimpl import batch, completion, consensus, distribution, evaluation, plotting, pomdp, subenvironments
 from refimpl.baselines import Greedy
+from refimpl.conformance.vectors import VECTORS_DIR, load_file
 from refimpl.firesearch import END, NONE, THERMAL, UNKNOWN, VIDEO, FireSearch
 from refimpl.learning import TrainingConfig, TrainingResult
 from refimpl.mission import Mission, replay_mission, run_mission
@@ -793,6 +794,44 @@ def test_the_policy_store_reads_only_plain_names_inside_its_folder(tmp_path, nam
         load_policies(folder)
 
 
+def vector_file(tmp_path, edit):
+    """A copy of a shipped conformance vector file, broken by ``edit`` (text -> text)."""
+    source = next(p for p in sorted(VECTORS_DIR.glob("*.json")) if p.name != "schema.json")
+    path = tmp_path / source.name
+    path.write_text(edit(source.read_text(encoding="utf-8")), encoding="utf-8")
+    return path
+
+
+def test_a_vector_file_that_is_not_one_is_refused_naming_the_path(tmp_path):
+    path = vector_file(tmp_path, lambda text: "[1, 2]")
+    with pytest.raises(ValueError, match=re.escape(f"path={str(path)!r}: is not a vector file")):
+        load_file(path)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    raises=AssertionError,
+    reason="conformance.vectors.load_file: a truncated file raises json's JSONDecodeError, which names "
+    "neither the argument nor the file",
+)
+def test_bug_a_truncated_vector_file_names_the_path(tmp_path):
+    path = vector_file(tmp_path, lambda text: text[: len(text) // 2])
+    with pytest.raises(ValueError, match=re.escape(f"path={str(path)!r}")):
+        load_file(path)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    raises=KeyError,
+    reason="conformance.vectors.load_file: a vector file missing a key (header or case) raises KeyError",
+)
+@pytest.mark.parametrize("key", ['"functions"', '"id"'])
+def test_bug_a_vector_file_missing_a_key_is_a_clear_value_error(tmp_path, key):
+    path = vector_file(tmp_path, lambda text: text.replace(key, '"renamed"', 1))
+    with pytest.raises(ValueError, match=re.escape(f"path={str(path)!r}")):
+        load_file(path)
+
+
 def deflated_bomb(n_floats):
     """A valid-looking .npz whose one compressed member inflates to ``n_floats`` float64 zeros."""
     header = io.BytesIO()
@@ -872,11 +911,13 @@ def findings(source, filename="<source>"):
                     isinstance(keyword.value, ast.Constant) and keyword.value.value is False
                 ):
                     found.append(f"{filename}:{node.lineno}: allow_pickle is not the literal False")
-            numpy_load = called == "load" and any(
-                isinstance(n, ast.Name) and n.id == "np" for n in ast.walk(node.func)
-            )
-            if numpy_load and not any(k.arg == "allow_pickle" for k in node.keywords):
-                found.append(f"{filename}:{node.lineno}: np.load without allow_pickle=False")
+            on_numpy = any(isinstance(n, ast.Name) and n.id == "np" for n in ast.walk(node.func))
+            if (
+                on_numpy
+                and called in ("load", "save")
+                and not any(k.arg == "allow_pickle" for k in node.keywords)
+            ):
+                found.append(f"{filename}:{node.lineno}: np.{called} without allow_pickle=False")
     return found
 
 
@@ -897,6 +938,7 @@ def test_the_package_has_no_pickle_eval_exec_or_network_code():
         ("exec(text)\n", "calls exec"),
         ("os.system('ls')\n", "calls system"),
         ("np.load(path)\n", "np.load without allow_pickle=False"),
+        ("np.save(path, a)\n", "np.save without allow_pickle=False"),
         ("np.load(path, allow_pickle=True)\n", "allow_pickle is not the literal False"),
         ("np.save(path, a, allow_pickle=flag)\n", "allow_pickle is not the literal False"),
     ],
