@@ -15,7 +15,8 @@ network, A-081). The eq. (12) coordinated end is not part of training (A-082).
 
 The budget is a number of agent transitions, the same for every scenario (A-080): larger buildings with
 more agents complete fewer episodes in it, as in Fig. 2. Everything random is drawn from generators spawned
-from one seed, so the same config and seed give byte-identical networks.
+from one seed — one generator per episode, so episodes between two replays could run in any order or in
+parallel — and the same config and seed give byte-identical networks.
 """
 
 from __future__ import annotations
@@ -230,9 +231,8 @@ def train(
     if not isinstance(config, TrainingConfig):
         fail("config", config, "must be a TrainingConfig", TypeError)
     seed = check_int("seed", seed, minimum=0)
-    init_seed, env_seed, replay_seed = np.random.SeedSequence(seed).spawn(3)
-    init_rng = np.random.default_rng(init_seed)
-    env_rng, replay_rng = np.random.default_rng(env_seed), np.random.default_rng(replay_seed)
+    init_seed, episode_seeds, replay_seed = np.random.SeedSequence(seed).spawn(3)
+    init_rng, replay_rng = np.random.default_rng(init_seed), np.random.default_rng(replay_seed)
 
     model = FireSearch(config.n_rooms)
     n_inputs = 2 * (config.n_rooms + 1)
@@ -244,8 +244,9 @@ def train(
 
     epsilon, done, rewards = config.epsilon_start, 0, []
     while done < config.transitions:
-        episode = _Episode(model, config.n_agents, int(env_rng.integers(config.n_rooms)))
-        total, count = _run_episode(episode, networks, memories, epsilon, config.max_steps, env_rng)
+        episode_rng = np.random.default_rng(episode_seeds.spawn(1)[0])  # episode k: the k-th child
+        episode = _Episode(model, config.n_agents, int(episode_rng.integers(config.n_rooms)))
+        total, count = _run_episode(episode, networks, memories, epsilon, config.max_steps, episode_rng)
         rewards.append(total)
         done += count
         if len(rewards) % config.replay_every == 0:
