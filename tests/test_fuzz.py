@@ -660,6 +660,40 @@ def test_bug_subnormal_evidence_keeps_the_posterior_exact():
     )
 
 
+class DropsOut:
+    """BM, except that agent j of each sub-environment drops out (plays `end`) at its step ``leave[j]``."""
+
+    def __init__(self, leave):
+        self.leave, self.steps = leave, {}
+
+    def act(self, model, location, belief, agent, n_agents):
+        key = (id(model), agent)
+        self.steps[key] = self.steps.get(key, 0) + 1
+        if self.steps[key] == self.leave[agent]:
+            return END
+        return model.greedy_action(belief, location, agent, n_agents)
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    layout=st.sampled_from([(10, 3), (18, 5), (25, 8)]),
+    leave=st.lists(st.integers(1, 8), min_size=3, max_size=3),
+    consensus=st.sampled_from(["nb", "average", "none"]),
+    seed=st.integers(0, 2**32 - 1),
+)
+def test_missions_survive_agents_that_drop_out(layout, leave, consensus, seed):
+    rooms, agents = layout
+    record = run_mission(
+        rooms, agents, [DropsOut(leave)], rng=np.random.default_rng(seed), consensus=consensus
+    )
+    # eq. (12), equation reading, l = 2: in every layout here some sub-environment is below 2 agents once
+    # two of j = 0, 1, 2 have dropped out, and everyone ends at the next step.
+    assert 1 <= record.iterations <= sorted(leave)[1] + 1
+    for step in record.trace:
+        for belief in step.beliefs:
+            assert np.all(np.isfinite(belief)) and abs(sum(belief) - 1.0) <= 1e-9
+
+
 # --- 3. policy files ------------------------------------------------------------------------------------
 
 
