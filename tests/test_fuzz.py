@@ -758,6 +758,7 @@ def saved(tmp_path, n_inputs, n_outputs, scale=1.0):
     return QNetwork.load(path)
 
 
+@pytest.mark.filterwarnings("ignore:overflow encountered:RuntimeWarning")  # the 1e300 weights, on purpose
 @pytest.mark.parametrize(
     ("n_inputs", "n_outputs", "scale", "problem"),
     [
