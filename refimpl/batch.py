@@ -153,19 +153,24 @@ def batch_belief_update(model: FireSearch, beliefs: Any, actions: Any, observati
 def _belief_update(
     n_rooms: int, b: np.ndarray, actions: np.ndarray, observations: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Unchecked batch Bayes filter; returns the new beliefs and the normalisers (0 = impossible)."""
-    rows = np.arange(len(b))
-    scout = actions != END
-    predicted = b + (U_SPREAD / n_rooms) * b[:, :1]
-    predicted[:, 0] = U_STAY * b[:, 0]
-    prior = np.where(scout[:, None], predicted, b)
-    background = np.where(scout, _LIKELIHOODS[1, observations], _LIKELIHOODS[2, observations])
-    likelihood = np.repeat(background[:, None], b.shape[1], axis=1)
-    likelihood[rows[scout], actions[scout]] = _LIKELIHOODS[0, observations[scout]]
-    joint = likelihood * prior
+    """Unchecked batch Bayes filter; returns the new beliefs and the normalisers (0 = impossible).
+
+    Per entry the products are the reference's ``likelihood * prior`` (one multiplication each, so
+    the order of the factors does not matter); no (B, S) likelihood array is built.
+    """
+    scouts, ends = np.flatnonzero(actions != END), np.flatnonzero(actions == END)
+    joint = b + (U_SPREAD / n_rooms) * b[:, :1]  # the prediction for scouts …
+    joint[scouts, 0] = U_STAY * b[scouts, 0]
+    joint[ends] = b[ends]  # … while `end` keeps the belief
+    looked_at = joint[scouts, actions[scouts]]
+    background = _LIKELIHOODS[2, observations]
+    background[scouts] = _LIKELIHOODS[1, observations[scouts]]
+    joint *= background[:, None]
+    joint[scouts, actions[scouts]] = _LIKELIHOODS[0, observations[scouts]] * looked_at
     totals = joint.sum(axis=1)  # contiguous rows: the same pairwise sum as the 1-D reference
     with np.errstate(invalid="ignore", divide="ignore"):
-        return joint / totals[:, None], totals
+        joint /= totals[:, None]
+    return joint, totals
 
 
 def batch_sample_observations(model: FireSearch, true_states: Any, actions: Any, uniforms: Any) -> np.ndarray:
