@@ -40,7 +40,17 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import array_shapes, arrays
 
-from refimpl import batch, completion, consensus, distribution, evaluation, plotting, pomdp, subenvironments
+from refimpl import (
+    batch,
+    completion,
+    consensus,
+    distribution,
+    evaluation,
+    learning,
+    plotting,
+    pomdp,
+    subenvironments,
+)
 from refimpl.baselines import Greedy
 from refimpl.conformance.vectors import VECTORS_DIR, load_file
 from refimpl.firesearch import END, NONE, THERMAL, UNKNOWN, VIDEO, FireSearch
@@ -337,6 +347,22 @@ CASES = {
     ),
 }
 
+TINY_TRAINING = {
+    "n_rooms": 2,
+    "n_agents": 1,
+    "transitions": 5,
+    "hidden": (3,),
+    "batch_size": 2,
+    "memory_size": 4,
+}
+CASES["TrainingConfig"] = Case(
+    TrainingConfig,
+    lambda: TINY_TRAINING | {"max_steps": 3, "learning_rate": 1e-3, "beta": 0.98, "epsilon_decay": 0.995},
+    {"n_rooms", "n_agents", "transitions", "hidden", "batch_size", "memory_size", "max_steps"},
+)
+CASES["train"] = Case(
+    learning.train, lambda: {"config": TrainingConfig(**TINY_TRAINING), "seed": 0, "progress": None}
+)
 CASES["agent_paths"] = Case(plotting.agent_paths, lambda: {"record": RECORD})
 CASES["belief_history"] = Case(plotting.belief_history, lambda: {"record": RECORD})
 
