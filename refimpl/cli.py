@@ -18,6 +18,7 @@ from typing import Any
 
 from .baselines import Greedy
 from .completion import READINGS
+from .conformance.commands import register as register_conformance
 from .evaluation import Evaluation, evaluate
 from .experiments import (
     BUDGET,
@@ -230,6 +231,8 @@ def build_parser() -> argparse.ArgumentParser:
     train_parser.add_argument("--out", type=Path, required=True, help="folder for the policy set")
     _training_options(train_parser)
     train_parser.set_defaults(handler=_cmd_train)
+
+    register_conformance(sub)
     return parser
 
 

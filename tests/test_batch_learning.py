@@ -1,0 +1,29 @@
+"""The vectorised training twin gives byte-identical networks to the reference training."""
+
+import pytest
+
+from refimpl.batch_learning import train_batched
+from refimpl.learning import TrainingConfig, train
+
+
+@pytest.mark.parametrize(
+    "config",
+    [
+        TrainingConfig(n_rooms=4, n_agents=2, transitions=2_000, hidden=(8,), batch_size=16),
+        TrainingConfig(n_rooms=10, n_agents=3, transitions=4_000, hidden=(16,)),
+        TrainingConfig(n_rooms=7, n_agents=5, transitions=3_000, hidden=(8, 8), replay_every=3),
+        TrainingConfig(n_rooms=3, n_agents=1, transitions=500, hidden=(4,), max_steps=5),
+    ],
+)
+def test_twin_equals_reference(config):
+    reference, twin = train(config, 11), train_batched(config, 11)
+    assert [n.to_bytes() for n in twin.networks] == [n.to_bytes() for n in reference.networks]
+    assert twin.episode_rewards.tobytes() == reference.episode_rewards.tobytes()
+    assert twin.transitions == reference.transitions
+
+
+def test_twin_rejects_bad_arguments():
+    with pytest.raises(TypeError, match=r"config=.*TrainingConfig"):
+        train_batched(None, 0)
+    with pytest.raises(ValueError, match=r"seed=-2"):
+        train_batched(TrainingConfig(), -2)
