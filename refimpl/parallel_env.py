@@ -51,7 +51,7 @@ class _Commanded:
 
 
 class FireSearchParallelEnv(ParallelEnv):
-    """The extended fire-search mission as a PettingZoo parallel environment (§III, §IV; A-110 … A-113).
+    """The extended fire-search mission as a PettingZoo parallel environment (§III, §IV; A-110 … A-114).
 
     Arguments as for :class:`refimpl.mission.Mission`: a building of ``n_rooms`` rooms, ``n_agents``
     agents, a PSE of ``pse_rooms`` rooms, eq. (12) with ``l`` and ``reading`` (A-005), the per-agent step
@@ -96,13 +96,18 @@ class FireSearchParallelEnv(ParallelEnv):
         return Mission(*self._shape, [_Commanded(self)], **self._options, **source)
 
     def _agent_index(self, model: FireSearch, local: int) -> int:
-        """Agent i from its sub-environment w and its index j there: i = j·η + w (A-010)."""
+        """Agent i from its sub-environment w and its index j there: i = j·η + w (A-010).
+
+        The mission hands a decision rule its sub-environment's own model object, which names w.
+        """
         mission = self._mission
         w = next(w for w, candidate in enumerate(mission.models) if candidate is model)
         return local * len(mission.blocks) + w
 
     # -- spaces -------------------------------------------------------------------------------------
     def _check_agent(self, agent: Any) -> str:
+        if not isinstance(agent, str):
+            fail("agent", agent, "must be an agent name (a str)", TypeError)
         if agent not in self.observation_spaces:
             fail("agent", agent, f"must be one of {self.possible_agents}")
         return agent

@@ -216,5 +216,5 @@ def test_state_errors():
         env.step({})
     with pytest.raises(ValueError, match=r"agent='agent_3': must be one of"):
         env.action_space("agent_3")
-    with pytest.raises(ValueError, match=r"agent=0: must be one of"):
+    with pytest.raises(TypeError, match=r"agent=0: must be an agent name \(a str\)"):
         env.observation_space(0)
