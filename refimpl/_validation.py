@@ -21,7 +21,7 @@ __all__ = [
 
 
 def _show(value: Any) -> str:
-    text = repr(value)
+    text = " ".join(repr(value).split())  # one line, whatever the repr
     return text if len(text) <= 200 else text[:197] + "..."
 
 
@@ -30,13 +30,19 @@ def fail(name: str, value: Any, rule: str, kind: type[Exception] = ValueError) -
     raise kind(f"{name}={_show(value)}: {rule}")
 
 
-def check_int(name: str, value: Any, *, minimum: int | None = None) -> int:
-    """Return ``value`` as a Python int; reject bools, floats and values below ``minimum``."""
+INT64_MAX = 2**63 - 1
+
+
+def check_int(name: str, value: Any, *, minimum: int | None = None, maximum: int = INT64_MAX) -> int:
+    """Return ``value`` as a Python int; reject bools, floats and values outside [minimum, maximum]
+    (by default the int64 range, so every count fits a numpy integer array)."""
     if isinstance(value, bool) or not isinstance(value, numbers.Integral):
         fail(name, value, "must be an integer", TypeError)
     value = int(value)
     if minimum is not None and value < minimum:
         fail(name, value, f"must be >= {minimum}")
+    if value > maximum:
+        fail(name, value, f"must be <= {maximum}")
     return value
 
 

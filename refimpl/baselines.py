@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .firesearch import FireSearch
+from .policies import check_model
 
 __all__ = ["Greedy"]
 
@@ -22,4 +23,4 @@ class Greedy:
     action index (A-041)."""
 
     def act(self, model: FireSearch, location: int, belief: np.ndarray, agent: int, n_agents: int) -> int:
-        return model.greedy_action(belief, location, agent, n_agents)
+        return check_model(model).greedy_action(belief, location, agent, n_agents)

@@ -60,6 +60,9 @@ def summarise(records: Sequence[MissionRecord]) -> Evaluation:
     """Table I's two figures for a set of missions (std with ddof = 1, A-066)."""
     if len(records) == 0:
         fail("records", records, "must hold at least one mission")
+    for k, record in enumerate(records):
+        if not isinstance(record, MissionRecord):
+            fail(f"records[{k}]", record, "must be a MissionRecord", TypeError)
     successes = sum(record.success for record in records)
     iterations = np.array([record.iterations for record in records], dtype=np.float64)
     std = float(iterations.std(ddof=1)) if iterations.size > 1 else 0.0

@@ -309,6 +309,8 @@ def run_mission(
 
 def replay_mission(record: MissionRecord, team: Sequence[Any]) -> MissionRecord:
     """Re-run a recorded mission from its fire room and realised observations (no generator)."""
+    if not isinstance(record, MissionRecord):
+        fail("record", record, "must be a MissionRecord", TypeError)
     mission = Mission(
         record.n_rooms,
         record.n_agents,

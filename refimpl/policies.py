@@ -13,11 +13,18 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from ._validation import check_int
+from ._validation import check_int, fail
 from .firesearch import FireSearch
 from .subenvironments import asrp_action
 
-__all__ = ["DecisionRule", "PolicyError", "QPolicy", "as_decision_rule"]
+__all__ = ["DecisionRule", "PolicyError", "QPolicy", "as_decision_rule", "check_model"]
+
+
+def check_model(model: object) -> FireSearch:
+    """The (sub-)environment a decision rule acts in; anything but a :class:`FireSearch` is a TypeError."""
+    if not isinstance(model, FireSearch):
+        fail("model", model, "must be a refimpl.firesearch.FireSearch", TypeError)
+    return model
 
 
 class PolicyError(RuntimeError):
@@ -55,7 +62,7 @@ class QPolicy:
             )
 
     def act(self, model: FireSearch, location: int, belief: np.ndarray, agent: int, n_agents: int) -> int:
-        if model.n_rooms > self.pse_rooms:
+        if check_model(model).n_rooms > self.pse_rooms:
             raise ValueError(
                 f"model.n_rooms={model.n_rooms}: a sub-environment may not exceed the PSE's "
                 f"{self.pse_rooms} rooms (eq. (5))"

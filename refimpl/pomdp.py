@@ -206,7 +206,11 @@ def belief_update(belief: Any, action: int, observation: int, pomdp: POMDP) -> n
     b = _check_belief(belief, pomdp)
     a = _check_index("action", action, pomdp.n_actions, "n_actions")
     o = _check_index("observation", observation, pomdp.n_observations, "n_observations")
-    joint = pomdp.O[a, :, o] * _predict(b, a, pomdp)
+    likelihood = pomdp.O[a, :, o]
+    peak = float(likelihood.max())
+    # Scaling by the largest likelihood first (it cancels in the normalisation) keeps the posterior
+    # exact when the likelihoods are tiny, even subnormal.
+    joint = (likelihood / peak if peak > 0.0 else likelihood) * _predict(b, a, pomdp)
     evidence = float(joint.sum())
     if evidence <= 0.0:
         fail(

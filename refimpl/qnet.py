@@ -345,6 +345,17 @@ def _read_npz(data: bytes, source: str) -> dict[str, np.ndarray]:
     # The bytes are already in memory, so any failure here is a malformed archive: zipfile, zlib,
     # struct and the .npy parser each raise their own exception types, all reported alike.
     try:
+        with zipfile.ZipFile(io.BytesIO(data)) as archive:
+            infos = archive.infolist()
+        packed = [info.filename for info in infos if info.compress_type != zipfile.ZIP_STORED]
+    except Exception:
+        packed = []  # not a zip archive at all: np.load below says what it is
+    if packed:
+        raise ValueError(
+            f"{source}: member {packed[0]!r} is compressed; refimpl writes uncompressed .npz files and "
+            "refuses compressed members, which could inflate far beyond the file (A-057)"
+        )
+    try:
         loaded = np.load(io.BytesIO(data), allow_pickle=False)
         if isinstance(loaded, np.ndarray):
             arrays = None
@@ -429,6 +440,10 @@ def _check_gradients(network: QNetwork, grads: Any) -> Layers:
 def train_step(network: QNetwork, optimizer: Adam, x: Any, targets: Any, mask: Any = None) -> float:
     """One gradient step on the masked MSE of :meth:`QNetwork.loss_and_gradients`; returns the loss
     before the update; A-052, A-053."""
+    if not isinstance(network, QNetwork):
+        fail("network", network, "must be a QNetwork", TypeError)
+    if not isinstance(optimizer, Adam):
+        fail("optimizer", optimizer, "must be an Adam optimiser", TypeError)
     loss, grads = network.loss_and_gradients(x, targets, mask)
     optimizer.step(network, grads)
     return loss

@@ -27,8 +27,8 @@ import sys
 import tempfile
 import tracemalloc
 import zipfile
-from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from collections.abc import Callable
+from dataclasses import dataclass
 from decimal import Decimal
 from fractions import Fraction
 from pathlib import Path
@@ -76,8 +76,6 @@ class Case:
     paths: frozenset[str] = frozenset()  # file paths: fuzzed only with values that are not paths
     escapes: tuple[type[Exception], ...] = DOCUMENTED
     max_size: int = 12
-    known_bugs: Mapping[str, Callable[[Any], bool]] = field(default_factory=dict)
-    """Argument -> which values hit a bug a strict xfail test below pins; those values are not fuzzed."""
 
 
 def beliefs2():
@@ -97,14 +95,6 @@ P2 = FireSearch(2).to_pomdp()
 ADJACENT = ~np.eye(2, dtype=bool)
 D5 = distribution.distribution_matrix(5, 2)
 WITH_POLICY = (*DOCUMENTED, PolicyError)
-
-
-def ANY(value):
-    return True
-
-
-def beyond_int64(value):
-    return isinstance(value, int) and not isinstance(value, bool) and not -(2**63) <= value < 2**63
 
 
 def agent_args(**extra):
@@ -246,14 +236,11 @@ CASES = {
             "targets": np.zeros((2, 3)),
             "mask": None,
         },
-        known_bugs={"network": ANY, "optimizer": ANY},
     ),
     "QPolicy": Case(QPolicy, lambda: {"q_function": lambda x: x[:4], "pse_rooms": 3}, {"pse_rooms"}),
-    "QPolicy.act": Case(
-        QPolicy(lambda x: x[:4], 3).act, agent_args(), escapes=WITH_POLICY, known_bugs={"model": ANY}
-    ),
+    "QPolicy.act": Case(QPolicy(lambda x: x[:4], 3).act, agent_args(), escapes=WITH_POLICY),
     "as_decision_rule": Case(as_decision_rule, lambda: {"policy": Greedy(), "pse_rooms": 3}, {"pse_rooms"}),
-    "Greedy.act": Case(Greedy().act, agent_args(), known_bugs={"model": ANY}),
+    "Greedy.act": Case(Greedy().act, agent_args()),
     "run_mission": Case(
         run_mission,
         lambda: {
@@ -285,12 +272,9 @@ CASES = {
         replay_mission,
         lambda: {"record": RECORD, "team": [Greedy()]},
         escapes=WITH_POLICY,
-        known_bugs={"record": ANY},
     ),
     "wilson_interval": Case(evaluation.wilson_interval, lambda: {"successes": 3, "trials": 10, "z": 1.96}),
-    "summarise": Case(
-        evaluation.summarise, lambda: {"records": [RECORD, RECORD]}, known_bugs={"records": ANY}
-    ),
+    "summarise": Case(evaluation.summarise, lambda: {"records": [RECORD, RECORD]}),
     "mission_generators": Case(
         evaluation.mission_generators, lambda: {"seed": 0, "missions": 3}, {"missions"}
     ),
@@ -323,7 +307,6 @@ CASES = {
             "agent": [0, 1],
             "n_agents": 2,
         },
-        known_bugs={"agent": beyond_int64, "n_agents": beyond_int64},
     ),
     "batch_greedy": Case(
         batch.batch_greedy,
@@ -334,7 +317,6 @@ CASES = {
             "agent": 0,
             "n_agents": 1,
         },
-        known_bugs={"agent": beyond_int64, "n_agents": beyond_int64},
     ),
     "batch_novelty_biased": Case(
         batch.batch_novelty_biased,
@@ -516,75 +498,54 @@ def test_fuzz_cases_start_from_valid_arguments(name):
 def test_only_documented_errors_escape(name, data):
     case = CASES[name]
     kwargs = case.valid()
-    names = sorted(name for name in kwargs if case.known_bugs.get(name) is not ANY)
-    if not names:
-        pytest.skip("every argument has a known bug: see the strict xfail tests")
+    names = sorted(kwargs)
     replaced = data.draw(st.lists(st.sampled_from(names), min_size=1, unique=True), label="replaced")
     for arg in replaced:
         values = bad_values(kwargs[arg], arg in case.sizes, arg in case.paths, case.max_size)
-        if arg in case.known_bugs:
-            values = values.filter(lambda value, hits=case.known_bugs[arg]: not hits(value))
         kwargs[arg] = data.draw(values, label=arg)
     with contextlib.suppress(*case.escapes):
         case.call(**kwargs)
 
 
-# Bugs the fuzzing found in other modules: strict xfails, so a fix turns them into failures to remove.
-
-NOT_A_TYPE_CHECK = "an argument of the wrong type raises AttributeError instead of TypeError naming it"
+# Bugs the fuzzing found in other modules, fixed; these tests keep them fixed.
 
 
-@pytest.mark.xfail(strict=True, raises=AttributeError, reason=f"baselines.Greedy.act: {NOT_A_TYPE_CHECK}")
-def test_bug_greedy_act_checks_its_model():
+def test_greedy_act_checks_its_model():
     with pytest.raises(TypeError, match=r"model=None"):
         Greedy().act(None, 1, B3, 0, 2)
 
 
-@pytest.mark.xfail(strict=True, raises=AttributeError, reason=f"policies.QPolicy.act: {NOT_A_TYPE_CHECK}")
-def test_bug_qpolicy_act_checks_its_model():
+def test_qpolicy_act_checks_its_model():
     with pytest.raises(TypeError, match=r"model=None"):
         QPolicy(lambda x: x[:4], 3).act(None, 1, B3, 0, 2)
 
 
-@pytest.mark.xfail(strict=True, raises=AttributeError, reason=f"mission.replay_mission: {NOT_A_TYPE_CHECK}")
-def test_bug_replay_mission_checks_its_record():
+def test_replay_mission_checks_its_record():
     with pytest.raises(TypeError, match=r"record=None"):
         replay_mission(None, [Greedy()])
 
 
-@pytest.mark.xfail(strict=True, raises=AttributeError, reason=f"evaluation.summarise: {NOT_A_TYPE_CHECK}")
-def test_bug_summarise_checks_its_records():
+def test_summarise_checks_its_records():
     with pytest.raises(TypeError, match=r"records"):
         evaluation.summarise(["not a record"])
 
 
-@pytest.mark.xfail(strict=True, raises=AttributeError, reason=f"qnet.train_step: {NOT_A_TYPE_CHECK}")
 @pytest.mark.parametrize("broken", ["network", "optimizer"])
-def test_bug_train_step_checks_network_and_optimizer(broken):
+def test_train_step_checks_network_and_optimizer(broken):
     kwargs = {"network": net(), "optimizer": Adam(), "x": np.ones((2, 4)), "targets": np.zeros((2, 3))}
     kwargs[broken] = None
     with pytest.raises(TypeError, match=rf"{broken}=None"):
         train_step(**kwargs)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=OverflowError,
-    reason="distribution.agent_counts: r >= 2**63 raises OverflowError from numpy instead of ValueError",
-)
-def test_bug_agent_counts_rejects_counts_beyond_int64():
+def test_agent_counts_rejects_counts_beyond_int64():
     with pytest.raises(ValueError, match=r"r="):
         distribution.agent_counts(2**63, 1)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=OverflowError,
-    reason="batch._int_or_array: an int agent or n_agents >= 2**63 raises OverflowError, not ValueError",
-)
 @pytest.mark.parametrize("function", [batch.batch_reward, batch.batch_greedy])
-def test_bug_batch_team_arguments_beyond_int64(function):
-    with pytest.raises(ValueError, match=r"agent="):
+def test_batch_team_arguments_beyond_int64(function):
+    with pytest.raises(ValueError, match=r"agents?=\d+: must be <= 9223372036854775807"):
         function(MODEL, np.stack([B3, B3]), [0, 3], 2**63, 2**64)
 
 
@@ -671,12 +632,7 @@ def test_observations_of_tiny_probability_give_a_belief_or_a_clear_error(likelih
         pomdp.predict(posterior, 0, model)  # and it is a belief the filter accepts again
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="pomdp.belief_update multiplies before it normalises: when the evidence is subnormal "
-    "(~1e-320) the posterior keeps only ~4 digits; scaling O[:, o] by its maximum first would keep it exact",
-)
-def test_bug_subnormal_evidence_keeps_the_posterior_exact():
+def test_subnormal_evidence_keeps_the_posterior_exact():
     p, q = 1e-320, 1.7e-320
     model = pomdp.POMDP(
         ("a", "b"), ("x",), ("o", "p"), np.eye(2)[None], [[[p, 1 - p], [q, 1 - q]]], None, 0.9
@@ -869,25 +825,14 @@ def test_a_vector_file_that_is_not_one_is_refused_naming_the_path(tmp_path):
         load_file(path)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=AssertionError,
-    reason="conformance.vectors.load_file: a truncated file raises json's JSONDecodeError, which names "
-    "neither the argument nor the file",
-)
-def test_bug_a_truncated_vector_file_names_the_path(tmp_path):
+def test_a_truncated_vector_file_names_the_path(tmp_path):
     path = vector_file(tmp_path, lambda text: text[: len(text) // 2])
     with pytest.raises(ValueError, match=re.escape(f"path={str(path)!r}")):
         load_file(path)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=KeyError,
-    reason="conformance.vectors.load_file: a vector file missing a key (header or case) raises KeyError",
-)
 @pytest.mark.parametrize("key", ['"functions"', '"id"'])
-def test_bug_a_vector_file_missing_a_key_is_a_clear_value_error(tmp_path, key):
+def test_a_vector_file_missing_a_key_is_a_clear_value_error(tmp_path, key):
     path = vector_file(tmp_path, lambda text: text.replace(key, '"renamed"', 1))
     with pytest.raises(ValueError, match=re.escape(f"path={str(path)!r}")):
         load_file(path)
@@ -908,13 +853,7 @@ def deflated_bomb(n_floats):
     return buffer.getvalue()
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="qnet._read_npz inflates every member before checking it: a ~40 kB file with a deflated "
-    "member makes load() allocate 40 MB (a decompression bomb); save() never compresses, so load() "
-    "could refuse compressed members (or members larger than the file)",
-)
-def test_bug_a_compressed_bomb_is_refused_before_it_inflates():
+def test_a_compressed_bomb_is_refused_before_it_inflates():
     content = deflated_bomb(5 << 20)
     assert len(content) < 100_000
     tracemalloc.start()

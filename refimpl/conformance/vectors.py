@@ -61,9 +61,19 @@ class Case:
 def load_file(path: str | Path) -> list[Case]:
     """Read the cases of one vector file; a file with another schema name raises ``ValueError``."""
     path = Path(path)
-    document = json.loads(path.read_text(encoding="utf-8"))
+    try:
+        document = json.loads(path.read_text(encoding="utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        fail("path", str(path), f"is not valid JSON ({exc})")
     if not isinstance(document, dict) or document.get("schema") != SCHEMA_NAME:
         fail("path", str(path), f"is not a vector file: its 'schema' must be {SCHEMA_NAME!r}")
+    try:
+        return _cases(path, document)
+    except (KeyError, TypeError, AttributeError) as exc:
+        fail("path", str(path), f"is not a well-formed vector file (missing or malformed {exc})")
+
+
+def _cases(path: Path, document: dict[str, Any]) -> list[Case]:
     functions, tolerances = document["functions"], document["tolerances"]
     return [
         Case(
