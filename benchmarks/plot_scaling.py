@@ -1,7 +1,7 @@
-"""Draw the decision-time curve (log-log) from a pytest-benchmark JSON file.
+"""Draw the decision-time curve (log-log) from pytest-benchmark JSON files (median over the files).
 
-    python -m pytest benchmarks --benchmark-only --benchmark-json=bench.json
-    python benchmarks/plot_scaling.py bench.json docs/figures/decision_time.png
+    python -m pytest benchmarks --benchmark-only --benchmark-json=run1.json   # and run2.json, …
+    python benchmarks/plot_scaling.py docs/figures/decision_time.png run1.json run2.json run3.json
 
 Needs matplotlib (the ``plot`` extra).
 """
@@ -9,6 +9,7 @@ Needs matplotlib (the ``plot`` extra).
 from __future__ import annotations
 
 import json
+import statistics
 import sys
 from pathlib import Path
 
@@ -20,24 +21,26 @@ import matplotlib.pyplot as plt
 CURVES = {
     "test_decision_extended": ("extended policy (10L×3A via ASRP), one decision", "C0", "o"),
     "test_decision_bm": ("BM on the whole building, one decision", "C2", "s"),
-    "test_step_extended_twin": ("twin: one mission step of all r agents, per agent", "C1", "^"),
+    "test_step_extended_twin": ("twin: one-step mission of all r agents, setup incl., per agent", "C1", "^"),
 }
 
 
-def curves(results: dict) -> dict[str, list[tuple[int, float]]]:
-    """Benchmark name → sorted (n_rooms, median seconds per agent decision)."""
-    out: dict[str, list[tuple[int, float]]] = {name: [] for name in CURVES}
-    for bench in results["benchmarks"]:
-        name = bench["name"].split("[")[0]
-        if name in out:
-            info = bench["extra_info"]
-            per_agent = info["agents"] if name == "test_step_extended_twin" else 1
-            out[name].append((info["n_rooms"], bench["stats"]["median"] / per_agent))
-    return {name: sorted(points) for name, points in out.items()}
+def curves(runs: list[dict]) -> dict[str, list[tuple[int, float]]]:
+    """Benchmark name → sorted (n_rooms, seconds per agent decision): the median over the runs of
+    each run's median."""
+    found: dict[str, dict[int, list[float]]] = {name: {} for name in CURVES}
+    for run in runs:
+        for bench in run["benchmarks"]:
+            name = bench["name"].split("[")[0]
+            if name in found:
+                info = bench["extra_info"]
+                per_agent = info["agents"] if name == "test_step_extended_twin" else 1
+                found[name].setdefault(info["n_rooms"], []).append(bench["stats"]["median"] / per_agent)
+    return {name: sorted((n, statistics.median(t)) for n, t in by_n.items()) for name, by_n in found.items()}
 
 
-def main(source: str, target: str) -> None:
-    data = curves(json.loads(Path(source).read_text(encoding="utf-8")))
+def main(target: str, sources: list[str]) -> None:
+    data = curves([json.loads(Path(source).read_text(encoding="utf-8")) for source in sources])
     fig, ax = plt.subplots(figsize=(7, 4.5), constrained_layout=True)
     for name, (label, colour, marker) in CURVES.items():
         if data[name]:
@@ -53,4 +56,4 @@ def main(source: str, target: str) -> None:
 
 
 if __name__ == "__main__":
-    main(*sys.argv[1:3])
+    main(sys.argv[1], sys.argv[2:])

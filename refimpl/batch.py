@@ -692,9 +692,9 @@ def _network(rule: DecisionRule, model: FireSearch) -> QNetwork | None:
     """The QNetwork behind a QPolicy, when the batch can evaluate it exactly as the policy would."""
     if type(rule) is not QPolicy or model.n_rooms > rule.pse_rooms:
         return None
-    q = rule.q_function
-    network = q if isinstance(q, QNetwork) else getattr(q, "__self__", None)
-    if not isinstance(network, QNetwork) or (q is not network and q.__func__ is not QNetwork.forward):
+    q = rule.q_function  # the network itself or its bound forward; subclasses may compute otherwise
+    network = q if type(q) is QNetwork else getattr(q, "__self__", None)
+    if type(network) is not QNetwork or (q is not network and q.__func__ is not QNetwork.forward):
         return None
     size = rule.pse_rooms + 1
     return network if network.layer_sizes[0] == 2 * size and network.n_outputs == size else None
