@@ -24,6 +24,7 @@ from refimpl.evaluation import evaluate, mission_generators
 from refimpl.firesearch import END, UNKNOWN, FireSearch
 from refimpl.mission import CONSENSUS_RULES, run_mission
 from refimpl.policies import PolicyError, QPolicy
+from refimpl.policy_store import load_policies
 from refimpl.qnet import QNetwork
 
 FAST = settings(max_examples=60, deadline=None)
@@ -433,3 +434,12 @@ def test_run_missions_rejects_a_scenario_as_the_reference_does(n_rooms, n_agents
 def test_run_missions_rejects_an_unknown_option():
     with pytest.raises(TypeError, match=r"speed=2: is not an option of run_missions \(see Mission\)"):
         run_missions(10, 3, [Greedy()], [], speed=2)
+
+
+def test_run_missions_equal_with_the_shipped_weights():
+    """The trained 10L×3A team extended to 25 rooms × 8 agents, and the dedicated 25L×8A team."""
+    policies = load_policies()
+    for label, pse in [("10Lx3A", 10), ("25Lx8A", 25)]:
+        team = [QPolicy(network, pse) for network in policies[label].networks]
+        expected = [run_mission(25, 8, team, rng=g, pse_rooms=pse) for g in mission_generators(3, 10)]
+        assert run_missions(25, 8, team, mission_generators(3, 10), pse_rooms=pse) == expected
