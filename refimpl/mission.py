@@ -20,7 +20,7 @@ observations) replays it exactly without any generator.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -49,6 +49,8 @@ class StepRecord:
     actions: tuple[int, ...]
     observations: tuple[int, ...]
     beliefs: tuple[tuple[float, ...], ...] | None
+    received: tuple[tuple[bool, ...], ...] | None = None
+    """With message loss: ``received[i][j]`` is True when agent i got agent j's belief this step."""
 
 
 @dataclass(frozen=True)
@@ -68,6 +70,7 @@ class MissionRecord:
     success: bool
     iterations: int
     trace: tuple[StepRecord, ...]
+    message_loss: float = 0.0
 
     def to_dict(self) -> dict[str, Any]:
         """A JSON-ready dict (floats kept exact: Python's float repr round-trips)."""
@@ -75,6 +78,7 @@ class MissionRecord:
         out["trace"] = [
             {"actions": list(s.actions), "observations": list(s.observations)}
             | ({} if s.beliefs is None else {"beliefs": [list(b) for b in s.beliefs]})
+            | ({} if s.received is None else {"received": [list(row) for row in s.received]})
             for s in self.trace
         ]
         return out
@@ -83,6 +87,14 @@ class MissionRecord:
     def observation_table(self) -> np.ndarray:
         """Realised observations as an (iterations, r) int array, -1 where an agent did not observe."""
         return np.array([s.observations for s in self.trace], dtype=np.int64).reshape(-1, self.n_agents)
+
+    @property
+    def received_table(self) -> np.ndarray | None:
+        """Realised message deliveries as an (iterations, r, r) bool array, or None without message loss."""
+        if self.message_loss == 0.0:
+            return None
+        shape = (-1, self.n_agents, self.n_agents)
+        return np.array([s.received for s in self.trace], dtype=bool).reshape(shape)
 
 
 class Mission:
@@ -93,8 +105,9 @@ class Mission:
     ``team[j % len(team)]`` (A-060). ``pse_rooms`` is Δ_S, the PSE's number of rooms (eq. (4)); a building
     no larger than that is a single environment (η = 1). ``l`` and ``reading`` select eq. (12) (A-005).
 
-    Exactly one of ``rng`` (a fresh mission) and ``replay`` (a ``(fire_room, observation_table)`` pair
-    taken from a record) must be given.
+    ``message_loss`` p ∈ [0, 1) drops each directed consensus message of a step independently with
+    probability p (A-067). Exactly one of ``rng`` (a fresh mission) and ``replay`` — ``(fire_room,
+    observation_table)``, plus the ``received_table`` when p > 0, taken from a record — must be given.
     """
 
     def __init__(
@@ -108,9 +121,10 @@ class Mission:
         reading: Reading = "equation",
         max_steps: int = 30,
         consensus: Consensus = "nb",
+        message_loss: float = 0.0,
         keep_beliefs: bool = True,
         rng: np.random.Generator | None = None,
-        replay: tuple[int, np.ndarray] | None = None,
+        replay: tuple[Any, ...] | None = None,
     ) -> None:
         self.n_rooms = check_int("n_rooms", n_rooms, minimum=1)
         self.n_agents = check_int("n_agents", n_agents, minimum=1)
@@ -122,6 +136,11 @@ class Mission:
         if consensus not in CONSENSUS_RULES:
             fail("consensus", consensus, f"must be one of {CONSENSUS_RULES}")
         self.reading, self.consensus, self.keep_beliefs = reading, consensus, bool(keep_beliefs)
+        if isinstance(message_loss, bool) or not isinstance(message_loss, (int, float)):
+            fail("message_loss", message_loss, "must be a real number in [0, 1)", TypeError)
+        if not 0.0 <= message_loss < 1.0:
+            fail("message_loss", message_loss, "must lie in [0, 1): some messages must get through")
+        self.message_loss = float(message_loss)
 
         self.blocks = partition_states(self.n_rooms, self.pse_rooms)  # eq. (5)
         self.models = [FireSearch(len(block)) for block in self.blocks]
@@ -132,7 +151,7 @@ class Mission:
         self.local = np.arange(self.n_agents) // eta  # index of the agent within its sub-environment
         self.rules = self._assign(team)
 
-        self.fire_room, self._uniforms, self._replayed = self._randomness(rng, replay)
+        self.fire_room, self._uniforms, self._replayed, self._received = self._randomness(rng, replay)
         self.true_states = [
             1 + self.fire_room - block.start if self.fire_room in block else 0 for block in self.blocks
         ]
@@ -149,23 +168,39 @@ class Mission:
         return [rules[j % len(rules)] for j in self.local]
 
     def _randomness(
-        self, rng: np.random.Generator | None, replay: tuple[int, np.ndarray] | None
-    ) -> tuple[int, np.ndarray | None, np.ndarray | None]:
+        self, rng: np.random.Generator | None, replay: tuple[Any, ...] | None
+    ) -> tuple[int, np.ndarray | None, np.ndarray | None, np.ndarray | None]:
+        """Fire room, observation uniforms (or replayed observations) and message deliveries."""
         if (rng is None) == (replay is None):
             fail("rng", rng, "give exactly one of rng (a new mission) and replay (a recorded one)")
+        lossy = self.message_loss > 0.0
+        links = (self.max_steps, self.n_agents, self.n_agents)
         if rng is not None:
             if not isinstance(rng, np.random.Generator):
                 fail("rng", rng, "must be a numpy.random.Generator", TypeError)
             fire_room = int(rng.integers(self.n_rooms))  # uniform over the building's rooms (A-065)
-            return fire_room, rng.random((self.max_steps, self.n_agents)), None
-        fire_room, table = replay
-        fire_room = check_int("replay fire_room", fire_room, minimum=0)
+            uniforms = rng.random((self.max_steps, self.n_agents))
+            received = rng.random(links) >= self.message_loss if lossy else None  # drawn last (A-067)
+            return fire_room, uniforms, None, received
+        if not isinstance(replay, tuple) or len(replay) != (3 if lossy else 2):
+            rule = "(fire_room, observation_table" + (", received_table)" if lossy else ")")
+            fail("replay", replay, f"must be the tuple {rule}", TypeError)
+        fire_room = check_int("replay fire_room", replay[0], minimum=0)
         if fire_room >= self.n_rooms:
             fail("replay fire_room", fire_room, f"must be < n_rooms = {self.n_rooms}")
-        table = np.asarray(table)
+        table = np.asarray(replay[1])
         if table.ndim != 2 or table.shape[1] != self.n_agents or not np.issubdtype(table.dtype, np.integer):
             fail("replay observations", table, f"must be an integer (steps, {self.n_agents}) table")
-        return fire_room, None, table
+        received = None
+        if lossy:
+            received = np.asarray(replay[2])
+            if received.dtype != bool or received.ndim != 3 or received.shape[1:] != links[1:]:
+                fail(
+                    "replay received",
+                    received,
+                    f"must be a bool (steps, {self.n_agents}, {self.n_agents}) table",
+                )
+        return fire_room, None, table, received
 
     # -- state ---------------------------------------------------------------------------------------
     @property
@@ -187,17 +222,28 @@ class Mission:
         return self.models[self.subenv[agent]].n_actions
 
     # -- one step ------------------------------------------------------------------------------------
-    def step(self) -> StepRecord:
-        """Advance every active agent by one global step and return its record."""
+    def step(self, actions: Mapping[int, int] | None = None) -> StepRecord:
+        """Advance every active agent by one global step and return its record.
+
+        By default each agent's decision rule chooses; ``actions`` (agent index → action, one entry for
+        every active agent) lets a caller choose instead, e.g. an RL environment. Either way eq. (12)
+        overrides the choice when the mission is complete.
+        """
         if self.done:
             raise RuntimeError("the mission is over: every agent has retired")
         active = np.flatnonzero(self.active)
+        if actions is not None:
+            self._check_given(actions, active)
         complete = mission_complete(
             self.counts, self.l, reading=self.reading, initial_counts=self.initial_counts
         )  # eq. (12), on the D communicated at the end of the previous step (A-061)
-        actions = np.full(self.n_agents, NOT_ACTING, dtype=np.int64)
+        chosen = np.full(self.n_agents, NOT_ACTING, dtype=np.int64)
         for i in active:
-            actions[i] = END if complete else self._decide(i)
+            if complete:
+                chosen[i] = END
+            else:
+                chosen[i] = self._decide(i) if actions is None else actions[i]
+        actions = chosen
 
         observations = np.full(self.n_agents, NOT_ACTING, dtype=np.int64)
         for i in active[actions[active] != END]:
@@ -206,16 +252,29 @@ class Mission:
             self.locations[i] = int(actions[i]) - 1
             self.beliefs[i] = model.belief_update(self.beliefs[i], int(actions[i]), int(observations[i]))
         self.D = record_end(self.D, actions == END)  # eq. (11)
-        self._agree(observations != NOT_ACTING)
+        received = self._delivered()
+        self._agree(observations != NOT_ACTING, received)
 
         self.steps_taken[active] += 1
         capped = self.active & (self.steps_taken >= self.max_steps)
         self.D = record_end(self.D, capped)  # the step cap retires an agent like `end` (A-064)
         self.t += 1
         beliefs = tuple(tuple(b.tolist()) for b in self.beliefs) if self.keep_beliefs else None
-        record = StepRecord(tuple(actions.tolist()), tuple(observations.tolist()), beliefs)
+        links = None if received is None else tuple(tuple(row) for row in received.tolist())
+        record = StepRecord(tuple(actions.tolist()), tuple(observations.tolist()), beliefs, links)
         self.trace.append(record)
         return record
+
+    def _check_given(self, actions: Mapping[int, int], active: np.ndarray) -> None:
+        if not isinstance(actions, Mapping):
+            fail("actions", actions, "must map every active agent's index to its action", TypeError)
+        if set(actions) != set(active.tolist()):
+            fail("actions", actions, f"must name exactly the active agents {active.tolist()}")
+        for i, action in actions.items():
+            if isinstance(action, bool) or not isinstance(action, (int, np.integer)):
+                fail(f"actions[{i}]", action, "must be an integer action index", TypeError)
+            if not 0 <= action < self.e(i):
+                fail(f"actions[{i}]", action, f"must lie in 0..{self.e(i) - 1} (e of its sub-environment)")
 
     def _decide(self, i: int) -> int:
         """π_i of eq. (2) (with ASRP inside QPolicy); a failing or invalid policy fails the mission."""
@@ -241,8 +300,17 @@ class Mission:
             return int(self._replayed[self.t, i])
         return self.models[w].sample_observation(self.true_states[w], action, self._uniforms[self.t, i])
 
-    def _agree(self, observed: np.ndarray) -> None:
-        """Consensus among the agents of each sub-environment that observed this step (§II-C, A-063)."""
+    def _delivered(self) -> np.ndarray | None:
+        """This step's message deliveries (received[i, j]: i got j's belief), or None without loss."""
+        if self._received is None:
+            return None
+        if self.t >= self._received.shape[0]:
+            fail("replay received", self._received.shape, f"has no entry for step {self.t + 1}")
+        return self._received[self.t]
+
+    def _agree(self, observed: np.ndarray, received: np.ndarray | None) -> None:
+        """Consensus among the agents of each sub-environment that observed this step (§II-C, A-063);
+        with message loss each agent combines its own belief with the ones it received (A-067)."""
         if self.consensus == "none":
             return
         for w in range(len(self.blocks)):
@@ -250,13 +318,22 @@ class Mission:
             if members.size < 2:
                 continue
             stacked = np.stack([self.beliefs[i] for i in members])
+            heard = np.ones((members.size, members.size), dtype=bool)
+            if received is not None:
+                heard = received[np.ix_(members, members)] | np.eye(members.size, dtype=bool)
             if self.consensus == "nb":
                 components = np.array([1 + self.locations[i] for i in members])
-                common = novelty_biased_consensus(stacked, components)
-                agreed = np.broadcast_to(common, stacked.shape)
+                if received is None:  # everyone heard everyone: one common belief
+                    agreed = [novelty_biased_consensus(stacked, components)] * members.size
+                else:
+                    agreed = [
+                        novelty_biased_consensus(stacked[heard[row]], components[heard[row]])
+                        for row in range(members.size)
+                    ]
             else:
-                adjacency = ~np.eye(members.size, dtype=bool)
-                agreed = average_consensus(stacked, adjacency).beliefs
+                adjacency = heard & ~np.eye(members.size, dtype=bool)
+                gain = min(0.05, 0.5 / (members.size - 1))  # gain x degree < 1 for any team (A-063)
+                agreed = average_consensus(stacked, adjacency, gain=gain).beliefs
             for row, i in enumerate(members):
                 self.beliefs[i] = np.array(agreed[row])
 
@@ -274,6 +351,7 @@ class Mission:
             reading=self.reading,
             max_steps=self.max_steps,
             consensus=self.consensus,
+            message_loss=self.message_loss,
             fire_room=self.fire_room,
             claimed_room=claimed,
             claimant=claimant,
@@ -320,8 +398,10 @@ def replay_mission(record: MissionRecord, team: Sequence[Any]) -> MissionRecord:
         reading=record.reading,
         max_steps=record.max_steps,
         consensus=record.consensus,
+        message_loss=record.message_loss,
         keep_beliefs=record.trace[0].beliefs is not None if record.trace else True,
-        replay=(record.fire_room, record.observation_table),
+        replay=(record.fire_room, record.observation_table)
+        + (() if record.message_loss == 0.0 else (record.received_table,)),
     )
     while not mission.done:
         mission.step()

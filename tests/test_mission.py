@@ -39,14 +39,22 @@ class MissionMachine(RuleBasedStateMachine):
         l=st.integers(1, 3),
         consensus=st.sampled_from(CONSENSUS_RULES),
         max_steps=st.integers(1, 12),
+        message_loss=st.sampled_from([0.0, 0.4]),
         seed=st.integers(0, 2**32 - 1),
     )
-    def start(self, pse_rooms, extra_rooms, extra_agents, kind, reading, l, consensus, max_steps, seed):
+    def start(
+        self, pse_rooms, extra_rooms, extra_agents, kind, reading, l, consensus, max_steps, message_loss, seed
+    ):
         n_rooms = pse_rooms + extra_rooms
         eta = -(-n_rooms // pse_rooms)
         self.team = team_of(kind, pse_rooms, seed)
         self.options = dict(
-            pse_rooms=pse_rooms, l=l, reading=reading, consensus=consensus, max_steps=max_steps
+            pse_rooms=pse_rooms,
+            l=l,
+            reading=reading,
+            consensus=consensus,
+            max_steps=max_steps,
+            message_loss=message_loss,
         )
         self.mission = Mission(
             n_rooms, eta + extra_agents, self.team, rng=np.random.default_rng(seed), **self.options
@@ -193,3 +201,70 @@ def test_mission_rejects_bad_input(kwargs, exc, match):
     args = {"n_rooms": 10, "n_agents": 3, "team": [Greedy()], "rng": np.random.default_rng(0)} | kwargs
     with pytest.raises(exc, match=match):
         Mission(args.pop("n_rooms"), args.pop("n_agents"), args.pop("team"), **args)
+
+
+def test_no_message_loss_draws_nothing_extra():
+    team = team_of("q", 10, 1)
+    plain = run_mission(18, 5, team, rng=np.random.default_rng(4))
+    assert run_mission(18, 5, team, rng=np.random.default_rng(4), message_loss=0.0) == plain
+    assert all(step.received is None for step in plain.trace) and plain.received_table is None
+
+
+@pytest.mark.parametrize("consensus", ["nb", "average"])
+def test_missions_survive_lost_messages(consensus):
+    """Half of the consensus messages are lost: missions still finish, beliefs stay beliefs, the
+    realised deliveries are in the trace and replay the mission exactly (A-067)."""
+    successes = 0
+    for seed in range(12):
+        record = run_mission(
+            20, 6, [Greedy()], rng=np.random.default_rng(seed), consensus=consensus, message_loss=0.5
+        )
+        table = record.received_table
+        assert table.shape == (record.iterations, 6, 6)
+        assert 0 < table.mean() < 1
+        for step in record.trace:
+            for belief in step.beliefs:
+                assert abs(sum(belief) - 1) < 1e-9 and min(belief) >= 0
+        assert replay_mission(record, [Greedy()]) == record
+        successes += record.success
+    assert successes >= 6  # BM without loss finds the fire in about 9 of 10 missions
+
+
+def test_a_lost_message_leaves_the_receiver_alone():
+    """With every message but the agents' own lost, NB changes nothing: each keeps its own belief."""
+    lossy = Mission(10, 3, [Greedy()], rng=np.random.default_rng(0), message_loss=0.5)
+    lossy._received[:] = False
+    record = lossy.step()
+    alone = Mission(10, 3, [Greedy()], rng=np.random.default_rng(0), consensus="none")
+    assert record.beliefs == alone.step().beliefs
+
+
+def test_caller_chosen_actions_and_the_coordinated_end():
+    m = Mission(18, 5, [Greedy()], rng=np.random.default_rng(0))
+    first = m.step({0: 1, 1: END, 2: 3, 3: 2, 4: 4})
+    assert first.actions == (1, END, 3, 2, 4)
+    second = m.step({0: 2, 2: 2, 3: 2, 4: 2})  # eq. (12): N_1 = 1 < l, so everyone ends
+    assert second.actions == (END, NOT_ACTING, END, END, END) and m.done
+
+
+@pytest.mark.parametrize(
+    ("actions", "exc", "match"),
+    [
+        ({0: 1, 1: 1}, ValueError, r"actions=.*must name exactly the active agents \[0, 1, 2\]"),
+        ({0: 1, 1: 1, 2: 11}, ValueError, r"actions\[2\]=11: must lie in 0..10"),
+        ({0: 1, 1: 1, 2: 1.0}, TypeError, r"actions\[2\]=1.0: must be an integer"),
+        ([1, 1, 1], TypeError, r"actions=\[1, 1, 1\]: must map"),
+    ],
+)
+def test_caller_chosen_actions_are_checked(actions, exc, match):
+    with pytest.raises(exc, match=match):
+        Mission(10, 3, [Greedy()], rng=np.random.default_rng(0)).step(actions)
+
+
+@pytest.mark.parametrize(
+    ("loss", "exc", "match"),
+    [(1.0, ValueError, r"message_loss=1.0: must lie in \[0, 1\)"), ("0.5", TypeError, r"message_loss='0.5'")],
+)
+def test_message_loss_is_checked(loss, exc, match):
+    with pytest.raises(exc, match=match):
+        Mission(10, 3, [Greedy()], rng=np.random.default_rng(0), message_loss=loss)

@@ -19,7 +19,7 @@ from .. import completion, consensus, distribution, pomdp, subenvironments
 from .._validation import fail
 from ..baselines import Greedy
 from ..firesearch import FireSearch
-from ..mission import Mission
+from ..mission import Mission, MissionRecord
 from ..policies import QPolicy
 from ..qnet import QNetwork
 
@@ -28,6 +28,7 @@ __all__ = [
     "Adapter",
     "ReferenceAdapter",
     "load_adapter",
+    "mission_outcome",
     "network_from_json",
     "team_member",
 ]
@@ -287,8 +288,14 @@ class ReferenceAdapter:
         )
         while not mission.done:
             mission.step()
-        record = mission.record().to_dict()
-        return {key: value for key, value in record.items() if key not in (*MISSION_CONFIG, "fire_room")}
+        return mission_outcome(mission.record())
+
+
+def mission_outcome(record: MissionRecord) -> dict[str, Any]:
+    """A record's outcome and trace: its JSON form without the inputs that configured the mission (the
+    vectors replay missions without message loss, so ``message_loss`` is an input too)."""
+    given = (*MISSION_CONFIG, "fire_room", "message_loss")
+    return {key: value for key, value in record.to_dict().items() if key not in given}
 
 
 def load_adapter(spec: str) -> object:

@@ -20,7 +20,7 @@ import numpy as np
 from .._validation import fail
 from ..firesearch import FireSearch
 from ..mission import run_mission
-from .adapter import MISSION_CONFIG, ReferenceAdapter, network_from_json, team_member
+from .adapter import MISSION_CONFIG, ReferenceAdapter, mission_outcome, network_from_json, team_member
 from .harness import names_argument
 
 __all__ = ["FILES", "FLAGS", "Cases", "Function", "Raises", "VectorFile"]
@@ -1475,10 +1475,7 @@ def _mission(
         "observations": record.observation_table.tolist(),
     }
     missions.valid(slug, comment, **config, **realised, flags=flags)
-    recorded = {
-        key: value for key, value in record.to_dict().items() if key not in (*MISSION_CONFIG, "fire_room")
-    }
-    if missions.built[-1]["output"] != recorded:
+    if missions.built[-1]["output"] != mission_outcome(record):
         raise RuntimeError(f"case {missions.built[-1]['id']}: the replay differs from the recorded mission")
 
 
