@@ -377,11 +377,10 @@ class _Group:
     filled: np.ndarray
 
 
+_TWIN_OPTIONS = ("pse_rooms", "l", "reading", "max_steps", "consensus", "keep_beliefs")
 _MISSION_OPTIONS = {
-    name: parameter.default
-    for name, parameter in inspect.signature(Mission).parameters.items()
-    if parameter.kind is inspect.Parameter.KEYWORD_ONLY and name not in ("rng", "replay")
-}  # the reference loop's options and their defaults
+    name: inspect.signature(Mission).parameters[name].default for name in _TWIN_OPTIONS
+}  # the reference loop's defaults of the options the twin implements
 
 
 @dataclass(frozen=True)
@@ -410,7 +409,8 @@ def _scenario(n_rooms: Any, n_agents: Any, team: Any, options: dict[str, Any]) -
     """Check the arguments as :class:`refimpl.mission.Mission` does and lay out the scenario."""
     unknown = sorted(set(options) - set(_MISSION_OPTIONS))
     if unknown:
-        fail(unknown[0], options[unknown[0]], "is not an option of run_missions (see Mission)", TypeError)
+        rule = f"is not an option of run_missions (it takes {', '.join(_TWIN_OPTIONS)})"
+        fail(unknown[0], options[unknown[0]], rule, TypeError)
     chosen = _MISSION_OPTIONS | options
     n_rooms = check_int("n_rooms", n_rooms, minimum=1)
     n_agents = check_int("n_agents", n_agents, minimum=1)

@@ -432,8 +432,10 @@ def test_run_missions_rejects_a_scenario_as_the_reference_does(n_rooms, n_agents
 
 
 def test_run_missions_rejects_an_unknown_option():
-    with pytest.raises(TypeError, match=r"speed=2: is not an option of run_missions \(see Mission\)"):
+    with pytest.raises(TypeError, match=r"speed=2: is not an option of run_missions \(it takes pse_rooms, "):
         run_missions(10, 3, [Greedy()], [], speed=2)
+    with pytest.raises(TypeError, match=r"message_loss=0.5: is not an option of run_missions"):
+        run_missions(10, 3, [Greedy()], [], message_loss=0.5)  # a Mission option the twin does not run
 
 
 def test_run_missions_equal_with_the_shipped_weights():
