@@ -554,7 +554,7 @@ class _Missions:
         network = _network(rule, model)
         if network is not None:
             size = rule.pse_rooms
-            q = _q_values(network, _input_vectors(model.n_rooms, locations, beliefs, size))
+            q = network.forward_rows(_input_vectors(model.n_rooms, locations, beliefs, size))  # bitwise rows
             chosen = np.argmax(q[:, : model.n_actions], axis=1)  # ASRP, eq. (7)
             suspect = np.flatnonzero(~np.all(np.isfinite(q), axis=1))
         else:
@@ -698,20 +698,6 @@ def _network(rule: DecisionRule, model: FireSearch) -> QNetwork | None:
         return None
     size = rule.pse_rooms + 1
     return network if network.layer_sizes[0] == 2 * size and network.n_outputs == size else None
-
-
-def _q_values(network: QNetwork, x: np.ndarray) -> np.ndarray:
-    """Row-wise :meth:`QNetwork.forward`: a stack of (1, n) inputs makes numpy call the same
-    vector-matrix BLAS kernel per row as the single forward does, so the values are bitwise equal."""
-    h = x[:, None, :]
-    for W, b in network.layers[:-1]:
-        h = np.matmul(h, W)
-        h += b
-        np.maximum(h, 0.0, out=h)
-    W, b = network.layers[-1]
-    q = np.matmul(h, W)
-    q += b
-    return q[:, 0, :]
 
 
 def _decide_one(
