@@ -102,8 +102,10 @@ class Mission:
 
     ``team`` is a sequence of decision rules (or plain callables from the policy input to action values,
     wrapped as :class:`refimpl.policies.QPolicy`); the j-th agent of every sub-environment uses
-    ``team[j % len(team)]`` (A-060). ``pse_rooms`` is Δ_S, the PSE's number of rooms (eq. (4)); a building
-    no larger than that is a single environment (η = 1). ``l`` and ``reading`` select eq. (12) (A-005).
+    ``team[j % len(team)]`` (A-060). ``team=None`` makes a mission whose caller chooses every action
+    (``step(actions)``), as an RL environment does. ``pse_rooms`` is Δ_S, the PSE's number of rooms
+    (eq. (4)); a building no larger than that is a single environment (η = 1). ``l`` and ``reading``
+    select eq. (12) (A-005).
 
     ``message_loss`` p ∈ [0, 1) drops each directed consensus message of a step independently with
     probability p (A-067). Exactly one of ``rng`` (a fresh mission) and ``replay`` — ``(fire_room,
@@ -114,7 +116,7 @@ class Mission:
         self,
         n_rooms: int,
         n_agents: int,
-        team: Sequence[Any],
+        team: Sequence[Any] | None,
         *,
         pse_rooms: int = 10,
         l: int = 2,
@@ -161,7 +163,9 @@ class Mission:
         self.t = 0
         self.trace: list[StepRecord] = []
 
-    def _assign(self, team: Sequence[Any]) -> list[DecisionRule]:
+    def _assign(self, team: Sequence[Any] | None) -> list[DecisionRule] | None:
+        if team is None:
+            return None
         if isinstance(team, (str, bytes)) or not isinstance(team, Sequence) or len(team) == 0:
             fail("team", team, "must be a non-empty sequence of decision rules or callables", TypeError)
         rules = [as_decision_rule(member, self.pse_rooms) for member in team]
@@ -234,6 +238,8 @@ class Mission:
         active = np.flatnonzero(self.active)
         if actions is not None:
             self._check_given(actions, active)
+        elif self.rules is None:
+            fail("actions", actions, "are required: this mission has no team to choose them")
         complete = mission_complete(
             self.counts, self.l, reading=self.reading, initial_counts=self.initial_counts
         )  # eq. (12), on the D communicated at the end of the previous step

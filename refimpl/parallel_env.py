@@ -40,16 +40,6 @@ except ImportError as exc:  # the optional extra is absent
 __all__ = ["FireSearchParallelEnv"]
 
 
-class _Commanded:
-    """The decision rule of every agent: it plays the action the environment's caller chose."""
-
-    def __init__(self, env: FireSearchParallelEnv) -> None:
-        self.env = env
-
-    def act(self, model: FireSearch, location: int, belief: np.ndarray, agent: int, n_agents: int) -> int:
-        return self.env._pending[self.env._agent_index(model, agent)]
-
-
 class FireSearchParallelEnv(ParallelEnv):
     """The extended fire-search mission as a PettingZoo parallel environment (§III, §IV; A-110 … A-114).
 
@@ -90,19 +80,9 @@ class FireSearchParallelEnv(ParallelEnv):
         }
         self._mission: Mission | None = None
         self._rng: np.random.Generator | None = None
-        self._pending: dict[int, int] = {}
 
     def _new_mission(self, **source: Any) -> Mission:
-        return Mission(*self._shape, [_Commanded(self)], **self._options, **source)
-
-    def _agent_index(self, model: FireSearch, local: int) -> int:
-        """Agent i from its sub-environment w and its index j there: i = j·η + w (A-010).
-
-        The mission hands a decision rule its sub-environment's own model object, which names w.
-        """
-        mission = self._mission
-        w = next(w for w, candidate in enumerate(mission.models) if candidate is model)
-        return local * len(mission.blocks) + w
+        return Mission(*self._shape, None, **self._options, **source)  # the caller chooses every action
 
     # -- spaces -------------------------------------------------------------------------------------
     def _check_agent(self, agent: Any) -> str:
@@ -150,12 +130,9 @@ class FireSearchParallelEnv(ParallelEnv):
         if mission is None or not self.agents:
             raise RuntimeError("no mission is running: call reset() first")
         live = [self.possible_agents.index(name) for name in self.agents]
-        self._pending = self._check_actions(actions, live)
+        chosen = self._check_actions(actions, live)
         values = {i: self._reward_vector(i) for i in live}  # R(b, ·) on the belief acted on
-        try:
-            record = mission.step()
-        finally:
-            self._pending = {}
+        record = mission.step(chosen)
         names = {i: self.possible_agents[i] for i in live}
         executed = {i: record.actions[i] for i in live}
         observations = {names[i]: self._observe(i) for i in live}
