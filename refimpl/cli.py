@@ -70,13 +70,13 @@ def _team(policy: str, rooms: int, agents: int, weights: Path) -> tuple[list[obj
     return [QPolicy(network, pse_rooms) for network in stored[label].networks], pse_rooms
 
 
-def _progress_bar(total: int, description: str) -> Any:
+def _progress_bar(total: int, description: str, unit: str = "row") -> Any:
     """A tqdm bar on stderr when the ``progress`` extra is installed, else a silent stand-in."""
     try:
         from tqdm import tqdm
     except ImportError:
-        return contextlib.nullcontext(SimpleNamespace(update=lambda n=1: None, set_postfix_str=print))
-    return tqdm(total=total, desc=description, unit="row", file=sys.stderr, leave=False)
+        return contextlib.nullcontext(SimpleNamespace(update=lambda n=1: None))
+    return tqdm(total=total, desc=description, unit=unit, file=sys.stderr, leave=False)
 
 
 def _print_evaluation(title: str, result: Evaluation, as_json: bool) -> None:
@@ -118,7 +118,8 @@ def _train(args: argparse.Namespace, folder: Path) -> None:
         file=sys.stderr,
     )
     started = time.perf_counter()
-    results = train_scenarios(args.budget, args.seed)
+    with _progress_bar(len(SCENARIOS), "training", unit="scenario") as bar:
+        results = train_scenarios(args.budget, args.seed, progress=lambda result: bar.update(1))
     save_policies(results, folder)
     print(f"trained in {time.perf_counter() - started:.0f} s", file=sys.stderr)
 

@@ -8,9 +8,8 @@ whole building. Training gives every scenario the same budget of agent transitio
 
 from __future__ import annotations
 
-import os
 from collections.abc import Callable, Sequence
-from concurrent.futures import Executor, ProcessPoolExecutor
+from concurrent.futures import Executor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -22,6 +21,7 @@ from .evaluation import Evaluation, evaluate
 from .learning import TrainingConfig, TrainingResult, train
 from .policies import QPolicy
 from .policy_store import StoredPolicy, scenario_label
+from .sweeps import sweep
 
 __all__ = [
     "BUDGET",
@@ -68,17 +68,16 @@ def train_scenarios(
     *,
     scenarios: Sequence[tuple[int, int]] = SCENARIOS,
     executor: Executor | None = None,
+    progress: Callable[[TrainingResult], None] | None = None,
     **config: Any,
 ) -> list[TrainingResult]:
-    """Train the PSE and the dedicated teams, one task per scenario, through ``executor`` (default: a
-    process pool on the local cores). Results do not depend on the executor: each task is seeded."""
+    """Train the PSE and the dedicated teams, one task per scenario, as a sweep through ``executor``
+    (default: a process pool on the local cores); ``progress`` sees each result as it arrives. Results do
+    not depend on the executor: each task is seeded."""
     tasks = [
         (TrainingConfig(n_rooms=n, n_agents=r, transitions=budget, **config), seed) for n, r in scenarios
     ]
-    if executor is not None:
-        return list(executor.map(_train_one, tasks))
-    with ProcessPoolExecutor(max_workers=min(len(tasks), os.cpu_count() or 1)) as pool:
-        return list(pool.map(_train_one, tasks))
+    return sweep(_train_one, tasks, executor=executor, progress=progress)
 
 
 @dataclass(frozen=True)

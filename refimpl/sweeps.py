@@ -25,13 +25,18 @@ Result = TypeVar("Result")
 
 
 def sweep(
-    function: Callable[[Task], Result], tasks: Sequence[Task], *, executor: Executor | None = None
+    function: Callable[[Task], Result],
+    tasks: Sequence[Task],
+    *,
+    executor: Executor | None = None,
+    progress: Callable[[Result], None] | None = None,
 ) -> list[Result]:
     """``[function(task) for task in tasks]``, computed by ``executor`` (A-093).
 
     ``executor`` is any :class:`concurrent.futures.Executor`; by default a process pool with one worker
     per local core (at most one per task) is created and shut down. With a process or cluster executor,
-    ``function`` and the tasks must be picklable (a module-level function, no lambdas).
+    ``function`` and the tasks must be picklable (a module-level function, no lambdas). ``progress``, if
+    given, is called with each result as it becomes available, in task order.
     """
     if not callable(function):
         fail("function", function, "must be callable (task -> result)", TypeError)
@@ -41,10 +46,15 @@ def sweep(
         fail("executor", executor, "must be a concurrent.futures.Executor or None", TypeError)
     if len(tasks) == 0:
         return []
-    if executor is not None:
-        return list(executor.map(function, tasks))
-    with ProcessPoolExecutor(max_workers=min(len(tasks), os.cpu_count() or 1)) as pool:
-        return list(pool.map(function, tasks))
+    if executor is None:
+        with ProcessPoolExecutor(max_workers=min(len(tasks), os.cpu_count() or 1)) as pool:
+            return sweep(function, tasks, executor=pool, progress=progress)
+    results = []
+    for result in executor.map(function, tasks):
+        results.append(result)
+        if progress is not None:
+            progress(result)
+    return results
 
 
 @dataclass(frozen=True)

@@ -35,13 +35,9 @@ def test_policy_set_round_trip(tiny_set):
 
 def test_training_does_not_depend_on_the_executor(tiny_set):
     _, results = tiny_set
-    serial = train_scenarios(300, 0, scenarios=SCENARIOS[:1], executor=_Serial(), **TINY)
+    with ThreadPoolExecutor(1) as one:
+        serial = train_scenarios(300, 0, scenarios=SCENARIOS[:1], executor=one, **TINY)
     assert [n.to_bytes() for n in serial[0].networks] == [n.to_bytes() for n in results[0].networks]
-
-
-class _Serial:
-    def map(self, fn, items):
-        return map(fn, items)
 
 
 def _copy(folder, tmp_path):

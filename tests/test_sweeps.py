@@ -105,3 +105,10 @@ def test_evaluation_task_rejects(kwargs, error, pattern):
 def test_run_evaluation_rejects_other_tasks():
     with pytest.raises(TypeError, match=r"task=\(10, 3\): must be an EvaluationTask"):
         run_evaluation((10, 3))
+
+
+def test_sweep_reports_each_result_in_task_order():
+    seen = []
+    with ThreadPoolExecutor(2) as pool:
+        results = sweep(abs, [-3, 1, -2, 5], executor=pool, progress=seen.append)
+    assert results == seen == [3, 1, 2, 5]
