@@ -16,17 +16,10 @@ from collections.abc import Callable
 
 import numpy as np
 
-from ._validation import check_int, fail
 from .batch import _belief_update, _input_vectors, _novelty_biased, _reward, _sample_observations
 from .firesearch import END, FireSearch
-from .learning import (
-    Adam,
-    QNetwork,
-    ReplayMemory,
-    TrainingConfig,
-    TrainingResult,
-    _replay,
-)
+from .learning import Learners, TrainingConfig, TrainingResult
+from .qnet import QNetwork
 
 __all__ = ["train_batched"]
 
@@ -117,38 +110,18 @@ def train_batched(
     config: TrainingConfig, seed: int, *, progress: Callable[[int], None] | None = None
 ) -> TrainingResult:
     """:func:`refimpl.learning.train`, vectorised over the episodes between two replays; same result."""
-    if not isinstance(config, TrainingConfig):
-        fail("config", config, "must be a TrainingConfig", TypeError)
-    seed = check_int("seed", seed, minimum=0)
-    init_seed, episode_seeds, replay_seed = np.random.SeedSequence(seed).spawn(3)
-    init_rng, replay_rng = np.random.default_rng(init_seed), np.random.default_rng(replay_seed)
-
-    model = FireSearch(config.n_rooms)
-    n_inputs = 2 * (config.n_rooms + 1)
-    networks = tuple(
-        QNetwork.init(n_inputs, model.n_actions, config.hidden, rng=init_rng) for _ in range(config.n_agents)
-    )
-    optimizers = [Adam(lr=config.learning_rate) for _ in networks]
-    memories = [ReplayMemory(config.memory_size, n_inputs) for _ in networks]
-
-    epsilon, done, rewards = config.epsilon_start, 0, []
-    while done < config.transitions:
-        rngs = [np.random.default_rng(s) for s in episode_seeds.spawn(config.replay_every)]
-        group = _Group(model, config.n_agents, rngs)
-        _play_group(group, networks, epsilon, config.max_steps)
+    learners = Learners.start(config, seed)
+    while learners.within_budget:
+        group = _Group(learners.model, config.n_agents, learners.episode_generators(config.replay_every))
+        _play_group(group, learners.networks, learners.epsilon, config.max_steps)
         for transitions in group.transitions:  # episode by episode, as the reference adds them
             total = 0.0
             for j, x, a, r, x_next, ended in transitions:
-                memories[j].add(x, a, r, x_next, ended)
+                learners.memories[j].add(x, a, r, x_next, ended)
                 total += r
-            rewards.append(total)
-            done += len(transitions)
+            learners.finish_episode(total, len(transitions))
             if progress is not None:
-                progress(done)
-            if done >= config.transitions:
+                progress(learners.transitions)
+            if not learners.within_budget:
                 break
-        if len(rewards) % config.replay_every == 0:
-            for network, optimizer, memory in zip(networks, optimizers, memories, strict=True):
-                _replay(network, optimizer, memory, config, replay_rng)
-            epsilon = max(config.epsilon_min, epsilon * config.epsilon_decay)
-    return TrainingResult(config, seed, networks, np.array(rewards), done)
+    return learners.result()

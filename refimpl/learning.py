@@ -32,7 +32,7 @@ from .consensus import novelty_biased_consensus
 from .firesearch import END, FireSearch
 from .qnet import Adam, QNetwork, train_step
 
-__all__ = ["ReplayMemory", "TrainingConfig", "TrainingResult", "q_target", "train"]
+__all__ = ["Learners", "ReplayMemory", "TrainingConfig", "TrainingResult", "q_target", "train"]
 
 
 @dataclass(frozen=True)
@@ -220,6 +220,69 @@ def _replay(
         train_step(network, optimizer, x, targets, mask)
 
 
+@dataclass
+class Learners:
+    """The independent learners being trained: one network, optimiser and replay memory per agent, and
+    the generators of a training run (A-083). Shared by :func:`train` and its vectorised twin."""
+
+    config: TrainingConfig
+    seed: int
+    model: FireSearch
+    networks: tuple[QNetwork, ...]
+    optimizers: list[Adam]
+    memories: list[ReplayMemory]
+    episode_seeds: np.random.SeedSequence
+    replay_rng: np.random.Generator
+    epsilon: float
+    rewards: list[float] = field(default_factory=list)
+    transitions: int = 0
+
+    @classmethod
+    def start(cls, config: TrainingConfig, seed: int) -> Learners:
+        if not isinstance(config, TrainingConfig):
+            fail("config", config, "must be a TrainingConfig", TypeError)
+        seed = check_int("seed", seed, minimum=0)
+        init_seed, episode_seeds, replay_seed = np.random.SeedSequence(seed).spawn(3)
+        init_rng = np.random.default_rng(init_seed)
+        model = FireSearch(config.n_rooms)
+        n_inputs = 2 * (config.n_rooms + 1)
+        networks = tuple(
+            QNetwork.init(n_inputs, model.n_actions, config.hidden, rng=init_rng)
+            for _ in range(config.n_agents)
+        )
+        return cls(
+            config,
+            seed,
+            model,
+            networks,
+            [Adam(lr=config.learning_rate) for _ in networks],
+            [ReplayMemory(config.memory_size, n_inputs) for _ in networks],
+            episode_seeds,
+            np.random.default_rng(replay_seed),
+            config.epsilon_start,
+        )
+
+    def episode_generators(self, count: int) -> list[np.random.Generator]:
+        """The generators of the next ``count`` episodes (episode k uses the k-th child seed)."""
+        return [np.random.default_rng(child) for child in self.episode_seeds.spawn(count)]
+
+    def finish_episode(self, total: float, count: int) -> None:
+        """Book an episode's team reward and transitions; replay and decay ε every ``replay_every``."""
+        self.rewards.append(total)
+        self.transitions += count
+        if len(self.rewards) % self.config.replay_every == 0:
+            for network, optimizer, memory in zip(self.networks, self.optimizers, self.memories, strict=True):
+                _replay(network, optimizer, memory, self.config, self.replay_rng)
+            self.epsilon = max(self.config.epsilon_min, self.epsilon * self.config.epsilon_decay)
+
+    @property
+    def within_budget(self) -> bool:
+        return self.transitions < self.config.transitions
+
+    def result(self) -> TrainingResult:
+        return TrainingResult(self.config, self.seed, self.networks, np.array(self.rewards), self.transitions)
+
+
 def train(
     config: TrainingConfig, seed: int, *, progress: Callable[[int], None] | None = None
 ) -> TrainingResult:
@@ -228,31 +291,14 @@ def train(
     ``progress`` is called with the number of transitions done after each episode (for a progress bar).
     The same config and seed give byte-identical networks and rewards.
     """
-    if not isinstance(config, TrainingConfig):
-        fail("config", config, "must be a TrainingConfig", TypeError)
-    seed = check_int("seed", seed, minimum=0)
-    init_seed, episode_seeds, replay_seed = np.random.SeedSequence(seed).spawn(3)
-    init_rng, replay_rng = np.random.default_rng(init_seed), np.random.default_rng(replay_seed)
-
-    model = FireSearch(config.n_rooms)
-    n_inputs = 2 * (config.n_rooms + 1)
-    networks = tuple(
-        QNetwork.init(n_inputs, model.n_actions, config.hidden, rng=init_rng) for _ in range(config.n_agents)
-    )
-    optimizers = [Adam(lr=config.learning_rate) for _ in networks]
-    memories = [ReplayMemory(config.memory_size, n_inputs) for _ in networks]
-
-    epsilon, done, rewards = config.epsilon_start, 0, []
-    while done < config.transitions:
-        episode_rng = np.random.default_rng(episode_seeds.spawn(1)[0])  # episode k: the k-th child
-        episode = _Episode(model, config.n_agents, int(episode_rng.integers(config.n_rooms)))
-        total, count = _run_episode(episode, networks, memories, epsilon, config.max_steps, episode_rng)
-        rewards.append(total)
-        done += count
-        if len(rewards) % config.replay_every == 0:
-            for network, optimizer, memory in zip(networks, optimizers, memories, strict=True):
-                _replay(network, optimizer, memory, config, replay_rng)
-            epsilon = max(config.epsilon_min, epsilon * config.epsilon_decay)
+    learners = Learners.start(config, seed)
+    while learners.within_budget:
+        (episode_rng,) = learners.episode_generators(1)
+        episode = _Episode(learners.model, config.n_agents, int(episode_rng.integers(config.n_rooms)))
+        total, count = _run_episode(
+            episode, learners.networks, learners.memories, learners.epsilon, config.max_steps, episode_rng
+        )
+        learners.finish_episode(total, count)
         if progress is not None:
-            progress(done)
-    return TrainingResult(config, seed, networks, np.array(rewards), done)
+            progress(learners.transitions)
+    return learners.result()
