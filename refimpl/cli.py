@@ -14,7 +14,7 @@ import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from types import SimpleNamespace
-from typing import Any
+from typing import Any, NoReturn
 
 from .baselines import Greedy
 from .completion import READINGS
@@ -42,6 +42,13 @@ Handler = Callable[[argparse.Namespace], int]
 
 class CliError(Exception):
     """A user error: printed as one line, exit status 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose usage errors are one line (the usage stays behind ``--help``)."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
 def _formatter(prog: str) -> argparse.HelpFormatter:
@@ -167,7 +174,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="refimpl",
         description="Reference implementation of the Extended Co-RL-POMDP.",
         formatter_class=_formatter,
@@ -248,8 +255,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     handler: Handler = args.handler
     try:
         return handler(args)
-    except (CliError, ValueError, TypeError, OSError) as exc:
-        print(f"refimpl: error: {exc}", file=sys.stderr)
+    except (CliError, ValueError, TypeError, OSError, ImportError, RuntimeError) as exc:
+        print(f"refimpl: error: {exc}", file=sys.stderr)  # PolicyError is a RuntimeError
         return 2
 
 
