@@ -119,14 +119,19 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
 
 
 def _train(args: argparse.Namespace, folder: Path) -> None:
+    if args.episodes is None:
+        budget, unit, options = args.budget, "agent transitions", {}
+    else:
+        budget, unit, options = args.episodes, "episodes", {"episodes": args.episodes}
     print(
-        f"training {len(SCENARIOS)} scenarios, {args.budget:,} agent transitions each, seed {args.seed} "
-        f"-> {folder}",
+        f"training {len(SCENARIOS)} scenarios, {budget:,} {unit} each, seed {args.seed} -> {folder}",
         file=sys.stderr,
     )
     started = time.perf_counter()
     with _progress_bar(len(SCENARIOS), "training", unit="scenario") as bar:
-        results = train_scenarios(args.budget, args.seed, progress=lambda result: bar.update(1))
+        results = train_scenarios(
+            None if options else budget, args.seed, progress=lambda result: bar.update(1), **options
+        )
     save_policies(results, folder)
     print(f"trained in {time.perf_counter() - started:.0f} s", file=sys.stderr)
 
@@ -245,7 +250,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _training_options(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--budget", type=int, default=BUDGET, help=f"agent transitions (default {BUDGET:,})")
+    budget = parser.add_mutually_exclusive_group()
+    budget.add_argument("--budget", type=int, default=BUDGET, help=f"agent transitions (default {BUDGET:,})")
+    budget.add_argument("--episodes", type=int, help="budget in episodes instead of agent transitions")
     parser.add_argument("--seed", type=int, default=TRAINING_SEED, help="training seed (default 0)")
 
 

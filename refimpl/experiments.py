@@ -63,7 +63,7 @@ def _train_one(task: tuple[TrainingConfig, int]) -> TrainingResult:
 
 
 def train_scenarios(
-    budget: int = BUDGET,
+    budget: int | None = BUDGET,
     seed: int = TRAINING_SEED,
     *,
     scenarios: Sequence[tuple[int, int]] = SCENARIOS,
@@ -73,7 +73,8 @@ def train_scenarios(
 ) -> list[TrainingResult]:
     """Train the PSE and the dedicated teams, one task per scenario, as a sweep through ``executor``
     (default: a process pool on the local cores); ``progress`` sees each result as it arrives. Results do
-    not depend on the executor: each task is seeded."""
+    not depend on the executor: each task is seeded. ``budget`` is in agent transitions; for a budget in
+    episodes pass ``budget=None, episodes=N`` (A-080)."""
     tasks = [
         (TrainingConfig(n_rooms=n, n_agents=r, transitions=budget, **config), seed) for n, r in scenarios
     ]

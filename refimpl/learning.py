@@ -13,7 +13,8 @@ minibatches with the target of [1]
 and ε decays by ``epsilon_decay`` down to ``epsilon_min``. The same network predicts Q(s', ·) (no target
 network, A-081). The eq. (12) coordinated end is not part of training (A-082).
 
-The budget is a number of agent transitions, the same for every scenario (A-080): larger buildings with
+The budget is a number of agent transitions (or, if asked, of episodes), the same for every scenario
+(A-080): larger buildings with
 more agents complete fewer episodes in it, as in Fig. 2. Everything random is drawn from generators spawned
 from one seed — one generator per episode, so episodes between two replays could run in any order or in
 parallel — and the same config and seed give byte-identical networks.
@@ -41,7 +42,8 @@ class TrainingConfig:
 
     n_rooms: int = 10
     n_agents: int = 3
-    transitions: int = 300_000  # budget in agent transitions (A-080)
+    transitions: int | None = 300_000  # budget in agent transitions (A-080) ...
+    episodes: int | None = None  # ... or in episodes: exactly one of the two is set
     hidden: tuple[int, ...] = (64, 64)  # A-050
     learning_rate: float = 1e-3
     beta: float = 0.98
@@ -56,8 +58,13 @@ class TrainingConfig:
     max_steps: int = 150  # per agent per episode
 
     def __post_init__(self) -> None:
-        for name in ("n_rooms", "n_agents", "transitions", "replay_every", "updates_per_replay"):
+        for name in ("n_rooms", "n_agents", "replay_every", "updates_per_replay"):
             check_int(name, getattr(self, name), minimum=1)
+        if (self.transitions is None) == (self.episodes is None):
+            fail("transitions", self.transitions, "give exactly one budget: transitions or episodes")
+        for name in ("transitions", "episodes"):
+            if getattr(self, name) is not None:
+                check_int(name, getattr(self, name), minimum=1)
         for name in ("batch_size", "memory_size", "max_steps"):
             check_int(name, getattr(self, name), minimum=1)
         if not isinstance(self.hidden, tuple) or not self.hidden:
@@ -277,6 +284,8 @@ class Learners:
 
     @property
     def within_budget(self) -> bool:
+        if self.config.episodes is not None:
+            return len(self.rewards) < self.config.episodes
         return self.transitions < self.config.transitions
 
     def result(self) -> TrainingResult:
@@ -286,7 +295,8 @@ class Learners:
 def train(
     config: TrainingConfig, seed: int, *, progress: Callable[[int], None] | None = None
 ) -> TrainingResult:
-    """Train one Q-network per agent within ``config.transitions`` agent transitions (§II-B, eq. (2)).
+    """Train one Q-network per agent within the config's budget of transitions or episodes (§II-B,
+    eq. (2)).
 
     ``progress`` is called with the number of transitions done after each episode (for a progress bar).
     The same config and seed give byte-identical networks and rewards.

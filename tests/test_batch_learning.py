@@ -27,3 +27,10 @@ def test_twin_rejects_bad_arguments():
         train_batched(None, 0)
     with pytest.raises(ValueError, match=r"seed=-2"):
         train_batched(TrainingConfig(), -2)
+
+
+def test_twin_with_an_episode_budget():
+    config = TrainingConfig(n_rooms=5, n_agents=3, transitions=None, episodes=27, hidden=(8,), batch_size=8)
+    reference, twin = train(config, 2), train_batched(config, 2)
+    assert twin.episodes == reference.episodes == 27
+    assert [n.to_bytes() for n in twin.networks] == [n.to_bytes() for n in reference.networks]

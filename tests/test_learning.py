@@ -77,3 +77,18 @@ def test_train_rejects_bad_arguments():
         train({"n_rooms": 10}, seed=0)
     with pytest.raises(ValueError, match=r"seed=-1: must be >= 0"):
         train(SMALL, seed=-1)
+
+
+def test_an_episode_budget_trains_exactly_that_many_episodes():
+    config = TrainingConfig(n_rooms=4, n_agents=2, transitions=None, episodes=23, hidden=(8,), batch_size=8)
+    result = train(config, seed=1)
+    assert result.episodes == 23
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [({"transitions": None}, r"exactly one budget"), ({"episodes": 5}, r"exactly one budget")],
+)
+def test_exactly_one_budget(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        TrainingConfig(**kwargs)
