@@ -17,7 +17,8 @@ from typing import Any
 import numpy as np
 
 from .baselines import Greedy
-from .evaluation import Evaluation, evaluate
+from .batch import evaluate_many
+from .evaluation import Evaluation
 from .learning import TrainingConfig, TrainingResult, train
 from .policies import QPolicy
 from .policy_store import StoredPolicy, scenario_label
@@ -124,7 +125,7 @@ def table_one(
         for name, team, pse_rooms in _rows_for(rooms, agents, policies):
             if progress is not None:
                 progress(f"{rooms}L x {agents}A, {name}")
-            result = evaluate(
+            result = evaluate_many(  # the vectorised twin: the same Evaluation as evaluate(), faster
                 rooms, agents, team, missions=missions, seed=seed, pse_rooms=pse_rooms, l=l, **options
             )
             rows.append(TableRow(rooms, agents, name, result, PAPER_TABLE_I[(rooms, agents, name)]))
@@ -147,7 +148,7 @@ def format_table(rows: Sequence[TableRow]) -> str:
             f"{row.rooms:>4} {row.agents:>6}  {row.policy:<16} {success:>20} {paper_success:>4.0f} %  "
             f"{r.iterations_mean:>6.2f} ± {r.iterations_std:<5.2f} {paper_mean:>6.2f} ± {paper_std:<5.2f}"
         )
-    return "\n".join(lines)
+    return "\n".join(line.rstrip() for line in lines)
 
 
 def smoothed(values: np.ndarray, window: int = 100) -> np.ndarray:

@@ -2,6 +2,7 @@
 
 import json
 from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -170,3 +171,10 @@ def test_reproduce_without_matplotlib_prints_the_table_and_says_how(tiny_set, tm
     assert "Table I" in captured.out
     assert "pip install 'refimpl[plot]'" in captured.err
     assert not list(tmp_path.glob("*.png"))
+
+
+def test_results_page_shows_what_reproduce_prints():
+    """docs/results.md quotes Table I verbatim; regenerate it when the model or the weights change."""
+    page = (Path(__file__).resolve().parents[1] / "docs" / "results.md").read_text(encoding="utf-8")
+    table = format_table(table_one(load_policies(SHIPPED)))
+    assert table in page
