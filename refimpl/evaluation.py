@@ -22,7 +22,8 @@ Z_95 = 1.959963984540054  # the standard normal's 97.5 % quantile
 
 
 def wilson_interval(successes: int, trials: int, z: float = Z_95) -> tuple[float, float]:
-    """Wilson score interval for a binomial proportion (95 % by default)."""
+    """Wilson score interval for a binomial proportion (95 % by default), for Table I's success rates
+    (§IV-A): (p + z²/2n ± z √(p(1−p)/n + z²/4n²)) / (1 + z²/n)."""
     trials = check_int("trials", trials, minimum=1)
     successes = check_int("successes", successes, minimum=0)
     if successes > trials:
@@ -86,7 +87,7 @@ def mission_generators(seed: int, missions: int) -> list[np.random.Generator]:
 def evaluate(
     n_rooms: int, n_agents: int, team: Sequence[Any], *, missions: int = 100, seed: int = 0, **options: Any
 ) -> Evaluation:
-    """Run ``missions`` missions with independent seeds and summarise them (a row of Table I)."""
+    """Run ``missions`` missions with independent seeds and summarise them: a row of Table I, §IV-A."""
     records = [
         run_mission(n_rooms, n_agents, team, rng=rng, **options) for rng in mission_generators(seed, missions)
     ]

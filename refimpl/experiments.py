@@ -119,7 +119,7 @@ def table_one(
     progress: Callable[[str], None] | None = None,
     **options: Any,
 ) -> list[TableRow]:
-    """Evaluate every row of Table I (same seed, so every team of a building faces the same fires)."""
+    """Evaluate every row of Table I, §IV-A (same seed, so every team of a building faces the same fires)."""
     rows = []
     for rooms, agents in scenarios:
         for name, team, pse_rooms in _rows_for(rooms, agents, policies):
@@ -161,7 +161,8 @@ def smoothed(values: np.ndarray, window: int = 100) -> np.ndarray:
 
 
 def write_figures(policies: dict[str, StoredPolicy], rows: Sequence[TableRow], folder: Path) -> list[Path]:
-    """Fig. 2 (training reward per scenario) and Fig. 3 (success rates) as PNG files (``plot`` extra)."""
+    """Fig. 2 (training reward per scenario) and Fig. 3 (success rates) of §IV as PNG files (``plot``
+    extra)."""
     try:
         import matplotlib
 

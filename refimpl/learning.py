@@ -38,7 +38,8 @@ __all__ = ["Learners", "ReplayMemory", "TrainingConfig", "TrainingResult", "q_ta
 
 @dataclass(frozen=True)
 class TrainingConfig:
-    """Hyper-parameters of the training of [1] (note, "The Q-network and training of [1]")."""
+    """Hyper-parameters of the independent learners' training, §II-B, as [1] runs it (note, "The
+    Q-network and training of [1]"; A-080 – A-082)."""
 
     n_rooms: int = 10
     n_agents: int = 3

@@ -384,7 +384,8 @@ class Mission:
 def run_mission(
     n_rooms: int, n_agents: int, team: Sequence[Any], *, rng: np.random.Generator, **options: Any
 ) -> MissionRecord:
-    """Run one mission to the end with the reference loop; ``options`` as for :class:`Mission`."""
+    """Run one mission to the end with the reference loop (§III over §IV); ``options`` as for
+    :class:`Mission`."""
     mission = Mission(n_rooms, n_agents, team, rng=rng, **options)
     while not mission.done:
         mission.step()
@@ -392,7 +393,8 @@ def run_mission(
 
 
 def replay_mission(record: MissionRecord, team: Sequence[Any]) -> MissionRecord:
-    """Re-run a recorded mission from its fire room and realised observations (no generator)."""
+    """Re-run a recorded mission (§III over §IV) from its fire room and realised observations, without a
+    generator."""
     if not isinstance(record, MissionRecord):
         fail("record", record, "must be a MissionRecord", TypeError)
     mission = Mission(
