@@ -13,9 +13,10 @@ One mission, step by step, written for reading next to the paper:
 6. an agent that has taken ``max_steps`` steps retires as if it had ended (A-064).
 
 The mission ends when no agent is active; it succeeds when the most confident agent names the fire's
-room (A-062). Randomness: the fire's room and one uniform number per (step, agent) are drawn up front
-from the mission's generator, so a mission is a pure function of its seed, and the trace (the realised
-observations) replays it exactly without any generator.
+room (A-062). Randomness: the fire's room, one uniform number per (step, agent) and, with message loss,
+the deliveries of every (step, receiver, sender) are drawn up front from the mission's generator, so a
+mission is a pure function of its seed, and the trace (the realised observations and deliveries) replays
+it exactly without any generator.
 """
 
 from __future__ import annotations
@@ -243,21 +244,20 @@ class Mission:
         complete = mission_complete(
             self.counts, self.l, reading=self.reading, initial_counts=self.initial_counts
         )  # eq. (12), on the D communicated at the end of the previous step (A-061)
-        chosen = np.full(self.n_agents, NOT_ACTING, dtype=np.int64)
+        executed = np.full(self.n_agents, NOT_ACTING, dtype=np.int64)
         for i in active:
             if complete:
-                chosen[i] = END
+                executed[i] = END
             else:
-                chosen[i] = self._decide(i) if actions is None else actions[i]
-        actions = chosen
+                executed[i] = self._decide(i) if actions is None else actions[i]
 
         observations = np.full(self.n_agents, NOT_ACTING, dtype=np.int64)
-        for i in active[actions[active] != END]:
-            observations[i] = self._observe(i, int(actions[i]))
+        for i in active[executed[active] != END]:
+            observations[i] = self._observe(i, int(executed[i]))
             model = self.models[self.subenv[i]]
-            self.locations[i] = int(actions[i]) - 1
-            self.beliefs[i] = model.belief_update(self.beliefs[i], int(actions[i]), int(observations[i]))
-        self.D = record_end(self.D, actions == END)  # eq. (11)
+            self.locations[i] = int(executed[i]) - 1
+            self.beliefs[i] = model.belief_update(self.beliefs[i], int(executed[i]), int(observations[i]))
+        self.D = record_end(self.D, executed == END)  # eq. (11)
         received = self._delivered()
         self._agree(observations != NOT_ACTING, received)
 
@@ -267,7 +267,7 @@ class Mission:
         self.t += 1
         beliefs = tuple(tuple(b.tolist()) for b in self.beliefs) if self.keep_beliefs else None
         links = None if received is None else tuple(tuple(row) for row in received.tolist())
-        record = StepRecord(tuple(actions.tolist()), tuple(observations.tolist()), beliefs, links)
+        record = StepRecord(tuple(executed.tolist()), tuple(observations.tolist()), beliefs, links)
         self.trace.append(record)
         return record
 
