@@ -20,7 +20,7 @@ import numpy as np
 
 from ._validation import check_int, check_probability_vector, check_real_array, fail
 from .baselines import Greedy
-from .completion import READINGS, Reading
+from .completion import Reading
 from .consensus import average_consensus
 from .distribution import agent_counts
 from .evaluation import Evaluation, mission_generators, summarise
@@ -45,8 +45,17 @@ from .firesearch import (
     FireSearch,
     K,
 )
-from .mission import CONSENSUS_RULES, NOT_ACTING, Consensus, Mission, MissionRecord, StepRecord
-from .policies import DecisionRule, PolicyError, QPolicy, as_decision_rule
+from .mission import (
+    NOT_ACTING,
+    Consensus,
+    Mission,
+    MissionRecord,
+    StepRecord,
+    check_rules,
+    decide,
+    team_rules,
+)
+from .policies import DecisionRule, PolicyError, QPolicy
 from .pomdp import PROBABILITY_ATOL
 from .qnet import QNetwork
 from .subenvironments import partition_states
@@ -412,21 +421,13 @@ def _scenario(n_rooms: Any, n_agents: Any, team: Any, options: dict[str, Any]) -
         rule = f"is not an option of run_missions (it takes {', '.join(_TWIN_OPTIONS)})"
         fail(unknown[0], options[unknown[0]], rule, TypeError)
     chosen = _MISSION_OPTIONS | options
-    n_rooms = check_int("n_rooms", n_rooms, minimum=1)
-    n_agents = check_int("n_agents", n_agents, minimum=1)
-    pse_rooms = check_int("pse_rooms", chosen["pse_rooms"], minimum=1)
-    l = check_int("l", chosen["l"], minimum=1)
-    max_steps = check_int("max_steps", chosen["max_steps"], minimum=1)
-    if chosen["reading"] not in READINGS:
-        fail("reading", chosen["reading"], f"must be one of {READINGS}")
-    if chosen["consensus"] not in CONSENSUS_RULES:
-        fail("consensus", chosen["consensus"], f"must be one of {CONSENSUS_RULES}")
+    n_rooms, n_agents, pse_rooms, l, max_steps = check_rules(
+        n_rooms, n_agents, *(chosen[name] for name in ("pse_rooms", "l", "reading", "max_steps", "consensus"))
+    )
     blocks = partition_states(n_rooms, pse_rooms)  # eq. (5)
     initial_counts = agent_counts(n_agents, len(blocks))  # eq. (8); also checks r >= η
     agents = np.arange(n_agents)
-    if isinstance(team, (str, bytes)) or not isinstance(team, Sequence) or len(team) == 0:
-        fail("team", team, "must be a non-empty sequence of decision rules or callables", TypeError)
-    members = [as_decision_rule(member, pse_rooms) for member in team]
+    members = team_rules(team, pse_rooms)
     local = agents // len(blocks)
     return _Scenario(
         n_rooms,
@@ -562,15 +563,15 @@ class _Missions:
         failures = []
         for row in suspect:  # rules without a batched form, and rows the batch cannot vouch for
             try:
-                chosen[row] = _decide_one(
+                chosen[row] = decide(
                     rule,
                     model,
                     int(locations[row]),
                     beliefs[row],
                     int(local[row]),
                     int(n_local[row]),
-                    int(agents[row]),
-                    int(self.t[missions[row]]) + 1,
+                    agent=int(agents[row]),
+                    step=int(self.t[missions[row]]) + 1,
                 )
             except PolicyError as error:
                 failures.append((int(missions[row]), int(agents[row]), error))
@@ -698,29 +699,6 @@ def _network(rule: DecisionRule, model: FireSearch) -> QNetwork | None:
         return None
     size = rule.pse_rooms + 1
     return network if network.layer_sizes[0] == 2 * size and network.n_outputs == size else None
-
-
-def _decide_one(
-    rule: DecisionRule,
-    model: FireSearch,
-    location: int,
-    belief: np.ndarray,
-    local: int,
-    n_local: int,
-    agent: int,
-    step: int,
-) -> int:
-    """One agent's decision with the reference loop's checks and messages (a failing or invalid policy
-    fails the mission)."""
-    try:
-        action = rule.act(model, location, belief, local, n_local)
-    except Exception as exc:
-        raise PolicyError(f"agent {agent} at step {step}: its policy failed: {exc}") from exc
-    if isinstance(action, bool) or not isinstance(action, (int, np.integer)):
-        raise PolicyError(f"agent {agent} at step {step}: action {action!r} is not an integer")
-    if not 0 <= action < model.n_actions:
-        raise PolicyError(f"agent {agent} at step {step}: action {action} outside 0..{model.n_actions - 1}")
-    return int(action)
 
 
 def _confidence(b: np.ndarray) -> np.ndarray:

@@ -35,7 +35,17 @@ from .firesearch import END, FireSearch
 from .policies import DecisionRule, PolicyError, as_decision_rule
 from .subenvironments import partition_states
 
-__all__ = ["CONSENSUS_RULES", "Mission", "MissionRecord", "StepRecord", "replay_mission", "run_mission"]
+__all__ = [
+    "CONSENSUS_RULES",
+    "Mission",
+    "MissionRecord",
+    "StepRecord",
+    "check_rules",
+    "decide",
+    "replay_mission",
+    "run_mission",
+    "team_rules",
+]
 
 Consensus = Literal["nb", "average", "none"]
 CONSENSUS_RULES: tuple[Consensus, ...] = ("nb", "average", "none")
@@ -98,6 +108,53 @@ class MissionRecord:
         return np.array([s.received for s in self.trace], dtype=bool).reshape(shape)
 
 
+def check_rules(
+    n_rooms: Any, n_agents: Any, pse_rooms: Any, l: Any, reading: Any, max_steps: Any, consensus: Any
+) -> tuple[int, int, int, int, int]:
+    """The checks every mission loop applies to its arguments; returns the sizes as ints."""
+    n_rooms = check_int("n_rooms", n_rooms, minimum=1)
+    n_agents = check_int("n_agents", n_agents, minimum=1)
+    pse_rooms = check_int("pse_rooms", pse_rooms, minimum=1)
+    l = check_int("l", l, minimum=1)
+    max_steps = check_int("max_steps", max_steps, minimum=1)
+    if reading not in READINGS:
+        fail("reading", reading, f"must be one of {READINGS}")
+    if consensus not in CONSENSUS_RULES:
+        fail("consensus", consensus, f"must be one of {CONSENSUS_RULES}")
+    return n_rooms, n_agents, pse_rooms, l, max_steps
+
+
+def team_rules(team: Any, pse_rooms: int) -> list[DecisionRule]:
+    """The team's members as decision rules (plain callables become :class:`QPolicy`)."""
+    if isinstance(team, (str, bytes)) or not isinstance(team, Sequence) or len(team) == 0:
+        fail("team", team, "must be a non-empty sequence of decision rules or callables", TypeError)
+    return [as_decision_rule(member, pse_rooms) for member in team]
+
+
+def decide(
+    rule: DecisionRule,
+    model: FireSearch,
+    location: int,
+    belief: np.ndarray,
+    local: int,
+    n_local: int,
+    *,
+    agent: int,
+    step: int,
+) -> int:
+    """π_i of eq. (2) (with ASRP inside QPolicy) for agent ``agent`` at global step ``step``; a policy
+    that raises or returns an invalid action fails the mission with a PolicyError naming both."""
+    try:
+        action = rule.act(model, location, belief, local, n_local)
+    except Exception as exc:
+        raise PolicyError(f"agent {agent} at step {step}: its policy failed: {exc}") from exc
+    if isinstance(action, bool) or not isinstance(action, (int, np.integer)):
+        raise PolicyError(f"agent {agent} at step {step}: action {action!r} is not an integer")
+    if not 0 <= action < model.n_actions:
+        raise PolicyError(f"agent {agent} at step {step}: action {action} outside 0..{model.n_actions - 1}")
+    return int(action)
+
+
 class Mission:
     """One mission in a building of ``n_rooms`` rooms with ``n_agents`` agents (the reference loop).
 
@@ -129,15 +186,8 @@ class Mission:
         rng: np.random.Generator | None = None,
         replay: tuple[Any, ...] | None = None,
     ) -> None:
-        self.n_rooms = check_int("n_rooms", n_rooms, minimum=1)
-        self.n_agents = check_int("n_agents", n_agents, minimum=1)
-        self.pse_rooms = check_int("pse_rooms", pse_rooms, minimum=1)
-        self.l = check_int("l", l, minimum=1)
-        self.max_steps = check_int("max_steps", max_steps, minimum=1)
-        if reading not in READINGS:
-            fail("reading", reading, f"must be one of {READINGS}")
-        if consensus not in CONSENSUS_RULES:
-            fail("consensus", consensus, f"must be one of {CONSENSUS_RULES}")
+        sizes = check_rules(n_rooms, n_agents, pse_rooms, l, reading, max_steps, consensus)
+        self.n_rooms, self.n_agents, self.pse_rooms, self.l, self.max_steps = sizes
         self.reading, self.consensus, self.keep_beliefs = reading, consensus, bool(keep_beliefs)
         if isinstance(message_loss, bool) or not isinstance(message_loss, (int, float)):
             fail("message_loss", message_loss, "must be a real number in [0, 1)", TypeError)
@@ -167,9 +217,7 @@ class Mission:
     def _assign(self, team: Sequence[Any] | None) -> list[DecisionRule] | None:
         if team is None:
             return None
-        if isinstance(team, (str, bytes)) or not isinstance(team, Sequence) or len(team) == 0:
-            fail("team", team, "must be a non-empty sequence of decision rules or callables", TypeError)
-        rules = [as_decision_rule(member, self.pse_rooms) for member in team]
+        rules = team_rules(team, self.pse_rooms)
         return [rules[j % len(rules)] for j in self.local]
 
     def _randomness(
@@ -283,20 +331,17 @@ class Mission:
                 fail(f"actions[{i}]", action, f"must lie in 0..{self.e(i) - 1} (e of its sub-environment)")
 
     def _decide(self, i: int) -> int:
-        """π_i of eq. (2) (with ASRP inside QPolicy); a failing or invalid policy fails the mission."""
-        model = self.models[self.subenv[i]]
-        n_local = int(self.initial_counts[self.subenv[i]])
-        try:
-            action = self.rules[i].act(model, self.locations[i], self.beliefs[i], int(self.local[i]), n_local)
-        except Exception as exc:
-            raise PolicyError(f"agent {i} at step {self.t + 1}: its policy failed: {exc}") from exc
-        if isinstance(action, bool) or not isinstance(action, (int, np.integer)):
-            raise PolicyError(f"agent {i} at step {self.t + 1}: action {action!r} is not an integer")
-        if not 0 <= action < model.n_actions:
-            raise PolicyError(
-                f"agent {i} at step {self.t + 1}: action {action} outside 0..{model.n_actions - 1}"
-            )
-        return int(action)
+        w = self.subenv[i]
+        return decide(
+            self.rules[i],
+            self.models[w],
+            self.locations[i],
+            self.beliefs[i],
+            int(self.local[i]),
+            int(self.initial_counts[w]),
+            agent=i,
+            step=self.t + 1,
+        )
 
     def _observe(self, i: int, action: int) -> int:
         w = self.subenv[i]
