@@ -662,7 +662,6 @@ class _Missions:
                     fire_room=fire,
                     claimed_room=claimed,
                     claimant=claimant,
-                    success=claimed == fire,
                     iterations=int(self.t[m]),
                     trace=tuple(self.traces[m]),
                 )

@@ -78,14 +78,18 @@ class MissionRecord:
     fire_room: int
     claimed_room: int | None
     claimant: int | None
-    success: bool
     iterations: int
     trace: tuple[StepRecord, ...]
     message_loss: float = 0.0
 
     def to_dict(self) -> dict[str, Any]:
         """A JSON-ready dict (floats kept exact: Python's float repr round-trips)."""
-        out = {name: getattr(self, name) for name in self.__dataclass_fields__ if name != "trace"}
+        out = {}
+        for name in self.__dataclass_fields__:
+            if name == "iterations":
+                out["success"] = self.success  # derived, listed where a reader expects it
+            if name != "trace":
+                out[name] = getattr(self, name)
         out["trace"] = [
             {"actions": list(s.actions), "observations": list(s.observations)}
             | ({} if s.beliefs is None else {"beliefs": [list(b) for b in s.beliefs]})
@@ -93,6 +97,11 @@ class MissionRecord:
             for s in self.trace
         ]
         return out
+
+    @property
+    def success(self) -> bool:
+        """Whether the claimed room is the fire's room (A-062); derived, so it cannot disagree."""
+        return self.claimed_room == self.fire_room
 
     @property
     def observation_table(self) -> np.ndarray:
@@ -406,7 +415,6 @@ class Mission:
             fire_room=self.fire_room,
             claimed_room=claimed,
             claimant=claimant,
-            success=claimed == self.fire_room,
             iterations=self.t,
             trace=tuple(self.trace),
         )
