@@ -7,16 +7,22 @@ value and the rule it breaks. Nothing here clips or repairs a value.
 
 from __future__ import annotations
 
+import json
 import numbers
+import os
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
 __all__ = [
     "check_int",
+    "check_int_array",
     "check_probability_vector",
     "check_real_array",
     "fail",
+    "read_bounded",
+    "read_json",
 ]
 
 
@@ -44,6 +50,22 @@ def check_int(name: str, value: Any, *, minimum: int | None = None, maximum: int
     if value > maximum:
         fail(name, value, f"must be <= {maximum}")
     return value
+
+
+def check_int_array(name: str, value: Any) -> np.ndarray:
+    """Return ``value`` as an int64 array; reject bools, non-integer dtypes and entries outside the int64
+    range *before* casting (a uint64 2**63 would otherwise wrap to a negative number)."""
+    if isinstance(value, (str, bytes)):
+        fail(name, value, "must be an array of integers", TypeError)
+    try:
+        array = np.asarray(value)
+    except (TypeError, ValueError) as exc:  # ragged nested sequences
+        raise TypeError(f"{name}={_show(value)}: must be an array of integers ({exc})") from None
+    if array.dtype == bool or not np.issubdtype(array.dtype, np.integer):
+        fail(name, value, f"must hold integers, got dtype {array.dtype}", TypeError)
+    if array.dtype == np.uint64 and array.size and int(array.max()) > INT64_MAX:
+        fail(name, value, f"entries must be <= {INT64_MAX} (the int64 range)")
+    return array.astype(np.int64)
 
 
 def check_real_array(name: str, value: Any, *, ndim: int | None = None, finite: bool = True) -> np.ndarray:
@@ -77,3 +99,47 @@ def check_probability_vector(name: str, value: Any, *, atol: float = 1e-9) -> np
     if abs(total - 1.0) > atol:
         fail(name, value, f"must sum to 1 within {atol:g}, sums to {total!r}")
     return array
+
+
+CHUNK = 1 << 16
+
+
+def read_bounded(
+    path: str | os.PathLike[str],
+    limit: int,
+    *,
+    name: str = "path",
+    chunk: Callable[[bytes], Any] | None = None,
+) -> bytes:
+    """The bytes of the file at ``path``, refused with ``ValueError`` once they exceed ``limit`` (A-150).
+
+    The size is checked before reading and again while reading in chunks (a file may grow, or lie about its
+    size, as ``/dev/zero`` does), so no more than ``limit`` bytes are ever held; ``chunk`` sees every chunk
+    as it is read (to hash the file in the same pass). Missing files and directories stay ``OSError``.
+    """
+    shown = os.fspath(path)
+    with open(path, "rb") as handle:
+        if os.fstat(handle.fileno()).st_size > limit:
+            fail(name, shown, f"is larger than the limit of {limit:,} bytes for this kind of file (A-150)")
+        parts, total = [], 0
+        while block := handle.read(CHUNK):
+            total += len(block)
+            if total > limit:
+                fail(
+                    name, shown, f"is larger than the limit of {limit:,} bytes for this kind of file (A-150)"
+                )
+            if chunk is not None:
+                chunk(block)
+            parts.append(block)
+    return b"".join(parts)
+
+
+def read_json(data: bytes, name: str, source: str) -> Any:
+    """Parse JSON text read from ``source``; every problem, deep nesting included, is one ``ValueError``
+    naming the file (A-151). ``NaN`` and ``Infinity`` parse as floats here: the caller checks each field."""
+    try:
+        return json.loads(data.decode("utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        fail(name, source, f"is not valid JSON ({exc})")
+    except RecursionError:
+        fail(name, source, "is not valid JSON here: it nests deeper than the parser's recursion limit")

@@ -4,7 +4,7 @@ A policy of an independent learner, Eq. (2), §II-B, is read off a Q-network: ``
 action value per action and the agent acts greedily on it (Eq. (7), §III-A restricts the argmax to
 the first ``e`` outputs). The case study (§IV) trains one network per agent; the input encoding and
 the training targets live with the learning code, this module only provides the function
-approximator, its gradients, the optimiser and the file format.
+approximator, its gradients and the optimiser; the file format is :mod:`refimpl.network_file`.
 
 The network is a multilayer perceptron (A-050): ``a_0 = x``, ``a_l = relu(a_{l-1} W_l + b_l)`` for the
 hidden layers and a linear output layer ``q = a_{L-1} W_L + b_L``. ``W_l`` has shape ``(n_in, n_out)``
@@ -13,9 +13,7 @@ hidden layers and a linear output layer ``q = a_{L-1} W_L + b_L``. ``W_l`` has s
 
 from __future__ import annotations
 
-import io
 import os
-import zipfile
 from collections.abc import Callable, Sequence
 from itertools import pairwise
 from typing import Any
@@ -23,15 +21,14 @@ from typing import Any
 import numpy as np
 
 from refimpl._validation import check_int, check_real_array, fail
+from refimpl.network_file import (
+    decode_layers,
+    encode_layers,
+    read_network_file,
+    write_network_file,
+)
 
-__all__ = ["FORMAT_VERSION", "Adam", "QNetwork", "train_step"]
-
-FORMAT_VERSION = 1
-"""Version of the ``.npz`` layout written by :meth:`QNetwork.save` (A-057)."""
-
-_HIDDEN_ACTIVATION = "relu"
-_OUTPUT_ACTIVATION = "linear"
-_ZIP_DATE = (1980, 1, 1, 0, 0, 0)  # fixed member timestamp: same network -> same file bytes
+__all__ = ["Adam", "QNetwork", "train_step"]
 
 Layers = list[tuple[np.ndarray, np.ndarray]]
 
@@ -192,35 +189,13 @@ class QNetwork:
         return [array for pair in self._layers for array in pair]
 
     def to_bytes(self) -> bytes:
-        """Return the ``.npz`` file content that :meth:`save` writes; A-057."""
-        arrays = {
-            "format_version": np.array(FORMAT_VERSION, dtype=np.int64),
-            "layer_sizes": np.array(self.layer_sizes, dtype=np.int64),
-            "activations": np.array(_activations(len(self._layers))),
-        }
-        for index, (W, b) in enumerate(self._layers):
-            arrays[f"W{index}"] = W
-            arrays[f"b{index}"] = b
-        buffer = io.BytesIO()
-        with zipfile.ZipFile(buffer, "w", zipfile.ZIP_STORED) as archive:
-            for name, array in arrays.items():
-                member = zipfile.ZipInfo(f"{name}.npy", date_time=_ZIP_DATE)
-                member.create_system = 3  # the Unix value on every platform
-                little_endian = array.astype(array.dtype.newbyteorder("<"), copy=False)
-                with archive.open(member, "w") as stream:
-                    np.lib.format.write_array(stream, little_endian, allow_pickle=False)
-        return buffer.getvalue()
+        """Return the ``.npz`` file content that :meth:`save` writes (:mod:`refimpl.network_file`, A-057)."""
+        return encode_layers(self._layers)
 
     def save(self, path: str | os.PathLike[str]) -> None:
-        """Write the network to ``path`` exactly (no suffix is added) as an ``.npz`` archive; A-057.
-
-        Members: ``format_version`` (int64 scalar), ``layer_sizes`` (int64), ``activations``
-        (fixed-width unicode, one per layer) and ``W0, b0, W1, b1, ...`` (float64), all stored
-        little-endian, uncompressed, with fixed zip timestamps. No object arrays, no pickle; the same
-        network always gives the same bytes.
-        """
-        with open(_check_path(path), "wb") as handle:
-            handle.write(self.to_bytes())
+        """Write the network to ``path`` exactly (no suffix is added) in the format of
+        :mod:`refimpl.network_file` (A-057): the same network always gives the same bytes."""
+        write_network_file(self._layers, path)
 
     @classmethod
     def from_bytes(cls, data: bytes) -> QNetwork:
@@ -228,36 +203,23 @@ class QNetwork:
         if not isinstance(data, (bytes, bytearray, memoryview)):
             fail("data", data, "must be bytes", TypeError)
         data = bytes(data)
-        return _decode(data, f"data=<{len(data)} bytes>")
+        return cls(decode_layers(data, f"data=<{len(data)} bytes>"))
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> QNetwork:
-        """Read a network written by :meth:`save`; A-057.
+        """Read a network written by :meth:`save` (A-057, bounded reading A-150).
 
         Checks the format version, the exact key set, that shapes chain and match ``layer_sizes``,
         float64 dtypes and finite values. A corrupted, truncated, pickled or mismatched file raises
         ``ValueError`` naming the path and the problem; a missing file raises ``FileNotFoundError``.
         """
-        path = _check_path(path)
-        with open(path, "rb") as handle:
-            data = handle.read()
-        return _decode(data, f"path={path!r}")
-
-
-def _check_path(path: Any) -> str:
-    if not isinstance(path, (str, os.PathLike)):
-        fail("path", path, "must be a str or os.PathLike", TypeError)
-    return os.fspath(path)
+        return cls(read_network_file(path))
 
 
 def _read_only(array: np.ndarray) -> np.ndarray:
     view = array.view()
     view.flags.writeable = False
     return view
-
-
-def _activations(n_layers: int) -> list[str]:
-    return [_HIDDEN_ACTIVATION] * (n_layers - 1) + [_OUTPUT_ACTIVATION]
 
 
 def _layer_sizes(n_inputs: Any, n_outputs: Any, hidden: Any) -> list[int]:
@@ -290,87 +252,6 @@ def _check_layers(name: str, layers: Any) -> Layers:
             fail(f"{name}[{index}][1]", b, f"must have shape ({W.shape[1]},), got {b.shape}")
         checked.append((np.array(W, dtype=np.float64, order="C"), np.array(b, dtype=np.float64)))
     return checked
-
-
-def _decode(data: bytes, source: str) -> QNetwork:
-    """Parse ``.npz`` bytes into a network; every problem becomes ``ValueError(source: ...)``."""
-    arrays = _read_npz(data, source)
-    for key in ("format_version", "layer_sizes", "activations"):
-        if key not in arrays:
-            raise ValueError(f"{source}: missing key {key!r}")
-    version = arrays["format_version"]
-    if version.shape != () or version.dtype.kind not in "iu":
-        raise ValueError(f"{source}: format_version must be an integer scalar, got {version!r}")
-    if int(version) != FORMAT_VERSION:
-        raise ValueError(f"{source}: unsupported format_version {int(version)}, expected {FORMAT_VERSION}")
-    sizes = arrays["layer_sizes"]
-    if (
-        (sizes.dtype.kind, sizes.dtype.itemsize) != ("i", 8)
-        or sizes.ndim != 1
-        or sizes.size < 2
-        or np.any(sizes < 1)
-    ):
-        raise ValueError(
-            f"{source}: layer_sizes must be int64 of length >= 2 with entries >= 1, got {sizes!r}"
-        )
-    sizes = [int(n) for n in sizes]
-    n_layers = len(sizes) - 1
-    expected = {"format_version", "layer_sizes", "activations"}
-    expected |= {f"{kind}{i}" for i in range(n_layers) for kind in "Wb"}
-    if missing := sorted(expected - arrays.keys()):
-        raise ValueError(f"{source}: missing keys {missing} for layer_sizes {sizes}")
-    if unexpected := sorted(arrays.keys() - expected):
-        raise ValueError(f"{source}: unexpected keys {unexpected}")
-    activations = arrays["activations"]
-    if activations.dtype.kind != "U" or activations.tolist() != _activations(n_layers):
-        raise ValueError(f"{source}: activations must be {_activations(n_layers)}, got {activations!r}")
-    layers = []
-    for i in range(n_layers):
-        shapes = {f"W{i}": (sizes[i], sizes[i + 1]), f"b{i}": (sizes[i + 1],)}
-        for key, shape in shapes.items():
-            array = arrays[key]
-            if (array.dtype.kind, array.dtype.itemsize) != ("f", 8):  # float64, either byte order
-                raise ValueError(f"{source}: {key} must be float64, got {array.dtype}")
-            if array.shape != shape:
-                raise ValueError(
-                    f"{source}: {key} has shape {array.shape}, layer_sizes {sizes} requires {shape}"
-                )
-            if not np.all(np.isfinite(array)):
-                raise ValueError(f"{source}: {key} contains NaN or inf")
-        layers.append((arrays[f"W{i}"], arrays[f"b{i}"]))
-    return QNetwork(layers)
-
-
-def _read_npz(data: bytes, source: str) -> dict[str, np.ndarray]:
-    """Read every member of an ``.npz`` archive held in memory, without pickle."""
-    # The bytes are already in memory, so any failure here is a malformed archive: zipfile, zlib,
-    # struct and the .npy parser each raise their own exception types, all reported alike.
-    try:
-        with zipfile.ZipFile(io.BytesIO(data)) as archive:
-            infos = archive.infolist()
-        packed = [info.filename for info in infos if info.compress_type != zipfile.ZIP_STORED]
-    except Exception:
-        packed = []  # not a zip archive at all: np.load below says what it is
-    if packed:
-        raise ValueError(
-            f"{source}: member {packed[0]!r} is compressed; refimpl writes uncompressed .npz files and "
-            "refuses compressed members, which could inflate far beyond the file (A-057)"
-        )
-    try:
-        loaded = np.load(io.BytesIO(data), allow_pickle=False)
-        if isinstance(loaded, np.ndarray):
-            arrays = None
-        else:
-            with loaded:
-                arrays = {key: loaded[key] for key in loaded.files}
-    except Exception as exc:
-        raise ValueError(f"{source}: not a readable .npz archive ({type(exc).__name__}: {exc})") from None
-    if arrays is None:
-        raise ValueError(f"{source}: holds a single .npy array, not an .npz archive")
-    for key, value in arrays.items():
-        if not isinstance(value, np.ndarray):
-            raise ValueError(f"{source}: member {key!r} is not a .npy array")
-    return arrays
 
 
 class Adam:
