@@ -37,6 +37,7 @@ def fail(name: str, value: Any, rule: str, kind: type[Exception] = ValueError) -
 
 
 INT64_MAX = 2**63 - 1
+INT64_MIN = -(2**63)
 
 
 def check_int(name: str, value: Any, *, minimum: int | None = None, maximum: int = INT64_MAX) -> int:
@@ -45,8 +46,9 @@ def check_int(name: str, value: Any, *, minimum: int | None = None, maximum: int
     if isinstance(value, bool) or not isinstance(value, numbers.Integral):
         fail(name, value, "must be an integer", TypeError)
     value = int(value)
-    if minimum is not None and value < minimum:
-        fail(name, value, f"must be >= {minimum}")
+    lowest = INT64_MIN if minimum is None else minimum
+    if value < lowest:
+        fail(name, value, f"must be >= {lowest}")
     if value > maximum:
         fail(name, value, f"must be <= {maximum}")
     return value

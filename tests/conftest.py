@@ -2,8 +2,17 @@
 
 import os
 
+import pytest
 from hypothesis import settings
 
 settings.register_profile("dev", deadline=None)
 settings.register_profile("ci", deadline=None, derandomize=True, database=None, print_blob=True)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci" if os.environ.get("CI") else "dev"))
+
+
+@pytest.fixture(scope="session")
+def tiny_set(tmp_path_factory):
+    """(folder, training results) of a tiny trained policy set (tests/tiny_policies.py)."""
+    from tiny_policies import tiny_set as make
+
+    return make(tmp_path_factory.mktemp("policies") / "set")

@@ -1,0 +1,527 @@
+"""Fuzzing the public API: every public function, started from valid arguments, gets some of them replaced
+by arbitrary values (wrong types, NaN, ±inf, empty, huge, wrong shapes, mutated arrays); only ``ValueError``
+and ``TypeError`` may escape (and ``PolicyError`` where a policy is run).
+
+Sizes (rooms, agents, steps, iterations …) are fuzzed only up to small values here; absurd sizes are the
+CLI's up-front memory check (test_cli_one_line.py).
+"""
+
+import contextlib
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from decimal import Decimal
+from fractions import Fraction
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import array_shapes, arrays
+
+from refimpl import (
+    batch,
+    completion,
+    consensus,
+    distribution,
+    evaluation,
+    learning,
+    plotting,
+    pomdp,
+    subenvironments,
+)
+from refimpl.baselines import Greedy
+from refimpl.firesearch import END, FireSearch
+from refimpl.learning import TrainingConfig
+from refimpl.mission import Mission, replay_mission, run_mission
+from refimpl.policies import PolicyError, QPolicy, as_decision_rule
+from refimpl.qnet import Adam, QNetwork, train_step
+
+# --- 1. fuzzing -----------------------------------------------------------------------------------------
+
+DOCUMENTED = (ValueError, TypeError)
+
+
+@dataclass(frozen=True)
+class Case:
+    """A public callable, a factory of valid keyword arguments, and how to fuzz them."""
+
+    call: Callable[..., Any]
+    valid: Callable[[], dict[str, Any]]
+    sizes: frozenset[str] = frozenset()  # integer arguments that set the amount of work
+    paths: frozenset[str] = frozenset()  # file paths: fuzzed only with values that are not paths
+    escapes: tuple[type[Exception], ...] = DOCUMENTED
+    max_size: int = 12
+
+
+def beliefs2():
+    return np.array([[0.5, 0.5], [0.25, 0.75]])
+
+
+def net():
+    return QNetwork.init(4, 3, (5,), rng=np.random.default_rng(0))
+
+
+RECORD = run_mission(12, 4, [Greedy()], rng=np.random.default_rng(1), pse_rooms=5, max_steps=4)
+
+
+MODEL = FireSearch(3)
+B3 = MODEL.initial_belief()
+P2 = FireSearch(2).to_pomdp()
+ADJACENT = ~np.eye(2, dtype=bool)
+D5 = distribution.distribution_matrix(5, 2)
+WITH_POLICY = (*DOCUMENTED, PolicyError)
+
+
+def agent_args(**extra):
+    return lambda: {"model": MODEL, "location": 1, "belief": B3, "agent": 0, "n_agents": 2} | extra
+
+
+CASES = {
+    "num_subenvironments": Case(
+        subenvironments.num_subenvironments,
+        lambda: {"dim_s_env": 25, "delta_s": 10},
+        {"dim_s_env", "delta_s"},
+    ),
+    "partition_states": Case(
+        subenvironments.partition_states, lambda: {"dim_s_env": 25, "delta_s": 10}, {"dim_s_env", "delta_s"}
+    ),
+    "asrp_action": Case(subenvironments.asrp_action, lambda: {"q": np.linspace(0, 1, 11), "e": 6}),
+    "agent_counts": Case(distribution.agent_counts, lambda: {"r": 8, "eta": 3}, {"r", "eta"}),
+    "distribution_matrix": Case(distribution.distribution_matrix, lambda: {"r": 8, "eta": 3}, {"r", "eta"}),
+    "counts_from_matrix": Case(distribution.counts_from_matrix, lambda: {"D": D5}),
+    "record_end": Case(completion.record_end, lambda: {"D": D5, "ended": 1}),
+    "mission_complete": Case(
+        completion.mission_complete,
+        lambda: {"counts": [3, 2], "l": 2, "reading": "half", "initial_counts": [3, 2]},
+    ),
+    "coordinated_action": Case(
+        completion.coordinated_action,
+        lambda: {
+            "policy_action": 3,
+            "counts": [3, 2],
+            "l": 2,
+            "end_action": END,
+            "reading": "example",
+            "initial_counts": [3, 2],
+        },
+    ),
+    "consensus_step": Case(
+        consensus.consensus_step,
+        lambda: {"beliefs": beliefs2(), "alpha": np.full((2, 2), 0.3), "adjacency": ADJACENT},
+    ),
+    "average_consensus": Case(
+        consensus.average_consensus,
+        lambda: {
+            "beliefs": beliefs2(),
+            "adjacency": ADJACENT,
+            "gain": 0.05,
+            "tol": 3e-5,
+            "max_iter": 50,
+            "drop_probability": 0.1,
+            "rng": np.random.default_rng(0),
+        },
+        {"max_iter"},
+    ),
+    "novelty_biased_consensus": Case(
+        consensus.novelty_biased_consensus,
+        lambda: {"beliefs": beliefs2(), "components": [0, -1], "focus_weight": 0.8},
+    ),
+    "POMDP": Case(
+        pomdp.POMDP,
+        lambda: {
+            "states": P2.states,
+            "actions": P2.actions,
+            "observations": P2.observations,
+            "T": P2.T,
+            "O": P2.O,
+            "R": np.zeros((3, 3)),
+            "gamma": 0.9,
+        },
+    ),
+    "absolute_transition_pomdp": Case(
+        pomdp.absolute_transition_pomdp,
+        lambda: {
+            "states": ("a", "b"),
+            "actions": ("x",),
+            "observations": ("o", "p"),
+            "T_abs": [[0.5, 0.5]],
+            "O": [[[1.0, 0.0], [0.0, 1.0]]],
+            "R": None,
+            "gamma": 0.9,
+        },
+    ),
+    "pomdp.belief_update": Case(
+        pomdp.belief_update,
+        lambda: {"belief": B3[:3] / B3[:3].sum(), "action": 1, "observation": 0, "pomdp": P2},
+    ),
+    "pomdp.predict": Case(pomdp.predict, lambda: {"belief": [0.2, 0.3, 0.5], "action": 1, "pomdp": P2}),
+    "is_absolute": Case(pomdp.is_absolute, lambda: {"pomdp": P2, "atol": 0.0}),
+    "FireSearch": Case(FireSearch, lambda: {"n_rooms": 3}, {"n_rooms"}),
+    "FireSearch.predict": Case(MODEL.predict, lambda: {"belief": B3}),
+    "FireSearch.observation_probabilities": Case(
+        MODEL.observation_probabilities, lambda: {"true_state": 1, "action": 2}
+    ),
+    "FireSearch.belief_update": Case(
+        MODEL.belief_update, lambda: {"belief": B3, "action": 2, "observation": 1}
+    ),
+    "FireSearch.sample_observation": Case(
+        MODEL.sample_observation, lambda: {"true_state": 1, "action": 2, "u": 0.3}
+    ),
+    "FireSearch.input_vector": Case(
+        MODEL.input_vector, lambda: {"location": 3, "belief": B3, "size": 5}, {"size"}
+    ),
+    "FireSearch.tour_row": Case(MODEL.tour_row, lambda: {"location": 1, "agent": 1, "n_agents": 3}),
+    "FireSearch.tour_table": Case(MODEL.tour_table, lambda: {"agent": 1, "n_agents": 3}),
+    "FireSearch.room_ranks": Case(MODEL.room_ranks, lambda: {"belief": B3}),
+    "FireSearch.u_leads": Case(MODEL.u_leads, lambda: {"belief": B3}),
+    "FireSearch.reward_case": Case(MODEL.reward_case, lambda: {"belief": B3}),
+    "FireSearch.confidence": Case(MODEL.confidence, lambda: {"belief": B3}),
+    "FireSearch.claimed_room": Case(MODEL.claimed_room, lambda: {"belief": B3}),
+    "FireSearch.reward": Case(MODEL.reward, lambda: {"belief": B3, "location": 1, "agent": 0, "n_agents": 2}),
+    "FireSearch.greedy_action": Case(
+        MODEL.greedy_action, lambda: {"belief": B3, "location": 1, "agent": 0, "n_agents": 2}
+    ),
+    "QNetwork": Case(
+        QNetwork, lambda: {"layers": [(np.ones((4, 2)), np.zeros(2)), (np.ones((2, 3)), np.zeros(3))]}
+    ),
+    "QNetwork.init": Case(
+        QNetwork.init,
+        lambda: {"n_inputs": 4, "n_outputs": 3, "hidden": (5,), "rng": np.random.default_rng(0)},
+        {"n_inputs", "n_outputs", "hidden"},
+    ),
+    "QNetwork.forward": Case(lambda x: net().forward(x), lambda: {"x": np.ones((2, 4))}),
+    "QNetwork.loss_and_gradients": Case(
+        lambda x, targets, mask: net().loss_and_gradients(x, targets, mask),
+        lambda: {"x": np.ones((2, 4)), "targets": np.zeros((2, 3)), "mask": np.eye(2, 3)},
+    ),
+    "QNetwork.from_bytes": Case(QNetwork.from_bytes, lambda: {"data": net().to_bytes()}),
+    "QNetwork.load": Case(QNetwork.load, lambda: {"path": None}, paths=frozenset({"path"})),
+    "QNetwork.save": Case(lambda path: net().save(path), lambda: {"path": None}, paths=frozenset({"path"})),
+    "Adam": Case(Adam, lambda: {"lr": 1e-3, "beta1": 0.9, "beta2": 0.999, "eps": 1e-8}),
+    "Adam.step": Case(
+        lambda network, grads: Adam().step(network, grads),
+        lambda: {"network": net(), "grads": [(np.ones((4, 5)), np.ones(5)), (np.ones((5, 3)), np.ones(3))]},
+    ),
+    "train_step": Case(
+        train_step,
+        lambda: {
+            "network": net(),
+            "optimizer": Adam(),
+            "x": np.ones((2, 4)),
+            "targets": np.zeros((2, 3)),
+            "mask": None,
+        },
+    ),
+    "QPolicy": Case(QPolicy, lambda: {"q_function": lambda x: x[:4], "pse_rooms": 3}, {"pse_rooms"}),
+    "QPolicy.act": Case(QPolicy(lambda x: x[:4], 3).act, agent_args(), escapes=WITH_POLICY),
+    "as_decision_rule": Case(as_decision_rule, lambda: {"policy": Greedy(), "pse_rooms": 3}, {"pse_rooms"}),
+    "Greedy.act": Case(Greedy().act, agent_args()),
+    "run_mission": Case(
+        run_mission,
+        lambda: {
+            "n_rooms": 12,
+            "n_agents": 4,
+            "team": [Greedy()],
+            "rng": np.random.default_rng(0),
+            "pse_rooms": 5,
+            "l": 2,
+            "reading": "half",
+            "max_steps": 5,
+            "consensus": "average",
+        },
+        {"n_rooms", "n_agents", "pse_rooms", "max_steps"},
+        escapes=WITH_POLICY,
+    ),
+    "Mission": Case(
+        Mission,
+        lambda: {
+            "n_rooms": 6,
+            "n_agents": 2,
+            "team": [Greedy()],
+            "pse_rooms": 3,
+            "replay": (4, np.zeros((3, 2), int)),
+        },
+        {"n_rooms", "n_agents", "pse_rooms"},
+    ),
+    "replay_mission": Case(
+        replay_mission,
+        lambda: {"record": RECORD, "team": [Greedy()]},
+        escapes=WITH_POLICY,
+    ),
+    "wilson_interval": Case(evaluation.wilson_interval, lambda: {"successes": 3, "trials": 10, "z": 1.96}),
+    "summarise": Case(evaluation.summarise, lambda: {"records": [RECORD, RECORD]}),
+    "mission_generators": Case(
+        evaluation.mission_generators, lambda: {"seed": 0, "missions": 3}, {"missions"}
+    ),
+    "evaluate": Case(
+        evaluation.evaluate,
+        lambda: {"n_rooms": 6, "n_agents": 2, "team": [Greedy()], "missions": 2, "seed": 0, "max_steps": 3},
+        {"n_rooms", "n_agents", "missions", "max_steps"},
+        escapes=WITH_POLICY,
+        max_size=4,
+    ),
+    "batch_belief_update": Case(
+        batch.batch_belief_update,
+        lambda: {"model": MODEL, "beliefs": np.stack([B3, B3]), "actions": [0, 2], "observations": [3, 1]},
+    ),
+    "batch_sample_observations": Case(
+        batch.batch_sample_observations,
+        lambda: {"model": MODEL, "true_states": [0, 2], "actions": [1, 2], "uniforms": [0.1, 0.95]},
+    ),
+    "batch_input_vectors": Case(
+        batch.batch_input_vectors,
+        lambda: {"model": MODEL, "locations": [0, 3], "beliefs": np.stack([B3, B3]), "size": 5},
+        {"size"},
+    ),
+    "batch_reward": Case(
+        batch.batch_reward,
+        lambda: {
+            "model": MODEL,
+            "beliefs": np.stack([B3, B3]),
+            "locations": [0, 3],
+            "agent": [0, 1],
+            "n_agents": 2,
+        },
+    ),
+    "batch_greedy": Case(
+        batch.batch_greedy,
+        lambda: {
+            "model": MODEL,
+            "beliefs": np.stack([B3, B3]),
+            "locations": [0, 3],
+            "agent": 0,
+            "n_agents": 1,
+        },
+    ),
+    "batch_novelty_biased": Case(
+        batch.batch_novelty_biased,
+        lambda: {
+            "beliefs": np.stack([beliefs2(), beliefs2()]),
+            "components": [[0, 1], [-1, 1]],
+            "members": [[True, True], [True, False]],
+            "focus_weight": 0.8,
+        },
+    ),
+}
+
+TINY_TRAINING = {
+    "n_rooms": 2,
+    "n_agents": 1,
+    "transitions": 5,
+    "hidden": (3,),
+    "batch_size": 2,
+    "memory_size": 4,
+}
+CASES["TrainingConfig"] = Case(
+    TrainingConfig,
+    lambda: TINY_TRAINING | {"max_steps": 3, "learning_rate": 1e-3, "beta": 0.98, "epsilon_decay": 0.995},
+    {"n_rooms", "n_agents", "transitions", "hidden", "batch_size", "memory_size", "max_steps"},
+)
+CASES["train"] = Case(
+    learning.train, lambda: {"config": TrainingConfig(**TINY_TRAINING), "seed": 0, "progress": None}
+)
+CASES["agent_paths"] = Case(plotting.agent_paths, lambda: {"record": RECORD})
+CASES["belief_history"] = Case(plotting.belief_history, lambda: {"record": RECORD})
+
+try:
+    from refimpl.parallel_env import FireSearchParallelEnv
+except ImportError:  # the pettingzoo extra is absent
+    FireSearchParallelEnv = None
+
+if FireSearchParallelEnv is not None:
+
+    def env_step(a0, a1, a2):
+        env = FireSearchParallelEnv(12, 3, pse_rooms=5)
+        env.reset(seed=0)
+        return env.step({"agent_0": a0, "agent_1": a1, "agent_2": a2})
+
+    CASES["FireSearchParallelEnv"] = Case(
+        FireSearchParallelEnv,
+        lambda: {"n_rooms": 12, "n_agents": 3, "pse_rooms": 5, "l": 2, "reading": "half", "max_steps": 5},
+        {"n_rooms", "n_agents", "pse_rooms", "max_steps"},
+    )
+    CASES["FireSearchParallelEnv.reset"] = Case(
+        lambda seed, options: FireSearchParallelEnv(12, 3, pse_rooms=5).reset(seed=seed, options=options),
+        lambda: {"seed": 0, "options": {}},
+    )
+    CASES["FireSearchParallelEnv.step"] = Case(env_step, lambda: {"a0": 1, "a1": 2, "a2": END})
+
+
+HUGE_INTS = (2**31, 2**63 - 1, 2**63, 2**64, 10**30, -(2**63) - 1, -(10**30))
+FIXED = (
+    None,
+    True,
+    False,
+    0,
+    -1,
+    1,
+    2,
+    0.0,
+    -0.0,
+    0.5,
+    1.5,
+    -1e-300,
+    5e-324,
+    1e308,
+    math.nan,
+    math.inf,
+    -math.inf,
+    1j,
+    "",
+    "1",
+    "end",
+    b"1",
+    [],
+    [[]],
+    [1, [2]],
+    (),
+    {},
+    {"a": 1},
+    set(),
+    object(),
+    Fraction(1, 2),
+    Decimal("NaN"),
+    range(3),
+    len,
+    lambda *args: np.nan,
+    np.float64(np.nan),
+    np.int64(2),
+    np.bool_(True),
+    np.array(np.nan),
+    np.array([]),
+    np.zeros((0, 3)),
+    np.full(3, np.nan),
+    np.array([np.inf, -np.inf]),
+    np.array([0.5, 0.5]),
+    np.array([1e308, 1e308]),
+    np.array([0.5, 0.5], dtype=np.float32),
+    np.array([1, 0], dtype=bool),
+    np.array(["a", "b"]),
+    np.array([1 + 2j]),
+    np.array([None, 1], dtype=object),
+    np.ones((2, 2, 2)),
+    np.arange(3),
+    np.datetime64("2020-01-01"),
+)
+
+ARRAYS = st.one_of(
+    arrays(np.float64, array_shapes(min_dims=0, max_dims=3, min_side=0, max_side=4)),
+    arrays(np.int64, array_shapes(min_dims=0, max_dims=2, min_side=0, max_side=4)),
+    arrays(np.bool_, array_shapes(min_dims=1, max_dims=2, min_side=0, max_side=4)),
+    arrays(np.complex128, array_shapes(min_dims=1, max_dims=1, min_side=1, max_side=3)),
+)
+
+
+def not_a_path(value):
+    return not isinstance(value, (str, Path))
+
+
+def small(limit):
+    return lambda value: not isinstance(value, (int, np.integer)) or isinstance(value, bool) or value <= limit
+
+
+@st.composite
+def mutated(draw, value, is_size):
+    """The valid ``value`` with one thing broken: an entry, the dtype or the shape."""
+    try:
+        array = np.array(value)
+    except ValueError:  # ragged, e.g. a list of (W, b) pairs
+        return draw(st.sampled_from(FIXED))
+    if array.dtype.kind not in "biuf" or array.ndim == 0:
+        return draw(st.sampled_from(FIXED))
+    kind = draw(st.sampled_from(["entry", "dtype", "shape"]))
+    if kind == "entry" and array.size:
+        broken = array.astype(np.float64)
+        index = tuple(draw(st.integers(0, n - 1)) for n in broken.shape)
+        pool = [math.nan, math.inf, -math.inf, -1e-300, 1e308, -1.0, 0.0, 2.0]
+        broken[index] = draw(st.sampled_from(pool if is_size else [*pool, 1e30]))
+        return broken
+    if kind == "dtype":
+        return array.astype(
+            draw(st.sampled_from([np.float32, np.int64, np.bool_, np.complex128, np.str_, object]))
+        )
+    shapes = [array[..., :-1], array[None], array.ravel(), array.T, np.empty((0, *array.shape[1:]))]
+    return draw(st.sampled_from(shapes))
+
+
+def bad_values(value, is_size, is_path, max_size):
+    huge = st.nothing() if is_size else st.sampled_from(HUGE_INTS)
+    integers = st.integers(-(2**70), max_size) if is_size else st.integers()
+    pool = st.one_of(
+        st.sampled_from(FIXED),
+        huge,
+        integers,
+        st.floats(),
+        ARRAYS,
+        mutated(value, is_size) if value is not None else st.nothing(),
+    )
+    pool = pool.filter(not_a_path) if is_path else pool
+    return pool.filter(small(max_size)) if is_size else pool
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_fuzz_cases_start_from_valid_arguments(name):
+    case = CASES[name]
+    if case.paths:
+        pytest.skip("a path case has no valid starting value that leaves no file behind")
+    case.call(**case.valid())
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(data=st.data())
+def test_only_documented_errors_escape(name, data):
+    case = CASES[name]
+    kwargs = case.valid()
+    names = sorted(kwargs)
+    replaced = data.draw(st.lists(st.sampled_from(names), min_size=1, unique=True), label="replaced")
+    for arg in replaced:
+        values = bad_values(kwargs[arg], arg in case.sizes, arg in case.paths, case.max_size)
+        kwargs[arg] = data.draw(values, label=arg)
+    with contextlib.suppress(*case.escapes):
+        case.call(**kwargs)
+
+
+# Bugs the fuzzing found in other modules, fixed; these tests keep them fixed.
+
+
+def test_greedy_act_checks_its_model():
+    with pytest.raises(TypeError, match=r"model=None"):
+        Greedy().act(None, 1, B3, 0, 2)
+
+
+def test_qpolicy_act_checks_its_model():
+    with pytest.raises(TypeError, match=r"model=None"):
+        QPolicy(lambda x: x[:4], 3).act(None, 1, B3, 0, 2)
+
+
+def test_replay_mission_checks_its_record():
+    with pytest.raises(TypeError, match=r"record=None"):
+        replay_mission(None, [Greedy()])
+
+
+def test_summarise_checks_its_records():
+    with pytest.raises(TypeError, match=r"records"):
+        evaluation.summarise(["not a record"])
+
+
+@pytest.mark.parametrize("broken", ["network", "optimizer"])
+def test_train_step_checks_network_and_optimizer(broken):
+    kwargs = {"network": net(), "optimizer": Adam(), "x": np.ones((2, 4)), "targets": np.zeros((2, 3))}
+    kwargs[broken] = None
+    with pytest.raises(TypeError, match=rf"{broken}=None"):
+        train_step(**kwargs)
+
+
+def test_agent_counts_rejects_counts_beyond_int64():
+    with pytest.raises(ValueError, match=r"r="):
+        distribution.agent_counts(2**63, 1)
+
+
+@pytest.mark.parametrize("function", [batch.batch_reward, batch.batch_greedy])
+def test_batch_team_arguments_beyond_int64(function):
+    with pytest.raises(ValueError, match=r"agents?=\d+: must be <= 9223372036854775807"):
+        function(MODEL, np.stack([B3, B3]), [0, 3], 2**63, 2**64)
