@@ -17,6 +17,7 @@ from types import SimpleNamespace
 from typing import Any, NoReturn
 
 from .baselines import Greedy
+from .cli_safety import check_figure_targets, check_sizes, guarded, write_marked_figures
 from .completion import READINGS
 from .conformance.commands import register as register_conformance
 from .evaluation import Evaluation, evaluate
@@ -33,14 +34,21 @@ from .experiments import (
 )
 from .mission import CONSENSUS_RULES
 from .policies import QPolicy
-from .policy_store import SHIPPED, load_policies, save_policies, scenario_label
+from .policy_store import (
+    SHIPPED,
+    check_target,
+    load_policies,
+    require_scenarios,
+    save_policies,
+    scenario_label,
+)
 
 __all__ = ["main"]
 
 Handler = Callable[[argparse.Namespace], int]
 
 
-class CliError(Exception):
+class CliError(ValueError):
     """A user error: printed as one line, exit status 2."""
 
 
@@ -132,20 +140,27 @@ def _train(args: argparse.Namespace, folder: Path) -> None:
         results = train_scenarios(
             None if options else budget, args.seed, progress=lambda result: bar.update(1), **options
         )
-    save_policies(results, folder)
+    save_policies(results, folder, force=args.force)
     print(f"trained in {time.perf_counter() - started:.0f} s", file=sys.stderr)
 
 
+FIGURES = ("fig2_training_reward.png", "fig3_success_rate.png")
+
+
 def _cmd_train(args: argparse.Namespace) -> int:
+    check_target(args.out, force=args.force)
     _train(args, args.out)
     return 0
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     weights = args.out / "weights" if args.train else args.weights
+    check_figure_targets(args.out, FIGURES)
     if args.train:
+        check_target(weights, force=args.force)
         _train(args, weights)
     policies = load_policies(weights)
+    require_scenarios(policies, [scenario_label(*s) for s in SCENARIOS], str(Path(weights) / "manifest.json"))
     started = time.perf_counter()
     n_rows = sum(2 if s == PSE else 3 for s in SCENARIOS)
     with _progress_bar(n_rows, "Table I") as bar:
@@ -170,7 +185,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         print(format_table(rows))
         print(f"({seconds:.1f} s)")
     try:
-        paths = write_figures(policies, rows, args.out)
+        paths = write_marked_figures(lambda folder: write_figures(policies, rows, folder), args.out)
     except ImportError as exc:
         print(f"figures skipped: {exc}", file=sys.stderr)
     else:
@@ -254,17 +269,25 @@ def _training_options(parser: argparse.ArgumentParser) -> None:
     budget.add_argument("--budget", type=int, default=BUDGET, help=f"agent transitions (default {BUDGET:,})")
     budget.add_argument("--episodes", type=int, help="budget in episodes instead of agent transitions")
     parser.add_argument("--seed", type=int, default=TRAINING_SEED, help="training seed (default 0)")
+    parser.add_argument("--force", action="store_true", help="replace an existing policy set")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line: every failure is one line on stderr (``refimpl.cli_safety``, A-154)."""
     parser = build_parser()
-    args = parser.parse_args(argv)
+    parser.add_argument(
+        "--debug", action="store_true", help="show the traceback of an error (anywhere on the line)"
+    )
+    words = list(sys.argv[1:] if argv is None else argv)
+    debug = "--debug" in words
+    args = parser.parse_args([word for word in words if word != "--debug"])
     handler: Handler = args.handler
-    try:
+
+    def run() -> int:
+        check_sizes(args)
         return handler(args)
-    except (CliError, ValueError, TypeError, OSError, ImportError, RuntimeError) as exc:
-        print(f"refimpl: error: {exc}", file=sys.stderr)  # PolicyError is a RuntimeError
-        return 2
+
+    return guarded(run, debug=debug)
 
 
 if __name__ == "__main__":

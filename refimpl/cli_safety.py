@@ -1,0 +1,220 @@
+"""The command line's safety rails (A-154 – A-156): one line for every failure, clean interrupts, outputs
+checked before any work, and absurd sizes refused up front.
+
+- Every failure is one line on stderr: ``refimpl: error: …`` with exit status 2 for the problems a user
+  can meet (bad arguments and files, refused outputs, a full disk, not enough memory), or
+  ``refimpl: internal error, please report: <type>: …`` with exit status 70 for a bug; ``--debug`` adds
+  the traceback. Ctrl-C prints ``refimpl: interrupted`` (exit 130), SIGTERM ``refimpl: terminated``
+  (exit 143); the atomic writers leave nothing half-written behind.
+- Figures are written into a staging folder and moved into place, each marked as refimpl's own (a PNG
+  ``tEXt`` chunk), so ``reproduce`` overwrites only figure files it wrote itself.
+- A run whose worst-case memory exceeds what the machine (or the process's address-space limit) offers is
+  refused before it starts, naming the option, the estimate and the limit.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import os
+import shutil
+import signal
+import struct
+import sys
+import traceback
+import zlib
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from types import FrameType
+
+from .experiments import SCENARIOS
+from .policies import PolicyError
+
+__all__ = [
+    "EXIT_INTERNAL",
+    "EXIT_INTERRUPTED",
+    "EXIT_USAGE",
+    "PNG_MARK",
+    "Terminated",
+    "available_memory",
+    "check_figure_targets",
+    "check_memory",
+    "guarded",
+    "write_marked_figures",
+]
+
+EXIT_USAGE = 2
+EXIT_INTERNAL = 70  # EX_SOFTWARE of sysexits.h
+EXIT_INTERRUPTED = 130
+EXIT_TERMINATED = 143
+EXPECTED: tuple[type[BaseException], ...] = (
+    ValueError,
+    TypeError,
+    OSError,
+    ImportError,
+    PolicyError,
+    MemoryError,
+)
+PNG_MARK = b"Comment\x00written by refimpl reproduce"
+_PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+_AFTER_IHDR = 8 + 25  # the signature, then IHDR: length, type, 13 bytes of data, CRC
+
+
+class Terminated(BaseException):
+    """SIGTERM, raised in the main thread so that ``finally`` blocks clean up as for Ctrl-C."""
+
+
+def _on_sigterm(signum: int, frame: FrameType | None) -> None:
+    raise Terminated
+
+
+def _say(text: str) -> None:
+    print(f"refimpl: {' '.join(text.split())}", file=sys.stderr)
+
+
+def guarded(run: Callable[[], int], *, debug: bool = False) -> int:
+    """Run a command; turn every exception into one line on stderr and an exit status (A-154)."""
+    previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    try:
+        return run()
+    except KeyboardInterrupt:
+        _say("interrupted")
+        return EXIT_INTERRUPTED
+    except Terminated:
+        _say("terminated")
+        return EXIT_TERMINATED
+    except EXPECTED as exc:
+        if debug:
+            traceback.print_exc()
+        if isinstance(exc, MemoryError):
+            _say("error: out of memory (give smaller sizes; see docs/security.md, Resources)")
+        else:
+            _say(f"error: {exc}")
+        return EXIT_USAGE
+    except Exception as exc:
+        if debug:
+            traceback.print_exc()
+        _say(
+            f"internal error, please report: {type(exc).__name__}: {str(exc)[:300]} "
+            "(run with --debug for the traceback)"
+        )
+        return EXIT_INTERNAL
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+# --- figures -----------------------------------------------------------------------------------------
+
+
+def _is_marked(path: Path) -> bool:
+    with open(path, "rb") as handle:
+        head = handle.read(_AFTER_IHDR + 12 + len(PNG_MARK))
+    return head.startswith(_PNG_SIGNATURE) and PNG_MARK in head
+
+
+def check_figure_targets(folder: Path, names: Sequence[str]) -> None:
+    """Refuse, before any work, an output folder where a figure would replace a file refimpl did not
+    write (A-155): only a PNG that carries refimpl's mark may be overwritten."""
+    if folder.exists() and not folder.is_dir():
+        raise ValueError(f"--out={str(folder)!r}: is a file, not a folder")
+    for name in names:
+        path = folder / name
+        if path.is_symlink() or (path.exists() and (not path.is_file() or not _is_marked(path))):
+            raise ValueError(
+                f"--out={str(folder)!r}: {name} exists and was not written by refimpl; "
+                "refimpl overwrites only its own figures (move the file or choose another --out)"
+            )
+
+
+def _marked(png: bytes) -> bytes:
+    """``png`` with refimpl's ``tEXt`` chunk inserted after IHDR (the image itself is unchanged)."""
+    if not png.startswith(_PNG_SIGNATURE) or png[12:16] != b"IHDR":
+        raise ValueError("a figure is not a PNG file")
+    chunk = struct.pack(">I", len(PNG_MARK)) + b"tEXt" + PNG_MARK
+    chunk += struct.pack(">I", zlib.crc32(b"tEXt" + PNG_MARK))
+    return png[:_AFTER_IHDR] + chunk + png[_AFTER_IHDR:]
+
+
+def write_marked_figures(write: Callable[[Path], list[Path]], folder: Path) -> list[Path]:
+    """Let ``write`` draw the figures into a staging folder inside ``folder``, mark each, and move each
+    into place with an atomic rename; an interrupted run leaves no partial figure behind."""
+    folder.mkdir(parents=True, exist_ok=True)
+    staging = folder / f".refimpl-figures-{os.getpid()}"
+    shutil.rmtree(staging, ignore_errors=True)
+    staging.mkdir()
+    try:
+        paths = []
+        for drawn in write(staging):
+            drawn.write_bytes(_marked(drawn.read_bytes()))
+            os.replace(drawn, folder / drawn.name)
+            paths.append(folder / drawn.name)
+        return paths
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+
+
+# --- sizes -------------------------------------------------------------------------------------------
+
+
+def available_memory() -> int:
+    """Bytes a run may use: the physical memory, or the address-space limit of the process if lower."""
+    total = 8 << 30  # where the platform does not say
+    with contextlib.suppress(AttributeError, ValueError, OSError):
+        total = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    with contextlib.suppress(ImportError, ValueError, OSError):
+        import resource
+
+        soft = resource.getrlimit(resource.RLIMIT_AS)[0]
+        if soft != resource.RLIM_INFINITY:
+            total = min(total, soft)
+    return total
+
+
+def _human(n: float) -> str:
+    for unit in ("B", "KB", "MB", "GB", "TB", "PB"):
+        if n < 1000:
+            return f"{n:.3g} {unit}"
+        n /= 1000
+    return f"{n:.3g} EB"
+
+
+def check_memory(option: str, needed: int, formula: str, *, budget: int | None = None) -> None:
+    """Refuse a run whose worst-case memory ``needed`` (from ``formula``) exceeds what is available."""
+    limit = available_memory() if budget is None else budget
+    if needed > limit:
+        raise ValueError(
+            f"{option}: the run needs up to {_human(needed)} of memory ({formula}), more than the "
+            f"{_human(limit)} available; give smaller sizes"
+        )
+
+
+def mission_bytes(rooms: int, agents: int, max_steps: int) -> int:
+    """Worst-case bytes one evaluated mission holds: its trace keeps, per step and agent, a belief over
+    rooms + 1 states and its inputs (about 4 float64 vectors), plus a fixed overhead."""
+    return 4096 + 32 * max_steps * agents * (rooms + 1)
+
+
+def check_sizes(args: argparse.Namespace) -> None:
+    """The up-front size checks of ``evaluate``, ``reproduce`` and ``train`` (A-156)."""
+    if args.command == "evaluate":  # sizes below 1 are left to the library, which names the rule
+        per_mission = mission_bytes(args.rooms, args.agents, max(args.max_steps, 1))
+        sizes = f"--rooms={args.rooms} --agents={args.agents} --missions={args.missions}"
+        check_memory(
+            f"{sizes} --max-steps={args.max_steps}",
+            max(args.missions, 1) * per_mission,
+            "missions × (32 B × max steps × agents × (rooms + 1) + 4 kB)",
+        )
+    if args.command == "reproduce":
+        worst = max(mission_bytes(rooms, agents, 30) for rooms, agents in SCENARIOS)
+        check_memory(
+            f"--missions={args.missions}",
+            max(args.missions, 1) * worst,
+            f"missions × {_human(worst)} per row",
+        )
+    if args.command in ("train", "reproduce") and getattr(args, "train", True):
+        episodes = args.episodes if args.episodes is not None else args.budget
+        check_memory(
+            f"--episodes={args.episodes}" if args.episodes is not None else f"--budget={args.budget}",
+            64 * max(episodes, 1),
+            "64 B of rewards per episode, at most one episode per agent transition",
+        )
