@@ -59,15 +59,22 @@ def check_int_array(name: str, value: Any) -> np.ndarray:
     range *before* casting (a uint64 2**63 would otherwise wrap to a negative number)."""
     if isinstance(value, (str, bytes)):
         fail(name, value, "must be an array of integers", TypeError)
-    try:
-        array = np.asarray(value)
-    except (TypeError, ValueError) as exc:  # ragged nested sequences
-        raise TypeError(f"{name}={_show(value)}: must be an array of integers ({exc})") from None
-    if array.dtype == bool or not np.issubdtype(array.dtype, np.integer):
-        fail(name, value, f"must hold integers, got dtype {array.dtype}", TypeError)
-    if array.dtype == np.uint64 and array.size and int(array.max()) > INT64_MAX:
-        fail(name, value, f"entries must be <= {INT64_MAX} (the int64 range)")
-    return array.astype(np.int64)
+    if not isinstance(value, np.ndarray):  # Python ints: each checked, whatever numpy would make of them
+        try:
+            items = np.asarray(value, dtype=object)
+        except (TypeError, ValueError) as exc:  # ragged nested sequences
+            raise TypeError(f"{name}={_show(value)}: must be an array of integers ({exc})") from None
+        for item in items.flat:
+            if isinstance(item, (bool, np.bool_)) or not isinstance(item, numbers.Integral):
+                fail(name, value, f"must hold integers, got {item!r}", TypeError)
+            if not INT64_MIN <= int(item) <= INT64_MAX:
+                fail(name, value, f"entries must lie in the int64 range, got {int(item)}")
+        return np.array(items.tolist(), dtype=np.int64)
+    if value.dtype == bool or not np.issubdtype(value.dtype, np.integer):
+        fail(name, value, f"must hold integers, got dtype {value.dtype}", TypeError)
+    if value.dtype == np.uint64 and value.size and int(value.max()) > INT64_MAX:
+        fail(name, value, f"entries must lie in the int64 range, got {int(value.max())}")
+    return value.astype(np.int64)
 
 
 def check_real_array(name: str, value: Any, *, ndim: int | None = None, finite: bool = True) -> np.ndarray:

@@ -16,7 +16,7 @@ from typing import Any, Literal, TypeVar
 
 import numpy as np
 
-from ._validation import check_int, fail
+from ._validation import check_int, check_int_array, fail
 from .distribution import check_distribution_matrix
 
 __all__ = ["READINGS", "coordinated_action", "mission_complete", "record_end"]
@@ -64,16 +64,12 @@ def record_end(D: np.ndarray, ended: np.ndarray | int) -> np.ndarray:
 
 
 def _check_counts(counts: Any, name: str) -> np.ndarray:
-    if isinstance(counts, (str, bytes)):
-        fail(name, counts, "must be a 1-D array of non-negative integers", TypeError)
-    array = np.asarray(counts)
-    if array.dtype == bool or not np.issubdtype(array.dtype, np.integer):
-        fail(name, counts, f"must hold integers, got dtype {array.dtype}", TypeError)
+    array = check_int_array(name, counts)  # range checked before the cast: no uint64 wraps
     if array.ndim != 1 or array.size == 0:
         fail(name, counts, f"must be 1-D and non-empty, got shape {array.shape}")
     if np.any(array < 0):
         fail(name, counts, "entries must be >= 0")
-    return array.astype(np.int64)
+    return array
 
 
 def mission_complete(

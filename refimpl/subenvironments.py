@@ -49,12 +49,15 @@ def asrp_action(q: Sequence[float] | np.ndarray, e: int) -> int:
     (sub-)environment. Returns the 0-based index of the largest of ``q[0:e]``; ties go to the lowest index
     (A-009). ``q`` is a 1-D finite array of the policy's action values; 1 ≤ e ≤ len(q). Eq. (6) asks
     e < Δ_A; e = len(q) is accepted and gives the unrestricted argmax (A-012). The ``end`` action must sit
-    among the first outputs for the truncation to keep it (A-007).
+    among the first outputs for the truncation to keep it (A-007). Integer action values are compared
+    exactly in their own dtype, never through float64, which cannot tell 2**53 from 2**53 + 1 (A-157).
     """
-    q = check_real_array("q", q, ndim=1)
-    if q.size == 0:
+    checked = check_real_array("q", q, ndim=1)
+    if checked.size == 0:
         fail("q", q, "must hold at least one action value")
     e = check_int("e", e, minimum=1)
-    if e > q.size:
-        fail("e", e, f"must be <= len(q) = {q.size}")
-    return int(np.argmax(q[:e]))
+    if e > checked.size:
+        fail("e", e, f"must be <= len(q) = {checked.size}")
+    exact = np.asarray(q)
+    values = exact if np.issubdtype(exact.dtype, np.integer) else checked
+    return int(np.argmax(values[:e]))
