@@ -56,7 +56,7 @@ class _Parser(argparse.ArgumentParser):
     """An argument parser whose usage errors are one line (the usage stays behind ``--help``)."""
 
     def error(self, message: str) -> NoReturn:
-        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+        self.exit(2, f"refimpl: error: {message} (see {self.prog} --help)\n")
 
 
 def _formatter(prog: str) -> argparse.HelpFormatter:

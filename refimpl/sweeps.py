@@ -9,6 +9,7 @@ so the results do not depend on the executor: serial, threads, local processes o
 from __future__ import annotations
 
 import os
+import signal
 from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import Executor, ProcessPoolExecutor
 from dataclasses import dataclass, field
@@ -47,14 +48,29 @@ def sweep(
     if len(tasks) == 0:
         return []
     if executor is None:
-        with ProcessPoolExecutor(max_workers=min(len(tasks), os.cpu_count() or 1)) as pool:
+        workers = min(len(tasks), os.cpu_count() or 1)
+        pool = ProcessPoolExecutor(max_workers=workers, initializer=_leave_interrupts_to_the_parent)
+        try:
             return sweep(function, tasks, executor=pool, progress=progress)
+        except BaseException:  # Ctrl-C, SIGTERM: stop the workers now rather than wait for their tasks
+            for process in list((pool._processes or {}).values()):  # no public way before Python 3.14
+                process.terminate()
+            raise
+        finally:
+            pool.shutdown(wait=True, cancel_futures=True)
     results = []
     for result in executor.map(function, tasks):
         results.append(result)
         if progress is not None:
             progress(result)
     return results
+
+
+def _leave_interrupts_to_the_parent() -> None:
+    """Pool workers ignore Ctrl-C (the parent stops them), so an interrupt prints one line, not one each;
+    SIGTERM ends a worker at once (a forked worker would otherwise inherit the parent's handler)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
 @dataclass(frozen=True)
