@@ -24,7 +24,9 @@ import math
 import os
 import secrets
 import shutil
+import signal
 import stat
+import threading
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -131,36 +133,64 @@ def _set_files(folder: Path) -> set[str]:
 
 
 @contextlib.contextmanager
-def _lock(folder: Path) -> Iterator[None]:
-    """Hold the lock file beside ``folder``; refuse at once if another writer holds it (A-152)."""
-    path = _siblings(folder)[0]
+def _signals_deferred() -> Iterator[None]:
+    """Hold Ctrl-C and SIGTERM back while a few system calls must all happen; each arrives right after,
+    to the handler that was in place (main thread only: other threads cannot take signals in Python)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    caught: list[int] = []
+    wanted = (signal.SIGINT, signal.SIGTERM)
+    previous = {s: signal.signal(s, lambda number, frame: caught.append(number)) for s in wanted}
+    try:
+        yield
+    finally:
+        for number, handler in previous.items():
+            signal.signal(number, handler)
+        for number in caught:
+            if callable(previous[number]):
+                previous[number](number, None)
+            elif previous[number] == signal.SIG_DFL:
+                signal.raise_signal(number)
+
+
+def _acquire(folder: Path, path: Path) -> int:
     busy = f"is being written by another process (it holds {path}); try again when it has finished"
     for _ in range(10):
-        flags = os.O_RDWR | os.O_CREAT | (0 if fcntl else os.O_EXCL)
         try:
-            fd = os.open(path, flags, 0o644)
+            fd = os.open(path, os.O_RDWR | os.O_CREAT | (0 if fcntl else os.O_EXCL), 0o644)
         except FileExistsError:
             fail("directory", str(folder), busy)
+        if fcntl is None:
+            return fd
         try:
-            if fcntl is not None:
-                try:
-                    fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-                except BlockingIOError:
-                    fail("directory", str(folder), busy)
-                try:
-                    current = os.stat(path).st_ino == os.fstat(fd).st_ino
-                except FileNotFoundError:
-                    current = False
-                if not current:
-                    continue  # the previous holder removed it after we opened it: lock afresh
-            try:
-                yield
-            finally:
-                os.unlink(path)
-            return
-        finally:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            current = os.stat(path).st_ino == os.fstat(fd).st_ino
+        except BlockingIOError:
             os.close(fd)
+            fail("directory", str(folder), busy)
+        except FileNotFoundError:
+            current = False
+        if current:
+            return fd
+        os.close(fd)  # the previous holder removed the file after we opened it: lock afresh
     fail("directory", str(folder), busy)
+    raise AssertionError  # unreachable: fail raises
+
+
+@contextlib.contextmanager
+def _lock(folder: Path) -> Iterator[None]:
+    """Hold the lock file beside ``folder`` (removed on release); refuse at once if another writer holds
+    it (A-152). Taking and releasing it cannot be cut in half by Ctrl-C or SIGTERM."""
+    path = _siblings(folder)[0]
+    with _signals_deferred():
+        fd = _acquire(folder, path)
+    try:
+        yield
+    finally:
+        with _signals_deferred():
+            os.unlink(path)
+            os.close(fd)
 
 
 def _recover(folder: Path) -> None:
@@ -260,14 +290,12 @@ def save_policies(
         except BaseException:
             shutil.rmtree(staging, ignore_errors=True)
             raise
-        try:
+        with _signals_deferred():  # the swap: two renames that Ctrl-C or SIGTERM cannot separate
             if folder.exists():
                 os.rename(folder, old)
-        finally:
-            if not folder.exists():
-                os.rename(ready, folder)
+            os.rename(ready, folder)
             _fsync_folder(folder.parent)
-        shutil.rmtree(old, ignore_errors=True)
+            shutil.rmtree(old, ignore_errors=True)
     return folder / "manifest.json"
 
 

@@ -51,13 +51,14 @@ def sweep(
         workers = min(len(tasks), os.cpu_count() or 1)
         pool = ProcessPoolExecutor(max_workers=workers, initializer=_leave_interrupts_to_the_parent)
         try:
-            return sweep(function, tasks, executor=pool, progress=progress)
+            results = sweep(function, tasks, executor=pool, progress=progress)
         except BaseException:  # Ctrl-C, SIGTERM: stop the workers now rather than wait for their tasks
             for process in list((pool._processes or {}).values()):  # no public way before Python 3.14
                 process.terminate()
+            pool.shutdown(wait=False, cancel_futures=True)
             raise
-        finally:
-            pool.shutdown(wait=True, cancel_futures=True)
+        pool.shutdown()
+        return results
     results = []
     for result in executor.map(function, tasks):
         results.append(result)
