@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
-from .._validation import fail
+from .._validation import fail, read_bounded, read_json
 
 __all__ = [
     "SCHEMA_FILE",
@@ -32,6 +32,8 @@ SCHEMA_NAME = "refimpl-conformance-vectors/1"
 SCHEMA_FILE = "schema.json"
 VECTORS_DIR = Path(__file__).resolve().parent / "vectors"
 """The vectors shipped with the package."""
+MAX_VECTOR_FILE_BYTES = 64 << 20
+"""Largest vector file read (the shipped ones are below 1 MB), A-150."""
 
 Verdict = Literal["valid", "invalid", "acceptable"]
 
@@ -61,16 +63,17 @@ class Case:
 def load_file(path: str | Path) -> list[Case]:
     """Read the cases of one vector file; a file with another schema name raises ``ValueError``."""
     path = Path(path)
-    try:
-        document = json.loads(path.read_text(encoding="utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        fail("path", str(path), f"is not valid JSON ({exc})")
+    document = read_json(read_bounded(path, MAX_VECTOR_FILE_BYTES), "path", str(path))  # A-150, A-151
     if not isinstance(document, dict) or document.get("schema") != SCHEMA_NAME:
         fail("path", str(path), f"is not a vector file: its 'schema' must be {SCHEMA_NAME!r}")
     try:
-        return _cases(path, document)
+        cases = _cases(path, document)
     except (KeyError, TypeError, AttributeError) as exc:
         fail("path", str(path), f"is not a well-formed vector file (missing or malformed {exc})")
+    for case in cases:  # an incomplete case is refused, not read as one that expects nothing
+        if len(case.expected) != 1 or not isinstance(case.inputs, dict):
+            fail("path", str(path), f"case {case.id!r} must hold its inputs and one output or error")
+    return cases
 
 
 def _cases(path: Path, document: dict[str, Any]) -> list[Case]:

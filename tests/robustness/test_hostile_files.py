@@ -7,6 +7,9 @@ import json
 import os
 import pickle
 import re
+import struct
+import subprocess
+import sys
 import tempfile
 import tracemalloc
 import zipfile
@@ -213,3 +216,159 @@ def test_a_compressed_bomb_is_refused_before_it_inflates():
     finally:
         tracemalloc.stop()
     assert peak < 4 * len(content) + (1 << 20), f"peak {peak} bytes for a {len(content)}-byte file"
+
+
+# --- hostile files under a 1 GiB memory cap (issue 12) --------------------------------------------------
+
+CAPPED = """
+import resource, sys
+resource.setrlimit(resource.RLIMIT_AS, (1 << 30, 1 << 30))
+kind, path = sys.argv[1], sys.argv[2]
+from refimpl.conformance.vectors import load_file
+from refimpl.policy_store import load_policies
+from refimpl.qnet import QNetwork
+load = {"network": QNetwork.load, "set": load_policies, "vectors": load_file}[kind]
+try:
+    load(path)
+except ValueError as exc:
+    print("ValueError", exc)
+except BaseException as exc:
+    print("ESCAPED", type(exc).__name__, exc)
+else:
+    print("ACCEPTED")
+"""
+
+
+def under_one_gib(kind, path):
+    """Run a loader on ``path`` in a child process whose address space is capped at 1 GiB."""
+    env = os.environ | {
+        "PYTHONPATH": str(Path(__file__).resolve().parents[2]),
+        "OPENBLAS_NUM_THREADS": "1",
+        "OMP_NUM_THREADS": "1",
+    }
+    command = [sys.executable, "-c", CAPPED, kind, str(path)]
+    result = subprocess.run(command, capture_output=True, text=True, env=env, timeout=120, check=False)
+    assert result.returncode == 0, result.stderr
+    return result.stdout.strip()
+
+
+def npy_header(descr, shape):
+    header = io.BytesIO()
+    np.lib.format.write_array_header_1_0(header, {"descr": descr, "fortran_order": False, "shape": shape})
+    return header.getvalue()
+
+
+def npz_members(**members):
+    """An uncompressed .npz whose members are the given raw ``.npy`` bytes."""
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(buffer, "w", zipfile.ZIP_STORED) as archive:
+        for name, content in members.items():
+            archive.writestr(f"{name}.npy", content)
+    return buffer.getvalue()
+
+
+def valid_members():
+    network = QNetwork.init(6, 3, (3,), rng=np.random.default_rng(0))
+    with zipfile.ZipFile(io.BytesIO(network.to_bytes())) as archive:
+        return {info.filename[:-4]: archive.read(info) for info in archive.infolist()}
+
+
+def zero_width_bomb():
+    """~50 KB: ``activations`` claims 10**12 zero-width strings; ``.tolist()`` on it would need terabytes."""
+    members = valid_members()
+    members["activations"] = npy_header("<U0", (10**12,)) + bytes(50_000)
+    return npz_members(**members)
+
+
+def shape_claim():
+    members = valid_members()
+    members["W0"] = npy_header("<f8", (2**40, 2**20)) + bytes(64)
+    return npz_members(**members)
+
+
+def member_table_claim():
+    content = bytearray(NET_BYTES())
+    end = content.rfind(b"PK\x05\x06")
+    content[end + 8 : end + 12] = struct.pack("<HH", 65535, 65535)
+    return bytes(content)
+
+
+def NET_BYTES():
+    return QNetwork.init(6, 3, (3,), rng=np.random.default_rng(0)).to_bytes()
+
+
+HOSTILE_NETWORKS = {
+    "zero-width dtype claiming 10**12 items": (zero_width_bomb, r"dtype <U0 is refused"),
+    "a shape of 2**60 floats over 64 bytes": (shape_claim, r"header claims shape \(1099511627776, 1048576\)"),
+    "a member table of 65535 entries": (member_table_claim, r"member table claims 65535 members"),
+    "an object member": (
+        lambda: npz_members(**(valid_members() | {"W0": npy_header("|O", (2,)) + bytes(16)})),
+        r"object arrays",
+    ),
+    "a structured dtype": (
+        lambda: npz_members(**(valid_members() | {"b0": npy_header([("a", "<f8")], (3,)) + bytes(24)})),
+        r"is refused here",
+    ),
+}
+
+
+@pytest.mark.parametrize("kind", sorted(HOSTILE_NETWORKS))
+def test_a_hostile_network_file_is_refused_under_one_gib(tmp_path, kind):
+    content, problem = HOSTILE_NETWORKS[kind]
+    path = tmp_path / "agent.npz"
+    path.write_bytes(content())
+    assert len(path.read_bytes()) < 100_000
+    line = under_one_gib("network", path)
+    assert line.startswith(f"ValueError path={str(path)!r}: ") and re.search(problem, line), line
+    assert "\n" not in line
+
+
+def sparse(path, size):
+    with open(path, "wb") as handle:
+        handle.truncate(size)
+
+
+def hostile_set(tmp_path, kind):
+    """A valid one-scenario policy set, then broken in one way."""
+    folder = tiny_policy_set(tmp_path / "set")
+    if kind == "a sparse 10 GB network file":
+        sparse(folder / "2Lx1A-agent0.npz", 10 << 30)
+    elif kind == "a sparse 10 GB manifest":
+        sparse(folder / "manifest.json", 10 << 30)
+    elif kind == "a zero-width bomb with its digest":
+        replace_file(folder, "2Lx1A-agent0.npz", zero_width_bomb())
+    elif kind == "rewards claiming 2**50 episodes":
+        replace_file(folder, "2Lx1A-rewards.npy", npy_header("<f8", (2**50,)) + bytes(16))
+    elif kind == "a manifest nested 100,000 deep":
+        (folder / "manifest.json").write_text("[" * 100_000 + "]" * 100_000)
+    return folder
+
+
+HOSTILE_SETS = {
+    "a sparse 10 GB network file": r"2Lx1A-agent0\.npz'?: is larger than the limit of 67,108,864 bytes",
+    "a sparse 10 GB manifest": r"manifest\.json'?: is larger than the limit of 1,048,576 bytes",
+    "a zero-width bomb with its digest": r"2Lx1A-agent0\.npz'?: not a readable \.npz archive .*<U0",
+    "rewards claiming 2**50 episodes": r"2Lx1A-rewards\.npy'?: is not a plain \.npy array.*header claims",
+    "a manifest nested 100,000 deep": r"manifest\.json'?: is not valid JSON here: it nests deeper",
+}
+
+
+@pytest.mark.parametrize("kind", sorted(HOSTILE_SETS))
+def test_a_hostile_policy_set_is_refused_under_one_gib(tmp_path, kind):
+    folder = hostile_set(tmp_path, kind)
+    line = under_one_gib("set", folder)
+    assert line.startswith("ValueError ") and re.search(HOSTILE_SETS[kind], line), line
+    assert "\n" not in line
+
+
+@pytest.mark.parametrize(
+    ("edit", "problem"),
+    [
+        (lambda text: "[" * 100_000 + "]" * 100_000, r"is not valid JSON here: it nests deeper"),
+        (lambda text: text.replace('"output"', '"outcome"').replace('"error"', '"failure"'), r"one output"),
+    ],
+)
+def test_a_deep_or_incomplete_vector_file_is_refused_naming_it_under_one_gib(tmp_path, edit, problem):
+    path = vector_file(tmp_path, edit)
+    line = under_one_gib("vectors", path)
+    assert line.startswith(f"ValueError path={str(path)!r}: ") and re.search(problem, line), line
