@@ -134,6 +134,8 @@ def table_one(
 
 def format_table(rows: Sequence[TableRow]) -> str:
     """Table I as text, refimpl's figures beside the paper's."""
+    if isinstance(rows, (str, bytes)) or not all(isinstance(row, TableRow) for row in rows):
+        raise TypeError(f"rows={rows!r:.100}: must be a sequence of TableRow")
     header = (
         f"{'loc.':>4} {'agents':>6}  {'policy':<16} {'success (95 % CI)':>20} {'paper':>6}  "
         f"{'iterations':>13} {'paper':>13}"

@@ -103,6 +103,7 @@ def read_network_file(path: str | os.PathLike[str]) -> Layers:
 
 def decode_layers(data: bytes, source: str) -> Layers:
     """Parse ``.npz`` bytes into checked ``(W, b)`` pairs; every problem is ``ValueError(source: ...)``."""
+    _check_bytes(data, source)
     if len(data) > MAX_FILE_BYTES:
         raise ValueError(f"{source}: larger than the limit of {MAX_FILE_BYTES:,} bytes for a network (A-150)")
     arrays = _read_npz(data, source)
@@ -156,6 +157,9 @@ def read_npy(data: bytes, source: str, *, kinds: str = _NUMERIC_KINDS) -> np.nda
     """One ``.npy`` array from bytes, its header checked before any allocation (A-150): a dtype of one of
     the numpy ``kinds`` (never objects, never zero-width), and exactly as many data bytes as the shape
     claims. Anything else is ``ValueError(source: ...)``; nothing is unpickled."""
+    _check_bytes(data, source)
+    if not isinstance(kinds, str):
+        fail("kinds", kinds, "must be a string of numpy dtype kinds", TypeError)
     if data[:1] == b"\x80":
         raise ValueError(f"{source}: not a readable .npy array (it holds pickled data; nothing is unpickled)")
     stream = io.BytesIO(data)
@@ -171,6 +175,13 @@ def read_npy(data: bytes, source: str, *, kinds: str = _NUMERIC_KINDS) -> np.nda
         )
     array = np.frombuffer(body, dtype=dtype, count=count).reshape(shape, order="F" if fortran else "C")
     return array.copy()
+
+
+def _check_bytes(data: Any, source: Any) -> None:
+    if not isinstance(data, bytes):
+        fail("data", data, "must be bytes", TypeError)
+    if not isinstance(source, str):
+        fail("source", source, "must be a str naming where the bytes come from", TypeError)
 
 
 def _read_header(stream: io.BytesIO, source: str, kinds: str) -> tuple[np.dtype[Any], tuple[int, ...], bool]:

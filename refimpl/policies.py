@@ -62,6 +62,8 @@ class QPolicy:
             )
 
     def act(self, model: FireSearch, location: int, belief: np.ndarray, agent: int, n_agents: int) -> int:
+        check_int("agent", agent, minimum=0)  # unused by a Q-policy, but never silently accepted
+        check_int("n_agents", n_agents, minimum=agent + 1)
         if check_model(model).n_rooms > self.pse_rooms:
             raise ValueError(
                 f"model.n_rooms={model.n_rooms}: a sub-environment may not exceed the PSE's "
@@ -77,6 +79,7 @@ class QPolicy:
 
 def as_decision_rule(policy: object, pse_rooms: int) -> DecisionRule:
     """A decision rule as it is, or a plain callable (input vector → action values) as a :class:`QPolicy`."""
+    check_int("pse_rooms", pse_rooms, minimum=1)
     if isinstance(policy, DecisionRule):
         return policy
     if callable(policy):

@@ -65,6 +65,8 @@ except ImportError:  # pragma: no cover - not on the platforms CI runs
 
 def scenario_label(n_rooms: int, n_agents: int) -> str:
     """The paper's name of a scenario: ``10Lx3A`` for 10 locations and 3 agents."""
+    check_int("n_rooms", n_rooms, minimum=1)
+    check_int("n_agents", n_agents, minimum=1)
     return f"{n_rooms}Lx{n_agents}A"
 
 
@@ -93,6 +95,10 @@ def check_target(directory: str | os.PathLike[str], *, force: bool = False) -> P
     """Refuse, before any work, a ``directory`` that :func:`save_policies` may not write (A-153): a file,
     a folder of other files, an existing policy set unless ``force``, a folder that cannot be created,
     or a set another process is writing. Returns the folder as an absolute :class:`~pathlib.Path`."""
+    if not isinstance(directory, (str, os.PathLike)):
+        fail("directory", directory, "must be a str or os.PathLike", TypeError)
+    if not isinstance(force, bool):
+        fail("force", force, "must be True or False", TypeError)
     folder = Path(os.path.abspath(directory))
     _refuse(folder, force)
     ancestor = folder.parent

@@ -7,8 +7,13 @@ CLI's up-front memory check (test_cli_one_line.py).
 """
 
 import contextlib
+import importlib
+import io
 import math
+import pkgutil
+import tempfile
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from decimal import Decimal
 from fractions import Fraction
@@ -22,19 +27,25 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import array_shapes, arrays
 
 from refimpl import (
+    _validation,
     batch,
+    batch_learning,
     completion,
     consensus,
     distribution,
     evaluation,
+    experiments,
     learning,
+    network_file,
     plotting,
+    policy_store,
     pomdp,
     subenvironments,
+    sweeps,
 )
 from refimpl.baselines import Greedy
 from refimpl.firesearch import END, FireSearch
-from refimpl.learning import TrainingConfig
+from refimpl.learning import TrainingConfig, TrainingResult
 from refimpl.mission import Mission, replay_mission, run_mission
 from refimpl.policies import PolicyError, QPolicy, as_decision_rule
 from refimpl.qnet import Adam, QNetwork, train_step
@@ -42,6 +53,7 @@ from refimpl.qnet import Adam, QNetwork, train_step
 # --- 1. fuzzing -----------------------------------------------------------------------------------------
 
 DOCUMENTED = (ValueError, TypeError)
+THREADS = ThreadPoolExecutor(2)
 
 
 @dataclass(frozen=True)
@@ -326,6 +338,101 @@ CASES["train"] = Case(
 CASES["agent_paths"] = Case(plotting.agent_paths, lambda: {"record": RECORD})
 CASES["belief_history"] = Case(plotting.belief_history, lambda: {"record": RECORD})
 
+
+# The public functions the first table missed (issue 12), and the argument checkers themselves.
+STORE = Path(tempfile.mkdtemp(prefix="refimpl-fuzz-")) / "set"
+
+
+def npy_bytes(array):
+    buffer = io.BytesIO()
+    np.save(buffer, array, allow_pickle=False)
+    return buffer.getvalue()
+
+
+NPY = npy_bytes(np.ones(3))
+ONE_NET = (QNetwork.init(6, 3, (3,), rng=np.random.default_rng(0)),)
+policy_store.save_policies(
+    [TrainingResult(TrainingConfig(**TINY_TRAINING), 0, ONE_NET, np.zeros(2), 5)], STORE
+)
+CASES["run_missions"] = Case(
+    batch.run_missions,
+    lambda: {"n_rooms": 6, "n_agents": 2, "team": [Greedy()], "rngs": evaluation.mission_generators(0, 2)},
+    {"n_rooms", "n_agents"},
+    escapes=WITH_POLICY,
+    max_size=6,
+)
+CASES["evaluate_many"] = Case(
+    batch.evaluate_many,
+    lambda: {"n_rooms": 6, "n_agents": 2, "team": [Greedy()], "missions": 2, "seed": 0, "max_steps": 3},
+    {"n_rooms", "n_agents", "missions", "max_steps"},
+    escapes=WITH_POLICY,
+    max_size=6,
+)
+CASES["train_batched"] = Case(
+    batch_learning.train_batched,
+    lambda: {"config": TrainingConfig(**TINY_TRAINING), "seed": 0, "progress": None},
+)
+CASES["load_policies"] = Case(
+    policy_store.load_policies, lambda: {"directory": STORE}, paths=frozenset({"directory"})
+)
+CASES["save_policies"] = Case(
+    lambda results, force: policy_store.save_policies(results, STORE, force=force),
+    lambda: {
+        "results": [TrainingResult(TrainingConfig(**TINY_TRAINING), 0, ONE_NET, np.zeros(2), 5)],
+        "force": True,
+    },
+)
+CASES["check_target"] = Case(
+    policy_store.check_target, lambda: {"directory": STORE, "force": True}, paths=frozenset({"directory"})
+)
+CASES["scenario_label"] = Case(policy_store.scenario_label, lambda: {"n_rooms": 10, "n_agents": 3})
+CASES["table_one"] = Case(
+    lambda missions, seed, l: experiments.table_one(
+        policy_store.load_policies(), missions=missions, seed=seed, l=l, scenarios=[(10, 3)]
+    ),
+    lambda: {"missions": 1, "seed": 0, "l": 2},
+    {"missions"},
+    max_size=3,
+)
+CASES["train_scenarios"] = Case(
+    lambda budget, seed: experiments.train_scenarios(
+        budget, seed, scenarios=[(2, 1)], executor=THREADS, hidden=(3,), batch_size=2, memory_size=4
+    ),
+    lambda: {"budget": 5, "seed": 0},
+    {"budget"},
+    max_size=20,
+)
+CASES["format_table"] = Case(experiments.format_table, lambda: {"rows": []})
+CASES["sweep"] = Case(
+    sweeps.sweep, lambda: {"function": abs, "tasks": [1, -2], "executor": THREADS, "progress": None}
+)
+CASES["EvaluationTask"] = Case(
+    sweeps.EvaluationTask,
+    lambda: {"n_rooms": 6, "n_agents": 2, "team": (Greedy(),), "missions": 2, "seed": 0, "options": {}},
+    {"n_rooms", "n_agents", "missions"},
+)
+CASES["run_evaluation"] = Case(
+    sweeps.run_evaluation, lambda: {"task": sweeps.EvaluationTask(6, 2, (Greedy(),), 2)}
+)
+CASES["evaluate_sweep"] = Case(
+    sweeps.evaluate_sweep,
+    lambda: {"tasks": [sweeps.EvaluationTask(6, 2, (Greedy(),), 2)], "executor": THREADS},
+)
+CASES["decode_layers"] = Case(network_file.decode_layers, lambda: {"data": net().to_bytes(), "source": "x"})
+CASES["read_npy"] = Case(network_file.read_npy, lambda: {"data": NPY, "source": "x", "kinds": "f"})
+CASES["check_int"] = Case(
+    _validation.check_int, lambda: {"name": "n", "value": 3, "minimum": 0, "maximum": 9}
+)
+CASES["check_int_array"] = Case(_validation.check_int_array, lambda: {"name": "n", "value": [3, 4]})
+CASES["check_real_array"] = Case(
+    _validation.check_real_array, lambda: {"name": "x", "value": [0.5], "ndim": 1}
+)
+CASES["check_probability_vector"] = Case(
+    _validation.check_probability_vector, lambda: {"name": "p", "value": [0.5, 0.5]}
+)
+CASES["Greedy"] = Case(Greedy, dict)
+CASES["plot_mission"] = Case(plotting.plot_mission, lambda: {"record": RECORD, "path": None})
+
 try:
     from refimpl.parallel_env import FireSearchParallelEnv
 except ImportError:  # the pettingzoo extra is absent
@@ -477,6 +584,8 @@ def test_only_documented_errors_escape(name, data):
     case = CASES[name]
     kwargs = case.valid()
     names = sorted(kwargs)
+    if not names:
+        return  # nothing to fuzz: the case takes no argument
     replaced = data.draw(st.lists(st.sampled_from(names), min_size=1, unique=True), label="replaced")
     for arg in replaced:
         values = bad_values(kwargs[arg], arg in case.sizes, arg in case.paths, case.max_size)
@@ -525,3 +634,145 @@ def test_agent_counts_rejects_counts_beyond_int64():
 def test_batch_team_arguments_beyond_int64(function):
     with pytest.raises(ValueError, match=r"agents?=\d+: must be <= 9223372036854775807"):
         function(MODEL, np.stack([B3, B3]), [0, 3], 2**63, 2**64)
+
+
+# --- completeness: every public name is fuzzed, or exempt with its reason ---------------------------------
+
+RECORDS = "a frozen record of results the package builds; its consumers are fuzzed with broken ones"
+HARNESS = (
+    "the conformance harness: driven with broken adapters and vector files by tests/test_conformance*.py"
+)
+EXEMPT = {
+    **dict.fromkeys(
+        [
+            "MissionRecord",
+            "StepRecord",
+            "Evaluation",
+            "TableRow",
+            "ConsensusResult",
+            "TrainingResult",
+            "StoredPolicy",
+            "RewardCase",
+            "Report",
+            "Result",
+            "Case",
+            "Cases",
+            "Function",
+            "Raises",
+            "VectorFile",
+        ],
+        RECORDS,
+    ),
+    **dict.fromkeys(
+        [
+            "Adapter",
+            "ReferenceAdapter",
+            "load_adapter",
+            "mission_outcome",
+            "network_from_json",
+            "team_member",
+            "cmd_conformance",
+            "cmd_vectors_generate",
+            "register",
+            "build_files",
+            "write_vectors",
+            "compare",
+            "failure_text",
+            "names_argument",
+            "plain",
+            "read_patterns",
+            "reproduction",
+            "run_case",
+            "run_cases",
+            "selected",
+            "dumps",
+            "load_case",
+            "load_vectors",
+            "vector_paths",
+        ],
+        HARNESS,
+    ),
+    "load_file": "a file reader: hostile vector files in test_hostile_files.py",
+    "read_bounded": "a file reader: oversized and sparse files in test_hostile_files.py",
+    "read_json": "a file reader: deep and broken JSON in test_hostile_files.py",
+    "read_network_file": "a file reader: hostile network files in test_hostile_files.py",
+    "write_network_file": "QNetwork.save, fuzzed, is this function",
+    "encode_layers": "QNetwork.to_bytes: takes only the checked layers of a QNetwork",
+    "fail": "raises by design: it is how every check reports",
+    "main": "the command line: driven with hostile input by test_cli_one_line.py",
+    "guarded": "the command line's error handler: test_cli_one_line.py",
+    "check_figure_targets": "the command line's --out check: test_cli_one_line.py",
+    "write_marked_figures": "the command line's figure writer: test_cli_one_line.py",
+    "check_memory": "the command line's size check: test_cli_one_line.py",
+    "available_memory": "takes no argument",
+    "Terminated": "an exception class",
+    "PolicyError": "an exception class",
+    "DecisionRule": "a typing Protocol, not callable code",
+    "Learners": "the state of one training run, built only by train() and train_batched(), both fuzzed",
+    "ReplayMemory": "part of a training run's state, built only by train(), fuzzed",
+    "q_target": "a training kernel fed only by train() with checked arrays; train is fuzzed",
+    "check_rules": "mission plumbing exported for the twin (issue 13 §2 stops exporting it)",
+    "decide": "mission plumbing exported for the twin (issue 13 §2 stops exporting it)",
+    "team_rules": "mission plumbing exported for the twin (issue 13 §2 stops exporting it)",
+    "check_model": "the model check every policy runs: fuzzed through QPolicy.act and Greedy.act",
+    "require_scenarios": "the reproduce check: test_policy_store.py, test_a_missing_scenario_is_refused…",
+}
+
+
+def public_callables():
+    """(module, name) of every callable in every refimpl module's ``__all__``."""
+    import refimpl
+
+    found = []
+    for info in pkgutil.walk_packages(refimpl.__path__, "refimpl."):
+        try:
+            module = importlib.import_module(info.name)
+        except ImportError:  # a module of an absent extra
+            continue
+        found += [(info.name, n) for n in getattr(module, "__all__", []) if callable(getattr(module, n))]
+    return found
+
+
+def test_every_public_callable_is_fuzzed_or_exempt_with_a_reason():
+    """Data in ``__all__`` (constants, tables) is not callable and needs no fuzzing."""
+    missing = [
+        f"{module}.{name}"
+        for module, name in public_callables()
+        if name not in CASES and f"{module.rsplit('.', 1)[-1]}.{name}" not in CASES and name not in EXEMPT
+    ]
+    assert missing == []
+    assert all(len(reason) > 10 for reason in EXEMPT.values())
+    stale = sorted(set(EXEMPT) - {name for _, name in public_callables()})
+    assert stale == []  # an exemption for a name that no longer exists is removed
+
+
+# --- every fuzz case rejects an argument that is invalid for any parameter -------------------------------
+
+ACCEPTS_ANYTHING = {
+    ("coordinated_action", "policy_action"),  # returned as given: any action type (eq. (12))
+    ("coordinated_action", "end_action"),
+    ("check_int", "name"),  # a label used in the message
+    ("check_int_array", "name"),
+    ("check_real_array", "name"),
+    ("check_probability_vector", "name"),
+    ("decode_layers", "source"),
+}
+
+
+class Alien:
+    """A value no parameter of the package accepts: not a number, array, string, path, callable or model."""
+
+    def __repr__(self):
+        return "Alien()"
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_every_fuzz_case_rejects_an_invalid_argument(name):
+    case = CASES[name]
+    for arg in sorted(case.valid()):
+        if (name, arg) in ACCEPTS_ANYTHING:
+            continue
+        kwargs = case.valid() | {arg: Alien()}
+        with pytest.raises((TypeError, ValueError), match=r"\S"):
+            case.call(**kwargs)
+            pytest.fail(f"{name}({arg}=Alien()) was accepted")
