@@ -14,6 +14,7 @@ is built without pyplot, so no global plotting state is touched.
 from __future__ import annotations
 
 import os
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -84,7 +85,8 @@ def plot_mission(record: MissionRecord, path: str | os.PathLike[str] | None = No
     """Draw one mission (paths and belief over time, see the module docstring); returns the Figure.
 
     With ``path`` the figure is also written there, in the format its suffix names (``.png``, ``.svg``,
-    ``.pdf`` …). Raises ``ImportError`` naming the ``plot`` extra when matplotlib is absent.
+    ``.pdf`` …; PNG when it has none, and no suffix is added: A-158). Raises ``ImportError`` naming the
+    ``plot`` extra when matplotlib is absent.
     """
     record = _check_record(record)
     if path is not None and not isinstance(path, (str, os.PathLike)):
@@ -110,8 +112,8 @@ def plot_mission(record: MissionRecord, path: str | os.PathLike[str] | None = No
         f"{record.n_rooms} rooms × {record.n_agents} agents: {outcome} after {record.iterations} steps "
         f"(fire in room {record.fire_room}, claimed {claimed})"
     )
-    if path is not None:
-        figure.savefig(path)
+    if path is not None:  # the format named, so matplotlib adds no suffix to a path without one (A-158)
+        figure.savefig(path, format=Path(path).suffix[1:].lower() or "png")
     return figure
 
 
