@@ -29,9 +29,9 @@ from .experiments import (
     format_table,
     table_one,
     train_scenarios,
-    write_figures,
 )
 from .mission import CONSENSUS_RULES
+from .plotting import write_figures
 from .policies import QPolicy
 from .policy_store import SHIPPED, load_policies, save_policies, scenario_label
 

@@ -11,10 +11,7 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from concurrent.futures import Executor
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
-
-import numpy as np
 
 from .baselines import Greedy
 from .batch import evaluate_many
@@ -149,81 +146,3 @@ def format_table(rows: Sequence[TableRow]) -> str:
             f"{r.iterations_mean:>6.2f} ± {r.iterations_std:<5.2f} {paper_mean:>6.2f} ± {paper_std:<5.2f}"
         )
     return "\n".join(line.rstrip() for line in lines)
-
-
-def smoothed(values: np.ndarray, window: int = 100) -> np.ndarray:
-    """Trailing moving average (shorter at the start), for plotting training rewards."""
-    values = np.asarray(values, dtype=np.float64)
-    cumulative = np.concatenate([[0.0], np.cumsum(values)])
-    idx = np.arange(1, values.size + 1)
-    start = np.maximum(0, idx - window)
-    return (cumulative[idx] - cumulative[start]) / (idx - start)
-
-
-def write_figures(policies: dict[str, StoredPolicy], rows: Sequence[TableRow], folder: Path) -> list[Path]:
-    """Fig. 2 (training reward per scenario) and Fig. 3 (success rates) of §IV as PNG files (``plot``
-    extra)."""
-    try:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError as exc:
-        raise ImportError("the figures need matplotlib: pip install 'refimpl[plot]'") from exc
-    folder.mkdir(parents=True, exist_ok=True)
-
-    fig2, axes = plt.subplots(2, 2, figsize=(10, 7), constrained_layout=True)
-    for ax, (rooms, agents) in zip(axes.flat, SCENARIOS, strict=True):
-        stored = policies[scenario_label(rooms, agents)]
-        rewards = stored.episode_rewards
-        ax.plot(rewards, color="0.8", linewidth=0.5, label="episode")
-        ax.plot(smoothed(rewards), color="C0", label="mean of 100 episodes")
-        ax.set_title(f"{rooms} locations, {agents} agents ({rewards.size} episodes)")
-        ax.set_xlabel("episode")
-        ax.set_ylabel("team reward")
-    axes.flat[0].legend(loc="lower right")
-    fig2.suptitle(
-        f"Fig. 2 — reward during training, budget {stored.config.transitions:,} agent transitions each"
-    )
-    fig2_path = folder / "fig2_training_reward.png"
-    fig2.savefig(fig2_path, dpi=110)
-
-    fig3, ax = plt.subplots(figsize=(8, 4.5), constrained_layout=True)
-    kinds = [("dedicated", "C3"), ("extended", "C0"), ("BM", "C2")]
-    for k, (kind, colour) in enumerate(kinds):
-        xs, ys, errors, paper = [], [], [], []
-        for s, (rooms, agents) in enumerate(SCENARIOS):
-            row = _pick(rows, rooms, agents, kind)
-            if row is None:
-                continue
-            low, high = row.result.success_interval
-            xs.append(s + (k - 1) * 0.27)
-            ys.append(100 * row.result.success_rate)
-            errors.append([100 * (row.result.success_rate - low), 100 * (high - row.result.success_rate)])
-            paper.append(row.paper[0])
-        ax.bar(xs, ys, width=0.25, color=colour, label=f"{kind} (refimpl)")
-        ax.errorbar(xs, ys, yerr=np.array(errors).T, fmt="none", ecolor="k", capsize=3, linewidth=0.8)
-        ax.scatter(xs, paper, marker="D", s=40, facecolor="white", edgecolor="k", zorder=3,
-                   label="paper" if k == 0 else None)  # fmt: skip
-    ax.set_xticks(range(len(SCENARIOS)), [scenario_label(n, r) for n, r in SCENARIOS])
-    ax.set_ylabel("success rate [%] (95 % CI)")
-    ax.set_ylim(0, 105)
-    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.08), ncols=4, frameon=False)
-    ax.set_title("Fig. 3 — success rate: dedicated (Co-RL-POMDP) vs extended vs BM")
-    fig3_path = folder / "fig3_success_rate.png"
-    fig3.savefig(fig3_path, dpi=110)
-    plt.close("all")
-    return [fig2_path, fig3_path]
-
-
-def _pick(rows: Sequence[TableRow], rooms: int, agents: int, kind: str) -> TableRow | None:
-    for row in rows:
-        if (row.rooms, row.agents) != (rooms, agents):
-            continue
-        if kind == "BM" and row.policy == "BM":
-            return row
-        if kind == "extended" and row.policy.startswith(scenario_label(*PSE)):
-            return row
-        if kind == "dedicated" and row.policy == scenario_label(rooms, agents) and (rooms, agents) != PSE:
-            return row
-    return None

@@ -36,6 +36,9 @@ from .qnet import Adam, QNetwork, train_step
 __all__ = ["Learners", "ReplayMemory", "TrainingConfig", "TrainingResult", "q_target", "train"]
 
 
+DEFAULT_TRANSITIONS = 300_000  # the budget when neither transitions nor episodes is given (A-080)
+
+
 @dataclass(frozen=True)
 class TrainingConfig:
     """Hyper-parameters of the independent learners' training, §II-B, as [1] runs it (note, "The
@@ -43,8 +46,8 @@ class TrainingConfig:
 
     n_rooms: int = 10
     n_agents: int = 3
-    transitions: int | None = 300_000  # budget in agent transitions (A-080) ...
-    episodes: int | None = None  # ... or in episodes: exactly one of the two is set
+    transitions: int | None = None  # budget in agent transitions (A-080), 300,000 unless episodes ...
+    episodes: int | None = None  # ... is given instead: at most one of the two is set (A-170)
     hidden: tuple[int, ...] = (64, 64)  # A-050
     learning_rate: float = 1e-3
     beta: float = 0.98
@@ -61,8 +64,10 @@ class TrainingConfig:
     def __post_init__(self) -> None:
         for name in ("n_rooms", "n_agents", "replay_every", "updates_per_replay"):
             check_int(name, getattr(self, name), minimum=1)
-        if (self.transitions is None) == (self.episodes is None):
-            fail("transitions", self.transitions, "give exactly one budget: transitions or episodes")
+        if self.transitions is not None and self.episodes is not None:
+            fail("episodes", self.episodes, f"give one budget, not also transitions={self.transitions}")
+        if self.transitions is None and self.episodes is None:
+            object.__setattr__(self, "transitions", DEFAULT_TRANSITIONS)
         for name in ("transitions", "episodes"):
             if getattr(self, name) is not None:
                 check_int(name, getattr(self, name), minimum=1)

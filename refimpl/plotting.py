@@ -7,26 +7,54 @@
 - right, the belief over time: for every room, the probability of fire held by the agents of its
   sub-environment, averaged over them (they agree after NB consensus; A-115).
 
-Needs the optional ``plot`` extra (matplotlib); it is imported only when a figure is drawn, and the figure
-is built without pyplot, so no global plotting state is touched.
+:func:`write_figures` draws the paper's Figs. 2 and 3 (§IV) from a policy set and the rows of Table I.
+
+Needs the optional ``plot`` extra (matplotlib); it is imported only when a figure is drawn, and the figures
+are built without pyplot, so no global plotting state is touched and the package imports without it.
 """
 
 from __future__ import annotations
 
 import os
+from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from ._validation import fail
 from .distribution import distribution_matrix
+from .experiments import PSE, SCENARIOS, TableRow
 from .firesearch import END, FireSearch
 from .mission import NOT_ACTING, MissionRecord
+from .policy_store import StoredPolicy, scenario_label
 from .subenvironments import partition_states
 
-__all__ = ["agent_paths", "belief_history", "plot_mission"]
+__all__ = [
+    "CLIP_PERCENTILES",
+    "agent_paths",
+    "bar_kind",
+    "belief_history",
+    "budget_text",
+    "plot_mission",
+    "reward_limits",
+    "smoothed",
+    "write_figures",
+]
 
 HOME = -1  # the path value of an agent still at home h
+
+
+def _figure_class(caller: str) -> Any:
+    """matplotlib's Figure, imported on first use; an ImportError naming the ``plot`` extra without it."""
+    try:
+        import matplotlib  # noqa: F401  (a stand-in module without the package fails here, not at savefig)
+        from matplotlib.figure import Figure
+    except ImportError as exc:
+        raise ImportError(
+            f"{caller} needs matplotlib, the optional 'plot' extra: pip install 'refimpl[plot]' ({exc})"
+        ) from exc
+    return Figure
 
 
 def _check_record(record: Any) -> MissionRecord:
@@ -90,13 +118,9 @@ def plot_mission(record: MissionRecord, path: str | os.PathLike[str] | None = No
     if path is not None and not isinstance(path, (str, os.PathLike)):
         fail("path", path, "must be None, a str or an os.PathLike", TypeError)
     history = belief_history(record)
-    try:
-        from matplotlib.figure import Figure
-        from matplotlib.ticker import MaxNLocator
-    except ImportError as exc:
-        raise ImportError(
-            f"plot_mission needs matplotlib, the optional 'plot' extra: pip install 'refimpl[plot]' ({exc})"
-        ) from exc
+    Figure = _figure_class("plot_mission")
+    from matplotlib.ticker import MaxNLocator
+
     figure = Figure(figsize=(11, 0.25 * record.n_rooms + 3), layout="constrained")
     paths_axes, belief_axes = figure.subplots(1, 2, sharey=True)
     _draw_paths(paths_axes, record)
@@ -149,3 +173,149 @@ def _draw_beliefs(figure: Any, axes: Any, record: MissionRecord, history: np.nda
     _draw_context(axes, record)
     axes.set(xlabel="global step", title="belief: P(fire in room)")
     figure.colorbar(image, ax=axes, label="probability")
+
+
+# --- Figs. 2 and 3 of §IV ------------------------------------------------------------------------------
+
+CLIP_PERCENTILES = (1.0, 99.5)  # Fig. 2's y-range: these percentiles of a panel's episode rewards (A-171)
+
+
+def smoothed(values: np.ndarray, window: int = 100) -> np.ndarray:
+    """Trailing moving average (shorter at the start), for plotting training rewards."""
+    values = np.asarray(values, dtype=np.float64)
+    cumulative = np.concatenate([[0.0], np.cumsum(values)])
+    idx = np.arange(1, values.size + 1)
+    start = np.maximum(0, idx - window)
+    return (cumulative[idx] - cumulative[start]) / (idx - start)
+
+
+def reward_limits(rewards: np.ndarray) -> tuple[float, float, int, int]:
+    """Fig. 2's y-range for one panel and how many episodes fall below and above it (A-171).
+
+    The range spans the :data:`CLIP_PERCENTILES` of the episode rewards, widened to hold the whole
+    moving-average curve, plus a 5 % margin; single episodes outside it are counted, not drawn.
+    """
+    rewards = np.asarray(rewards, dtype=np.float64)
+    low, high = np.percentile(rewards, CLIP_PERCENTILES)
+    mean = smoothed(rewards)
+    low, high = min(low, mean.min()), max(high, mean.max())
+    margin = 0.05 * (high - low or 1.0)
+    low, high = float(low - margin), float(high + margin)
+    return low, high, int(np.sum(rewards < low)), int(np.sum(rewards > high))
+
+
+def budget_text(policies: Sequence[StoredPolicy]) -> str:
+    """The training budget of a set of teams in words: one budget shared by all (A-080) or each its own."""
+    budgets = {
+        f"{p.config.transitions:,} agent transitions"
+        if p.config.episodes is None
+        else f"{p.config.episodes:,} episodes"
+        for p in policies
+    }
+    if len(budgets) == 1:
+        return f"every team trained for {budgets.pop()}"
+    return "the teams were trained with different budgets"
+
+
+def bar_kind(row: TableRow) -> str:
+    """Which bar of Fig. 3 a row of Table I is: ``dedicated``, ``extended``, ``own`` (the PSE policy in its
+    own building, where the dedicated and the extended policy are one, η = 1) or ``BM``."""
+    if row.policy == "BM":
+        return "BM"
+    if row.policy == scenario_label(row.rooms, row.agents):
+        return "own" if (row.rooms, row.agents) == PSE else "dedicated"
+    return "extended"
+
+
+_FIG3_BARS = {  # kind: (slot in the group, colour, hatch, legend)
+    "dedicated": (0, "C3", "", "dedicated policy of the building (η = 1)"),
+    "own": (0, "C3", "//", f"{scenario_label(*PSE)} policy in its own building (PSE: dedicated = extended)"),
+    "extended": (1, "C0", "", f"{scenario_label(*PSE)} policy extended by §III"),
+    "BM": (2, "C2", "", "BM (greedy baseline)"),
+}
+
+
+def write_figures(policies: dict[str, StoredPolicy], rows: Sequence[TableRow], folder: Path) -> list[Path]:
+    """Fig. 2 (training reward per scenario, §IV) and Fig. 3 (success rates, Table I) as PNG files in
+    ``folder`` (created); returns their paths. Needs the ``plot`` extra."""
+    Figure = _figure_class("write_figures")
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    paths = [folder / "fig2_training_reward.png", folder / "fig3_success_rate.png"]
+    _fig2(Figure, [policies[scenario_label(*s)] for s in SCENARIOS]).savefig(paths[0], dpi=110)
+    _fig3(Figure, rows).savefig(paths[1], dpi=110)
+    return paths
+
+
+def _fig2(Figure: Any, teams: list[StoredPolicy]) -> Any:
+    figure = Figure(figsize=(10, 7.5), layout="constrained")
+    axes = figure.subplots(2, 2)
+    for ax, stored in zip(axes.flat, teams, strict=True):
+        rewards = stored.episode_rewards
+        low, high, below, above = reward_limits(rewards)
+        ax.plot(rewards, color="0.75", linewidth=0.5, label="one episode")
+        ax.plot(smoothed(rewards), color="C0", label="mean of the last 100 episodes")
+        ax.set_ylim(low, high)
+        rooms, agents = stored.config.n_rooms, stored.config.n_agents
+        ax.set_title(f"{rooms} locations, {agents} agents: {rewards.size:,} episodes")
+        ax.set(xlabel="episode", ylabel="team reward of the episode")
+        if below or above:
+            ax.text(
+                0.99,
+                0.02,
+                f"not shown: {below} episodes below, {above} above\n"
+                f"(min {rewards.min():+,.0f}, max {rewards.max():+,.0f})",
+                transform=ax.transAxes,
+                ha="right",
+                va="bottom",
+                fontsize="small",
+                color="0.3",
+            )
+    axes.flat[0].legend(loc="upper left", fontsize="small")
+    low_p, high_p = CLIP_PERCENTILES
+    figure.suptitle(
+        f"Fig. 2 — team reward during training; {budget_text(teams)} (A-080)\n"
+        f"y-axis clipped to percentiles {low_p:g}–{high_p:g} of each panel's episodes (docs/results.md)",
+        fontsize="medium",
+    )
+    return figure
+
+
+def _fig3(Figure: Any, rows: Sequence[TableRow]) -> Any:
+    figure = Figure(figsize=(8.5, 5), layout="constrained")
+    ax = figure.subplots()
+    position = {scenario: s for s, scenario in enumerate(SCENARIOS)}
+    drawn: set[str] = set()
+    for row in rows:
+        kind = bar_kind(row)
+        slot, colour, hatch, label = _FIG3_BARS[kind]
+        x = position[(row.rooms, row.agents)] + (slot - 1) * 0.27
+        rate = 100 * row.result.success_rate
+        low, high = (100 * v for v in row.result.success_interval)
+        legend = None if kind in drawn else label
+        ax.bar(x, rate, width=0.25, color=colour, hatch=hatch, edgecolor="white", label=legend)
+        ax.errorbar(
+            x, rate, yerr=[[rate - low], [high - rate]], fmt="none", ecolor="k", capsize=3, linewidth=0.8
+        )
+        paper = None if "paper" in drawn else "the paper's Table I"
+        ax.scatter(x, row.paper[0], marker="D", s=40, facecolor="white", edgecolor="k", zorder=3, label=paper)
+        drawn |= {kind, "paper"}
+    ax.set_xticks(range(len(SCENARIOS)), [scenario_label(n, r) for n, r in SCENARIOS])
+    missions = " or ".join(str(m) for m in sorted({row.result.missions for row in rows}))
+    ax.set_xlabel(f"building: locations (L) × agents (A); {missions} missions per bar")
+    ax.set_ylabel("success rate [%] (bars: refimpl, 95 % CI)")
+    ax.set_ylim(0, 105)
+    handles = dict(zip(*reversed(ax.get_legend_handles_labels()), strict=True))  # label -> artist
+    order = [bar[3] for bar in _FIG3_BARS.values()] + ["the paper's Table I"]
+    labels = [label for label in order if label in handles]
+    ax.legend(
+        [handles[label] for label in labels],
+        labels,
+        loc="upper center",
+        bbox_to_anchor=(0.5, -0.16),
+        ncols=2,
+        frameon=False,
+        fontsize="small",
+    )
+    ax.set_title("Fig. 3 — success rate of the dedicated, extended and BM teams")
+    return figure

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from refimpl.cli import main
-from refimpl.experiments import PAPER_TABLE_I, SCENARIOS, format_table, smoothed, table_one, train_scenarios
+from refimpl.experiments import PAPER_TABLE_I, SCENARIOS, format_table, table_one, train_scenarios
+from refimpl.plotting import smoothed
 from refimpl.policy_store import SHIPPED, load_policies, save_policies, scenario_label
 
 TINY = {"hidden": (8,), "batch_size": 8, "memory_size": 100}

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from refimpl.learning import ReplayMemory, TrainingConfig, q_target, train
+from refimpl.learning import DEFAULT_TRANSITIONS, ReplayMemory, TrainingConfig, q_target, train
 
 SMALL = TrainingConfig(n_rooms=4, n_agents=2, transitions=600, hidden=(8,), batch_size=16, memory_size=200)
 
@@ -85,10 +85,10 @@ def test_an_episode_budget_trains_exactly_that_many_episodes():
     assert result.episodes == 23
 
 
-@pytest.mark.parametrize(
-    ("kwargs", "match"),
-    [({"transitions": None}, r"exactly one budget"), ({"episodes": 5}, r"exactly one budget")],
-)
-def test_exactly_one_budget(kwargs, match):
-    with pytest.raises(ValueError, match=match):
-        TrainingConfig(**kwargs)
+def test_one_budget_at_most_and_transitions_by_default():
+    assert TrainingConfig().transitions == DEFAULT_TRANSITIONS == 300_000
+    assert TrainingConfig(transitions=None).transitions == DEFAULT_TRANSITIONS
+    by_episodes = TrainingConfig(episodes=50)  # as the tutorial writes it
+    assert (by_episodes.transitions, by_episodes.episodes) == (None, 50)
+    with pytest.raises(ValueError, match=r"episodes=5: give one budget, not also transitions=1000"):
+        TrainingConfig(transitions=1000, episodes=5)

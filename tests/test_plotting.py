@@ -1,4 +1,4 @@
-"""The mission plot: the data it draws (no matplotlib needed) and the figure itself (the plot extra)."""
+"""The mission plot and Figs. 2–3: the data they draw (no matplotlib needed), the figures (plot extra)."""
 
 import sys
 
@@ -6,9 +6,23 @@ import numpy as np
 import pytest
 
 from refimpl.baselines import Greedy
+from refimpl.cli import main
+from refimpl.experiments import PSE, SCENARIOS, table_one, train_scenarios
 from refimpl.firesearch import END, FireSearch
 from refimpl.mission import Mission, run_mission
-from refimpl.plotting import HOME, agent_paths, belief_history, plot_mission
+from refimpl.plotting import (
+    CLIP_PERCENTILES,
+    HOME,
+    agent_paths,
+    bar_kind,
+    belief_history,
+    budget_text,
+    plot_mission,
+    reward_limits,
+    smoothed,
+    write_figures,
+)
+from refimpl.policy_store import SHIPPED, load_policies, save_policies, scenario_label
 
 
 class ScoutFirstRoom:
@@ -116,3 +130,65 @@ def test_without_matplotlib_the_error_names_the_extra(monkeypatch):
         monkeypatch.setitem(sys.modules, name, None)
     with pytest.raises(ImportError, match=r"plot_mission needs matplotlib, .*pip install 'refimpl\[plot\]'"):
         plot_mission(scripted_record())
+
+
+TINY = {"hidden": (8,), "batch_size": 8, "memory_size": 100}
+
+
+@pytest.fixture(scope="module")
+def episode_set(tmp_path_factory):
+    """A policy set trained with an episode budget (its manifest holds no transition budget)."""
+    folder = tmp_path_factory.mktemp("episodes")
+    save_policies(train_scenarios(None, 0, episodes=4, **TINY), folder)
+    return load_policies(folder)
+
+
+def test_fig2_limits_clip_single_episodes_but_keep_the_mean_curve():
+    rewards = np.concatenate([np.linspace(-1000, 2000, 1000), [17_480.0, -46_775.0]])
+    low, high, below, above = reward_limits(rewards)
+    assert (below, above) == (1, 1)
+    assert low < np.percentile(rewards, CLIP_PERCENTILES[0]) and high > np.percentile(
+        rewards, CLIP_PERCENTILES[1]
+    )
+    assert low <= smoothed(rewards).min() and smoothed(rewards).max() <= high
+    shipped = load_policies(SHIPPED)[scenario_label(*PSE)].episode_rewards
+    _, high, _, above = reward_limits(shipped)
+    assert shipped.max() == 17_480 > high and above >= 1  # the outlier of docs/results.md is not drawn
+
+
+def test_the_budget_is_said_as_trained(episode_set):
+    shipped = load_policies(SHIPPED)
+    assert budget_text(shipped.values()) == "every team trained for 300,000 agent transitions"
+    assert budget_text(episode_set.values()) == "every team trained for 4 episodes"
+    mixed = [shipped[scenario_label(*PSE)], episode_set[scenario_label(*PSE)]]
+    assert budget_text(mixed) == "the teams were trained with different budgets"
+
+
+def test_fig3_draws_the_pse_in_its_own_building_as_one_bar():
+    rows = table_one(load_policies(SHIPPED), missions=2)
+    kinds = [(row.rooms, row.agents, bar_kind(row)) for row in rows]
+    assert kinds[:2] == [(*PSE, "own"), (*PSE, "BM")]
+    for rooms, agents in SCENARIOS[1:]:
+        assert [k for n, r, k in kinds if (n, r) == (rooms, agents)] == ["dedicated", "extended", "BM"]
+
+
+def test_figures_of_an_episode_budget_set(episode_set, tmp_path):
+    """Issue 12: the Fig. 2 title used to format the missing transition budget and crash."""
+    pytest.importorskip("matplotlib")
+    paths = write_figures(episode_set, table_one(episode_set, missions=2), tmp_path / "new")
+    assert [p.name for p in paths] == ["fig2_training_reward.png", "fig3_success_rate.png"]
+    assert all(p.read_bytes().startswith(b"\x89PNG") for p in paths)
+
+
+def test_reproduce_trains_with_an_episode_budget_and_draws(tmp_path, capsys):
+    pytest.importorskip("matplotlib")
+    assert main(["reproduce", "--train", "--episodes", "2", "--missions", "1", "--out", str(tmp_path)]) == 0
+    assert "figures: " in capsys.readouterr().err
+    assert (tmp_path / "fig2_training_reward.png").stat().st_size > 10_000
+
+
+def test_write_figures_without_matplotlib_names_the_extra(monkeypatch, episode_set, tmp_path):
+    monkeypatch.setitem(sys.modules, "matplotlib.figure", None)
+    with pytest.raises(ImportError, match=r"write_figures needs matplotlib, .*pip install 'refimpl\[plot\]'"):
+        write_figures(episode_set, [], tmp_path)
+    assert not list(tmp_path.iterdir())
