@@ -16,6 +16,7 @@ from pathlib import Path
 from types import SimpleNamespace
 from typing import Any, NoReturn
 
+from . import __version__
 from .baselines import Greedy
 from .completion import READINGS
 from .conformance.commands import register as register_conformance
@@ -51,15 +52,59 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
+class _HelpFormatter(argparse.RawDescriptionHelpFormatter):
+    """Descriptions and epilogs as written; every option that has a default says it."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        hidden = action.default is None or action.default is False or action.default == argparse.SUPPRESS
+        shown = not hidden and "default" not in text
+        if shown and action.option_strings and action.nargs != 0:
+            text += " (default: %(default)s)"
+        return text
+
+
 def _formatter(prog: str) -> argparse.HelpFormatter:
-    return argparse.RawDescriptionHelpFormatter(prog, max_help_position=32)
+    return _HelpFormatter(prog, max_help_position=32)
+
+
+READING_HELP = {  # eq. (12), §III-C, A-005
+    "equation": "as printed: everyone ends once some sub-environment w has N_w < l agents left",
+    "example": "as the worked example: once l agents of one sub-environment have ended",
+    "half": "as the authors' code: once a sub-environment keeps fewer than half its agents",
+}
+CONSENSUS_HELP = {  # §II-C, A-063
+    "nb": "novelty-biased: the agents that scouted a sub-environment agree on one belief each step",
+    "average": "average consensus among those agents (eq. (3) iterated)",
+    "none": "no exchange: every agent keeps its own belief",
+}
+
+
+def _choices(choices: dict[str, str]) -> str:
+    return "; ".join(f"{name} = {meaning}" for name, meaning in choices.items())
 
 
 def _mission_options(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--l", type=int, default=2, help="eq. (12): agents that must end (default 2)")
-    parser.add_argument("--reading", choices=READINGS, default="equation", help="eq. (12) reading (A-005)")
-    parser.add_argument("--consensus", choices=CONSENSUS_RULES, default="nb", help="consensus rule (A-063)")
-    parser.add_argument("--max-steps", type=int, default=30, help="per-agent step cap (A-064)")
+    parser.add_argument(
+        "--l", type=int, default=2, help="eq. (12): a sub-environment with fewer agents left ends the mission"
+    )
+    parser.add_argument(
+        "--reading",
+        choices=READINGS,
+        default="equation",
+        metavar="READING",
+        help=f"the reading of eq. (12) that ends the mission: {_choices(READING_HELP)} (register A-005)",
+    )
+    parser.add_argument(
+        "--consensus",
+        choices=CONSENSUS_RULES,
+        default="nb",
+        metavar="RULE",
+        help=f"how agents share beliefs: {_choices(CONSENSUS_HELP)} (A-063)",
+    )
+    parser.add_argument(
+        "--max-steps", type=int, default=30, help="an agent retires after this many of its steps (A-064)"
+    )
 
 
 POLICIES = ("bm", "extended", "dedicated")
@@ -86,9 +131,22 @@ def _progress_bar(total: int, description: str, unit: str = "row") -> Any:
     return tqdm(total=total, desc=description, unit=unit, file=sys.stderr, leave=False)
 
 
-def _print_evaluation(title: str, result: Evaluation, as_json: bool) -> None:
-    if as_json:
-        print(json.dumps({"scenario": title} | result.to_dict()))
+def _labelled(result: Evaluation) -> dict[str, Any]:
+    """An Evaluation as JSON fields, each named (the interval's ends too)."""
+    low, high = result.success_interval
+    return result.to_dict() | {"success_interval": {"low": low, "high": high, "confidence": 0.95}}
+
+
+def _paper_row(paper: tuple[float, float, float]) -> dict[str, float]:
+    success, mean, std = paper
+    return {"success": success, "iterations_mean": mean, "iterations_std": std}
+
+
+def _print_evaluation(title: str, result: Evaluation, args: argparse.Namespace) -> None:
+    if args.json:
+        settings = {name: getattr(args, name) for name in ("rooms", "agents", "policy", "seed", "l")}
+        options = {"reading": args.reading, "consensus": args.consensus, "max_steps": args.max_steps}
+        print(json.dumps(settings | options | _labelled(result)))
         return
     low, high = result.success_interval
     print(
@@ -114,7 +172,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
         consensus=args.consensus,
         max_steps=args.max_steps,
     )
-    _print_evaluation(f"{args.rooms}L x {args.agents}A, {args.policy}", result, args.json)
+    _print_evaluation(f"{args.rooms}L x {args.agents}A, {args.policy}", result, args)
     return 0
 
 
@@ -159,8 +217,8 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         print(
             json.dumps(
                 [
-                    {"rooms": r.rooms, "agents": r.agents, "policy": r.policy, "paper": list(r.paper)}
-                    | r.result.to_dict()
+                    {"rooms": r.rooms, "agents": r.agents, "policy": r.policy, "paper": _paper_row(r.paper)}
+                    | _labelled(r.result)
                     for r in rows
                 ]
             )
@@ -184,13 +242,17 @@ def build_parser() -> argparse.ArgumentParser:
         description="Reference implementation of the Extended Co-RL-POMDP.",
         formatter_class=_formatter,
     )
+    parser.add_argument("--version", action="version", version=f"refimpl {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     evaluate_parser = sub.add_parser(
         "evaluate",
         help="run missions in one building and print success rate and iterations",
-        description="Run M missions with independent seeds (a row of Table I).",
-        epilog="example:\n  refimpl evaluate --rooms 25 --agents 8 --policy bm --missions 100 --seed 0",
+        description="Run --missions missions in a building of --rooms rooms with a team of --agents agents,\n"
+        "the fire placed at random in each (seeded from --seed), and print the success rate with its\n"
+        "95 % Wilson interval and the iterations, mean ± std (one row of Table I, §IV-A).",
+        epilog="examples:\n  refimpl evaluate --rooms 25 --agents 8 --policy bm --missions 100 --seed 0\n"
+        "  refimpl evaluate --rooms 25 --agents 8 --policy extended --json",
         formatter_class=_formatter,
     )
     evaluate_parser.add_argument("--rooms", type=int, required=True, help="rooms in the building")
@@ -198,15 +260,18 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate_parser.add_argument(
         "--policy",
         default="bm",
-        help="bm (greedy baseline, §IV-A), extended (the 10Lx3A policy, §III) or dedicated (the policy "
-        "trained for this building)",
+        metavar="POLICY",
+        help="bm = the greedy baseline BM (§IV-A); extended = the 10Lx3A policy extended by §III; dedicated "
+        "= the policy trained for this building (10Lx3A, 18Lx5A, 20Lx6A or 25Lx8A)",
     )
     evaluate_parser.add_argument(
-        "--weights", type=Path, default=SHIPPED, help="policy set (default: shipped)"
+        "--weights", type=Path, default=SHIPPED, help="policy set (default: the shipped one)"
     )
-    evaluate_parser.add_argument("--missions", type=int, default=100, help="number of missions (default 100)")
-    evaluate_parser.add_argument("--seed", type=int, default=0, help="evaluation seed (default 0)")
-    evaluate_parser.add_argument("--json", action="store_true", help="print one JSON object")
+    evaluate_parser.add_argument("--missions", type=int, default=100, help="number of missions")
+    evaluate_parser.add_argument("--seed", type=int, default=0, help="evaluation seed")
+    evaluate_parser.add_argument(
+        "--json", action="store_true", help="print one JSON object, every field named, instead of a line"
+    )
     _mission_options(evaluate_parser)
     evaluate_parser.set_defaults(handler=_cmd_evaluate)
 
