@@ -42,7 +42,8 @@ DEFAULT_TRANSITIONS = 300_000  # the budget when neither transitions nor episode
 @dataclass(frozen=True)
 class TrainingConfig:
     """Hyper-parameters of the independent learners' training, §II-B, as [1] runs it (note, "The
-    Q-network and training of [1]"; A-080 – A-082)."""
+    Q-network and training of [1]"; A-080 – A-082). The budget is ``transitions`` or ``episodes``, at
+    most one of them; with neither, 300,000 agent transitions (A-170)."""
 
     n_rooms: int = 10
     n_agents: int = 3

@@ -1,7 +1,12 @@
-"""The README's Python example runs, and .ci/run uses exactly the README's set-up and test commands."""
+"""The README's Python example runs and prints what it says, docs/index.md gives the same commands, and
+.ci/run uses only commands the README gives: its set-up and test commands, then every extra."""
 
 import re
 from pathlib import Path
+
+import pytest
+
+tomllib = pytest.importorskip("tomllib", reason="reading pyproject.toml needs Python >= 3.11")
 
 ROOT = Path(__file__).resolve().parents[1]
 README = (ROOT / "README.md").read_text(encoding="utf-8")
@@ -11,19 +16,48 @@ def blocks(language):
     return re.findall(rf"^```{language}\n(.*?)^```$", README, re.MULTILINE | re.DOTALL)
 
 
-def test_the_python_example_runs():
+def test_the_python_example_runs_as_its_comments_say():
     (example,) = blocks("python")
     namespace = {}
     exec(compile(example, "README.md", "exec"), namespace)
-    assert namespace["record"].iterations >= 1
+    record = namespace["record"]
+    assert "(False, 4)" in example and (record.success, record.iterations) == (False, 4)
+    assert f"claiming room {record.claimed_room} while the fire is in room {record.fire_room}" in " ".join(
+        README.split()
+    )
 
 
-def test_ci_runs_the_readme_commands():
+def readme_commands():
+    """(set-up, main job, tests) from the README's sh block, and every inline command it mentions."""
     (shell,) = blocks("sh")
     commands = [line.split("#")[0].strip() for line in shell.splitlines() if line.strip()]
-    setup, _main, tests = commands
+    prose = re.sub(r"^```.*?^```$", "", README, flags=re.MULTILINE | re.DOTALL)
+    inline = {" ".join(span.split()) for span in re.findall(r"`([^`]+)`", prose)}
+    return commands, inline
+
+
+def test_ci_runs_only_the_readme_commands_and_every_extra():
+    (setup, _main, tests), inline = readme_commands()
     ci = (ROOT / ".ci" / "run").read_text(encoding="utf-8")
-    assert [line for line in ci.splitlines() if line and not line.startswith(("#", "set ", "cd "))] == [
-        setup,
-        tests,
-    ]
+    lines = [line for line in ci.splitlines() if line and not line.startswith(("#", "set ", "cd "))]
+    assert lines[:2] == [setup, tests], "CI first runs the README's set-up and tests as they stand"
+    every_extra = 'python -m pip install -e ".[all]"'
+    assert every_extra in inline and lines[2:] == [every_extra, tests]
+
+
+def test_all_installs_every_extra():
+    extras = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))["project"]
+    extras = extras["optional-dependencies"]
+    (combined,) = extras.pop("all")
+    assert combined == f"refimpl[{','.join(extras)}]"
+    (setup, _main, _tests), _ = readme_commands()
+    chosen = re.search(r"\.\[([\w,]+)\]", setup).group(1).split(",")
+    assert set(chosen) < set(extras), "the set-up installs some extras, not all"
+    for opt_in in set(extras) - set(chosen):
+        assert f"`{opt_in}`" in README, f"the README names the opt-in extra {opt_in!r}"
+
+
+def test_the_site_home_gives_the_readme_commands():
+    home = (ROOT / "docs" / "index.md").read_text(encoding="utf-8")
+    (shell,) = blocks("sh")
+    assert f"```sh\n{shell}```" in home

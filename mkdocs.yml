@@ -1,0 +1,72 @@
+# The documentation site: `python -m pip install -e ".[docs]"`, then `mkdocs build --strict` (into site/)
+# or `mkdocs serve` (http://127.0.0.1:8000). tests/test_docs_site.py builds it in strict mode.
+site_name: refimpl
+site_description: The reference implementation of the Extended Co-RL-POMDP
+docs_dir: docs
+site_dir: site
+strict: true
+exclude_docs: |
+  *.py
+theme:
+  name: material
+  features:
+    - navigation.sections
+    - navigation.top
+    - content.code.copy
+    - search.highlight
+nav:
+  - Home: index.md
+  - Tutorial: tutorial.md
+  - Equations → functions → tests: equations.md
+  - Register of ambiguities: ambiguities.md
+  - Results: results.md
+  - Conformance: conformance.md
+  - Performance: performance.md
+  - Security: security.md
+  - API reference:
+      - api/index.md
+      - §II-A The POMDP: api/pomdp.md
+      - §II-B Independent learners: api/learning.md
+      - §II-C Consensus: api/consensus.md
+      - §III-A Sub-environments and ASRP: api/subenvironments.md
+      - §III-B Distributing the agents: api/distribution.md
+      - §III-C Completing the mission: api/completion.md
+      - §IV The case study and the experiments: api/experiments.md
+      - Conformance vectors and harness: api/conformance.md
+      - The command line: api/cli.md
+markdown_extensions:
+  - attr_list
+  - admonition
+  - tables
+  - toc:
+      permalink: true
+  - pymdownx.superfences
+plugins:
+  - search
+  - autorefs
+  - mkdocstrings:
+      default_handler: python
+      handlers:
+        python:
+          paths: [.]
+          options:
+            extensions:
+              - docs/api/griffe_links.py
+            docstring_style: null
+            filters: public
+            members_order: source
+            show_source: false
+            show_root_heading: true
+            show_root_full_path: true
+            show_if_no_docstring: true
+            show_signature_annotations: true
+            separate_signature: true
+            merge_init_into_class: true
+            heading_level: 2
+hooks:
+  - docs/api/anchors.py
+validation:
+  omitted_files: warn
+  absolute_links: warn
+  unrecognized_links: warn
+  anchors: warn
