@@ -70,4 +70,5 @@ def test_every_snippet_runs_with_the_extras(tmp_path, monkeypatch):
             pytest.importorskip(required)
     monkeypatch.chdir(tmp_path)
     run(with_extras=True)
-    assert (tmp_path / "mission.png").read_bytes().startswith(b"\x89PNG")
+    for picture in ("mission.png", "reward.png"):
+        assert (tmp_path / picture).read_bytes().startswith(b"\x89PNG")
