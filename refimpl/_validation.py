@@ -8,7 +8,7 @@ value and the rule it breaks. Nothing here clips or repairs a value.
 from __future__ import annotations
 
 import numbers
-from typing import Any
+from typing import Any, NoReturn
 
 import numpy as np
 
@@ -25,7 +25,7 @@ def _show(value: Any) -> str:
     return text if len(text) <= 200 else text[:197] + "..."
 
 
-def fail(name: str, value: Any, rule: str, kind: type[Exception] = ValueError) -> None:
+def fail(name: str, value: Any, rule: str, kind: type[Exception] = ValueError) -> NoReturn:
     """Raise ``kind`` with the project's message format: ``name=value: rule``."""
     raise kind(f"{name}={_show(value)}: {rule}")
 
