@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
+from numpy.typing import ArrayLike
 
 from .firesearch import FireSearch
 from .policies import check_model
@@ -22,5 +22,5 @@ class Greedy:
     """BM of §IV-A: a = argmax_a R(b, a) over every action of the agent's environment; ties to the lowest
     action index (A-041)."""
 
-    def act(self, model: FireSearch, location: int, belief: np.ndarray, agent: int, n_agents: int) -> int:
+    def act(self, model: FireSearch, location: int, belief: ArrayLike, agent: int, n_agents: int) -> int:
         return check_model(model).greedy_action(belief, location, agent, n_agents)

@@ -14,7 +14,7 @@ from __future__ import annotations
 import inspect
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -554,7 +554,7 @@ class _Missions:
             return np.argmax(_reward(model.n_rooms, beliefs, locations, local, n_local), axis=1), []
         network = _network(rule, model)
         if network is not None:
-            size = rule.pse_rooms
+            size = cast(QPolicy, rule).pse_rooms  # _network finds a network only behind a QPolicy
             q = network.forward_rows(_input_vectors(model.n_rooms, locations, beliefs, size))  # bitwise rows
             chosen = np.argmax(q[:, : model.n_actions], axis=1)  # ASRP, eq. (7)
             suspect = np.flatnonzero(~np.all(np.isfinite(q), axis=1))
@@ -694,7 +694,7 @@ def _network(rule: DecisionRule, model: FireSearch) -> QNetwork | None:
         return None
     q = rule.q_function  # the network itself or its bound forward; subclasses may compute otherwise
     network = q if type(q) is QNetwork else getattr(q, "__self__", None)
-    if type(network) is not QNetwork or (q is not network and q.__func__ is not QNetwork.forward):
+    if type(network) is not QNetwork or (q is not network and cast(Any, q).__func__ is not QNetwork.forward):
         return None
     size = rule.pse_rooms + 1
     return network if network.layer_sizes[0] == 2 * size and network.n_outputs == size else None

@@ -58,7 +58,7 @@ def _play_group(group: _Group, networks: tuple[QNetwork, ...], epsilon: float, m
 
         actions = np.full(acting.shape, END, dtype=np.int64)
         for r, e in enumerate(running):  # each episode's own draws, in the reference's order
-            for j in np.flatnonzero(acting[r]):
+            for j in np.flatnonzero(acting[r]).tolist():
                 if group.rngs[e].random() < epsilon:
                     actions[r, j] = group.rngs[e].integers(model.n_actions)
                 else:
@@ -74,7 +74,7 @@ def _play_group(group: _Group, networks: tuple[QNetwork, ...], epsilon: float, m
         scouts = acting & (actions != END)
         uniforms = np.zeros(acting.shape)
         for r, e in enumerate(running):
-            for j in np.flatnonzero(scouts[r]):
+            for j in np.flatnonzero(scouts[r]).tolist():
                 uniforms[r, j] = group.rngs[e].random()
         for j in range(n_agents):
             rows = np.flatnonzero(scouts[:, j])
@@ -87,13 +87,13 @@ def _play_group(group: _Group, networks: tuple[QNetwork, ...], epsilon: float, m
             e_rows = running[several]
             components = np.where(scouts[several], 1 + group.locations[e_rows], -1)
             common = _novelty_biased(group.beliefs[e_rows], components, scouts[several], 0.8)
-            for k, (r, e) in enumerate(zip(several, e_rows, strict=True)):
+            for k, (r, e) in enumerate(zip(several.tolist(), e_rows, strict=True)):
                 group.beliefs[e, scouts[r]] = common[k]
 
         group.steps[running] += 1
         next_inputs = [group.inputs(running[acting[:, j]], j) for j in range(n_agents)]
         for r, e in enumerate(running):
-            for j in np.flatnonzero(acting[r]):
+            for j in np.flatnonzero(acting[r]).tolist():
                 k, ended = position[r, j], bool(actions[r, j] == END)
                 transition = (
                     int(j),

@@ -15,6 +15,7 @@ from __future__ import annotations
 from typing import Any, Literal, TypeVar
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ._validation import check_int, fail
 from .distribution import check_distribution_matrix
@@ -26,7 +27,7 @@ READINGS: tuple[Reading, ...] = ("equation", "example", "half")
 ActionT = TypeVar("ActionT")
 
 
-def record_end(D: np.ndarray, ended: np.ndarray | int) -> np.ndarray:
+def record_end(D: ArrayLike, ended: ArrayLike | int) -> np.ndarray:
     """Distribution matrix after agents execute ``end``.
 
     Eq. (11), §III-C: d_iw = 0 once agent i has executed ``end``, so N_w drops by one. Returns a new int8
@@ -77,11 +78,11 @@ def _check_counts(counts: Any, name: str) -> np.ndarray:
 
 
 def mission_complete(
-    counts: np.ndarray,
+    counts: ArrayLike,
     l: int,
     *,
     reading: Reading = "equation",
-    initial_counts: np.ndarray | None = None,
+    initial_counts: ArrayLike | None = None,
 ) -> bool:
     """Whether the coordinated end of eq. (12) fires.
 
@@ -115,12 +116,12 @@ def mission_complete(
 
 def coordinated_action(
     policy_action: ActionT,
-    counts: np.ndarray,
+    counts: ArrayLike,
     l: int,
     end_action: ActionT,
     *,
     reading: Reading = "equation",
-    initial_counts: np.ndarray | None = None,
+    initial_counts: ArrayLike | None = None,
 ) -> ActionT:
     """The action an agent executes under the coordinated end.
 

@@ -133,7 +133,7 @@ def average_consensus(
     for k in range(1, iterations + 1):
         everything_delivered = _step(b, full)
         settled = float(np.max(np.abs(everything_delivered - b))) <= tolerance
-        if p == 0.0:
+        if p == 0.0 or rng is None:  # rng is set whenever p > 0 (_check_drop)
             b = everything_delivered
         else:
             b = _step(b, gain_value * (neighbours & (rng.random(neighbours.shape) >= p)))

@@ -10,6 +10,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ._validation import check_int, fail
 
@@ -74,7 +75,7 @@ def check_distribution_matrix(D: Any, name: str = "D") -> np.ndarray:
     return matrix
 
 
-def counts_from_matrix(D: np.ndarray) -> np.ndarray:
+def counts_from_matrix(D: ArrayLike) -> np.ndarray:
     """Number of (active) agents in each sub-environment, from D.
 
     Eq. (10), §III-B: N_w = Σ_i d_iw, the column sums of D. The paper sums i = 1 … n; the rows are the r

@@ -95,7 +95,7 @@ class TableRow:
 
 def _rows_for(
     rooms: int, agents: int, policies: dict[str, StoredPolicy]
-) -> list[tuple[str, list[object], int]]:
+) -> list[tuple[str, Sequence[object], int]]:
     """(policy name, team, PSE rooms) for the teams of one building, in Table I's order."""
     pse = policies[scenario_label(*PSE)]
     extended = [QPolicy(n, PSE[0]) for n in pse.networks]

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ._validation import check_int, check_probability_vector, check_real_array, fail
 from .pomdp import POMDP
@@ -117,7 +118,7 @@ class FireSearch:
 
     # --- argument checks -------------------------------------------------------------------------
 
-    def _belief(self, belief: np.ndarray) -> np.ndarray:
+    def _belief(self, belief: ArrayLike) -> np.ndarray:
         b = check_probability_vector("belief", belief)
         if b.size != self.n_states:
             fail("belief", belief, f"must have length n_rooms + 1 = {self.n_states}, got {b.size}")
@@ -167,7 +168,7 @@ class FireSearch:
         matrix[0, 1:] = U_SPREAD / self.n_rooms
         return matrix
 
-    def predict(self, belief: np.ndarray) -> np.ndarray:
+    def predict(self, belief: ArrayLike) -> np.ndarray:
         """Prediction step Σ_s T(s' | s) b(s) of the Bayes filter for a scout action, in O(Δ).
 
         Note, "Belief update", with the drift of :meth:`transition_matrix` (A-030, A-032).
@@ -197,7 +198,7 @@ class FireSearch:
             return np.array(END_OBSERVATION)
         return np.array(DETECTION if true_state == action else NO_FIRE)
 
-    def belief_update(self, belief: np.ndarray, action: int, observation: int) -> np.ndarray:
+    def belief_update(self, belief: ArrayLike, action: int, observation: int) -> np.ndarray:
         """Bayes filter b'(s') ∝ O(o | s', a) Σ_s T(s' | s, a) b(s), normalised, in O(Δ).
 
         §II-A and the note's "Belief update". Scout actions predict with the drift (A-030, A-032);
@@ -252,7 +253,7 @@ class FireSearch:
             fail("u", u, "must lie in [0, 1)")
         return int(np.searchsorted(np.cumsum(probabilities), draw, side="right"))
 
-    def input_vector(self, location: int, belief: np.ndarray, size: int | None = None) -> np.ndarray:
+    def input_vector(self, location: int, belief: ArrayLike, size: int | None = None) -> np.ndarray:
         """The policy input: one-hot location (``size``+1 slots) then the belief (``size``+1 slots).
 
         Note, "Input" (22 values at Δ = 10). ``size`` (default Δ, must be ≥ Δ) is the PSE's room count:
@@ -297,7 +298,7 @@ class FireSearch:
         """
         return np.stack([self.tour_row(location, agent, n_agents) for location in range(self.home + 1)])
 
-    def room_ranks(self, belief: np.ndarray) -> np.ndarray:
+    def room_ranks(self, belief: ArrayLike) -> np.ndarray:
         """Rank (1 … K) of each room's belief, highest first; 0 for rooms below rank K, shape (Δ,).
 
         Note, "Reward": rooms only (``u`` excluded) are sorted by belief; a rank holds every room
@@ -320,7 +321,7 @@ class FireSearch:
         ranks[order] = sorted_ranks
         return ranks
 
-    def u_leads(self, belief: np.ndarray) -> bool:
+    def u_leads(self, belief: ArrayLike) -> bool:
         """Whether ``u`` is the largest belief entry; a room tying with ``u`` does not lead (A-036)."""
         b = self._belief(belief)
         return bool(b[0] >= b[1:].max())
@@ -330,7 +331,7 @@ class FireSearch:
         top, second = np.sort(b)[-1:-3:-1]
         return float("inf") if second == 0.0 else float(top / second)
 
-    def reward_case(self, belief: np.ndarray) -> RewardCase:
+    def reward_case(self, belief: ArrayLike) -> RewardCase:
         """Which of the four cases of the reward of [1] applies to ``belief``.
 
         Note, "Reward": :data:`U_LEADS` if ``u`` leads (A-036); otherwise by c = largest / second
@@ -345,7 +346,7 @@ class FireSearch:
             return SEARCH
         return NEARLY_SURE if c < K else SURE
 
-    def reward(self, belief: np.ndarray, location: int, agent: int, n_agents: int) -> np.ndarray:
+    def reward(self, belief: ArrayLike, location: int, agent: int, n_agents: int) -> np.ndarray:
         """R(b, a) of [1] for every action a, shape (Δ+1,): ``end`` first, then scout room k at 1+k.
 
         Note, "Reward" (latest version), K = 3: the case's value for ``end`` and for each room by its
@@ -368,13 +369,13 @@ class FireSearch:
             rewards[1:] += np.where(tour > 0, TOUR_WEIGHT * tour, TOUR_MISS)
         return rewards
 
-    def greedy_action(self, belief: np.ndarray, location: int, agent: int, n_agents: int) -> int:
+    def greedy_action(self, belief: ArrayLike, location: int, agent: int, n_agents: int) -> int:
         """The BM baseline's action (§IV-A): argmax of :meth:`reward`, ties to the lowest index (A-041)."""
         return int(np.argmax(self.reward(belief, location, agent, n_agents)))
 
     # --- mission outcome -------------------------------------------------------------------------
 
-    def confidence(self, belief: np.ndarray) -> float:
+    def confidence(self, belief: ArrayLike) -> float:
         """Largest / second largest belief entry (+inf when the second is 0); 0.0 when ``u`` leads.
 
         Note, "Success" (A-043: a ``u``-led belief claims no room; the note's "scaled down" is open).
@@ -382,7 +383,7 @@ class FireSearch:
         b = self._belief(belief)
         return 0.0 if self.u_leads(b) else self._ratio(b)
 
-    def claimed_room(self, belief: np.ndarray) -> int | None:
+    def claimed_room(self, belief: ArrayLike) -> int | None:
         """The room with the largest belief (lowest index on ties), or None when ``u`` leads (A-044)."""
         b = self._belief(belief)
         return None if self.u_leads(b) else int(np.argmax(b[1:]))

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -287,7 +287,7 @@ class Learners:
     def within_budget(self) -> bool:
         if self.config.episodes is not None:
             return len(self.rewards) < self.config.episodes
-        return self.transitions < self.config.transitions
+        return self.transitions < cast(int, self.config.transitions)  # one budget is set (__post_init__)
 
     def result(self) -> TrainingResult:
         return TrainingResult(self.config, self.seed, self.networks, np.array(self.rewards), self.transitions)

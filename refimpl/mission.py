@@ -23,7 +23,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Any, Literal, cast
 
 import numpy as np
 
@@ -84,7 +84,7 @@ class MissionRecord:
 
     def to_dict(self) -> dict[str, Any]:
         """A JSON-ready dict (floats kept exact: Python's float repr round-trips)."""
-        out = {}
+        out: dict[str, Any] = {}
         for name in self.__dataclass_fields__:
             if name == "iterations":
                 out["success"] = self.success  # derived, listed where a reader expects it
@@ -302,7 +302,7 @@ class Mission:
             self.counts, self.l, reading=self.reading, initial_counts=self.initial_counts
         )  # eq. (12), on the D communicated at the end of the previous step (A-061)
         executed = np.full(self.n_agents, NOT_ACTING, dtype=np.int64)
-        for i in active:
+        for i in active.tolist():
             if complete:
                 executed[i] = END
             else:
@@ -342,7 +342,7 @@ class Mission:
     def _decide(self, i: int) -> int:
         w = self.subenv[i]
         return decide(
-            self.rules[i],
+            cast(list[DecisionRule], self.rules)[i],  # step() asks for actions when there is no team
             self.models[w],
             self.locations[i],
             self.beliefs[i],
@@ -358,7 +358,8 @@ class Mission:
             if self.t >= self._replayed.shape[0]:
                 fail("replay observations", self._replayed.shape, f"has no row for step {self.t + 1}")
             return int(self._replayed[self.t, i])
-        return self.models[w].sample_observation(self.true_states[w], action, self._uniforms[self.t, i])
+        uniforms = cast(np.ndarray, self._uniforms)  # drawn whenever nothing is replayed
+        return self.models[w].sample_observation(self.true_states[w], action, uniforms[self.t, i])
 
     def _delivered(self) -> np.ndarray | None:
         """This step's message deliveries (received[i, j]: i got j's belief), or None without loss."""
@@ -381,6 +382,7 @@ class Mission:
             heard = np.ones((members.size, members.size), dtype=bool)
             if received is not None:
                 heard = received[np.ix_(members, members)] | np.eye(members.size, dtype=bool)
+            agreed: list[np.ndarray] | np.ndarray
             if self.consensus == "nb":
                 components = np.array([1 + self.locations[i] for i in members])
                 if received is None:  # everyone heard everyone: one common belief

@@ -19,7 +19,7 @@ Needs the optional ``pettingzoo`` extra; ``import refimpl`` does not import this
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import Any, ClassVar
+from typing import Any, ClassVar, cast
 
 import numpy as np
 
@@ -82,7 +82,8 @@ class FireSearchParallelEnv(ParallelEnv):
         self._rng: np.random.Generator | None = None
 
     def _new_mission(self, **source: Any) -> Mission:
-        return Mission(*self._shape, None, **self._options, **source)  # the caller chooses every action
+        n_rooms, n_agents = self._shape
+        return Mission(n_rooms, n_agents, None, **self._options, **source)  # the caller chooses every action
 
     # -- spaces -------------------------------------------------------------------------------------
     def _check_agent(self, agent: Any) -> str:
@@ -170,24 +171,29 @@ class FireSearchParallelEnv(ParallelEnv):
             chosen[i] = action
         return chosen
 
+    def _live(self) -> Mission:
+        """The running mission: the helpers below are called only once reset() has started one."""
+        return cast(Mission, self._mission)
+
     def _agent_model(self, i: int) -> FireSearch:
-        return self._mission.models[self._mission.subenv[i]]
+        mission = self._live()
+        return mission.models[mission.subenv[i]]
 
     def _reward_vector(self, i: int) -> np.ndarray:
-        mission = self._mission
+        mission = self._live()
         n_local = int(mission.initial_counts[mission.subenv[i]])
         return self._agent_model(i).reward(
             mission.beliefs[i], mission.locations[i], int(mission.local[i]), n_local
         )
 
     def _observe(self, i: int) -> np.ndarray:
-        mission = self._mission
+        mission = self._live()
         return self._agent_model(i).input_vector(
             mission.locations[i], mission.beliefs[i], size=mission.pse_rooms
         )
 
     def _info(self, i: int) -> dict[str, Any]:
-        mission = self._mission
+        mission = self._live()
         return {
             "belief": np.array(mission.beliefs[i]),
             "location": int(mission.locations[i]),

@@ -14,7 +14,7 @@ is built without pyplot, so no global plotting state is touched.
 from __future__ import annotations
 
 import os
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -76,7 +76,8 @@ def belief_history(record: MissionRecord) -> np.ndarray:
         members = np.flatnonzero(subenv == w)
         history[block, 0] = FireSearch(len(block)).initial_belief()[1:]
         for t, step in enumerate(record.trace, start=1):
-            history[block, t] = np.mean([step.beliefs[i][1:] for i in members], axis=0)
+            beliefs = cast(tuple[tuple[float, ...], ...], step.beliefs)  # kept: checked above
+            history[block, t] = np.mean([beliefs[i][1:] for i in members], axis=0)
     return history
 
 

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ._validation import check_int, fail
 from .firesearch import FireSearch
@@ -61,7 +62,7 @@ class QPolicy:
                 f"q_function={self.q_function!r}: must be callable (input vector -> action values)"
             )
 
-    def act(self, model: FireSearch, location: int, belief: np.ndarray, agent: int, n_agents: int) -> int:
+    def act(self, model: FireSearch, location: int, belief: ArrayLike, agent: int, n_agents: int) -> int:
         if check_model(model).n_rooms > self.pse_rooms:
             raise ValueError(
                 f"model.n_rooms={model.n_rooms}: a sub-environment may not exceed the PSE's "

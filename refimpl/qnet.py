@@ -303,6 +303,7 @@ def _decode(data: bytes, source: str) -> QNetwork:
         raise ValueError(f"{source}: format_version must be an integer scalar, got {version!r}")
     if int(version) != FORMAT_VERSION:
         raise ValueError(f"{source}: unsupported format_version {int(version)}, expected {FORMAT_VERSION}")
+    sizes: np.ndarray | list[int]  # checked as an array, then read as ints
     sizes = arrays["layer_sizes"]
     if (
         (sizes.dtype.kind, sizes.dtype.itemsize) != ("i", 8)

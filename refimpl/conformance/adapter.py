@@ -11,15 +11,16 @@ from __future__ import annotations
 
 import importlib
 from collections.abc import Mapping, Sequence
-from typing import Any, Protocol
+from typing import Any, Protocol, cast
 
 import numpy as np
 
 from .. import completion, consensus, distribution, pomdp, subenvironments
 from .._validation import fail
 from ..baselines import Greedy
+from ..completion import Reading
 from ..firesearch import FireSearch
-from ..mission import Mission, MissionRecord
+from ..mission import Consensus, Mission, MissionRecord
 from ..policies import QPolicy
 from ..qnet import QNetwork
 
@@ -209,7 +210,9 @@ class ReferenceAdapter:
     def mission_complete(
         self, counts: Sequence[int], l: int, reading: str, initial_counts: Sequence[int] | None
     ) -> bool:
-        return completion.mission_complete(counts, l, reading=reading, initial_counts=initial_counts)
+        return completion.mission_complete(  # the reading is passed on as given: refimpl checks it
+            counts, l, reading=cast(Reading, reading), initial_counts=initial_counts
+        )
 
     def belief_update(self, belief: Vector, action: int, observation: int, T: Any, O: Any) -> list[float]:
         return pomdp.belief_update(belief, action, observation, _tabular(T, O)).tolist()
@@ -281,9 +284,9 @@ class ReferenceAdapter:
             members,
             pse_rooms=pse_rooms,
             l=l,
-            reading=reading,
+            reading=cast(Reading, reading),  # passed on as given: Mission checks both
             max_steps=max_steps,
-            consensus=consensus,
+            consensus=cast(Consensus, consensus),
             replay=(fire_room, np.asarray(observations, dtype=np.int64).reshape(-1, n_agents)),
         )
         while not mission.done:

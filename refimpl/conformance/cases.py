@@ -153,6 +153,7 @@ class Cases:
             if flag not in FLAGS:
                 fail("flags", flag, f"of case {case_id} is not defined in FLAGS")
         verdict = "acceptable" if alternatives else "invalid" if raises else "valid"
+        case: dict[str, Any]
         case = {"id": case_id, "function": self.function, "comment": comment, "flags": list(flags)}
         case |= {"verdict": verdict, "inputs": inputs} | _reference_outcome(
             case_id, self.function, inputs, raises
@@ -625,7 +626,7 @@ COMPLETION = VectorFile(
 
 def _pomdp_cases() -> list[dict[str, Any]]:
     update, layout = Cases("belief_update"), ["pomdp-layout"]
-    listen = {
+    listen: dict[str, Any] = {
         "T": [[[1.0, 0.0], [0.0, 1.0]], [[0.5, 0.5], [0.5, 0.5]]],
         "O": [[[0.85, 0.15], [0.15, 0.85]], [[0.5, 0.5], [0.5, 0.5]]],
     }
