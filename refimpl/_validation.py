@@ -11,7 +11,7 @@ import json
 import numbers
 import os
 from collections.abc import Callable
-from typing import Any
+from typing import Any, NoReturn
 
 import numpy as np
 
@@ -31,7 +31,7 @@ def _show(value: Any) -> str:
     return text if len(text) <= 200 else text[:197] + "..."
 
 
-def fail(name: str, value: Any, rule: str, kind: type[Exception] = ValueError) -> None:
+def fail(name: str, value: Any, rule: str, kind: type[Exception] = ValueError) -> NoReturn:
     """Raise ``kind`` with the project's message format: ``name=value: rule``."""
     raise kind(f"{name}={_show(value)}: {rule}")
 

@@ -6,7 +6,8 @@ from pathlib import Path
 import numpy as np
 from tiny_policies import TINY
 
-from refimpl.experiments import PAPER_TABLE_I, SCENARIOS, format_table, smoothed, table_one, train_scenarios
+from refimpl.experiments import PAPER_TABLE_I, SCENARIOS, format_table, table_one, train_scenarios
+from refimpl.plotting import smoothed
 from refimpl.policy_store import SHIPPED, load_policies
 
 
