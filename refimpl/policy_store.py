@@ -151,12 +151,13 @@ def _signals_deferred() -> Iterator[None]:
     try:
         yield
     finally:
-        for number, handler in previous.items():
-            signal.signal(number, handler)
+        for wanted_signal, handler in previous.items():
+            signal.signal(wanted_signal, handler)
         for number in caught:
-            if callable(previous[number]):
-                previous[number](number, None)
-            elif previous[number] == signal.SIG_DFL:
+            handler = previous[signal.Signals(number)]
+            if callable(handler):
+                handler(number, None)
+            elif handler == signal.SIG_DFL:
                 signal.raise_signal(number)
 
 

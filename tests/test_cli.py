@@ -66,3 +66,26 @@ def test_reproduce_without_matplotlib_prints_the_table_and_says_how(tiny_set, tm
     assert "Table I" in captured.out
     assert "pip install 'refimpl[plot]'" in captured.err
     assert not list(tmp_path.glob("*.png"))
+
+
+@pytest.mark.parametrize(
+    "budget", [["--budget", "300"], ["--episodes", "3"]], ids=["transition budget", "episode budget"]
+)
+def test_every_documented_budget_combination_trains_and_reproduces(tmp_path, capsys, budget):
+    """``train`` and ``reproduce --train`` with either budget, then ``reproduce --weights`` on the set they
+    wrote: each prints Table I and writes both figures (issue 12: an episode budget crashed Fig. 2)."""
+    trained = tmp_path / "set"
+    assert main(["train", "--out", str(trained), *budget]) == 0
+    assert main(["reproduce", "--train", "--out", str(tmp_path / "r"), "--missions", "1", *budget]) == 0
+    assert (
+        main(["reproduce", "--weights", str(trained), "--missions", "1", "--out", str(tmp_path / "w")]) == 0
+    )
+    captured = capsys.readouterr()
+    assert captured.out.count("Table I") == 2 and "error" not in captured.err
+    if __import__("importlib").util.find_spec("matplotlib"):
+        for out in ("r", "w"):
+            assert sorted(p.name for p in (tmp_path / out).glob("*.png")) == [
+                "fig2_training_reward.png", "fig3_success_rate.png"
+            ]  # fmt: skip
+    assert main(["train", "--out", str(trained), *budget]) == 2  # the set is there now: --force needed
+    assert "give --force" in capsys.readouterr().err

@@ -421,14 +421,16 @@ CASES["evaluate_sweep"] = Case(
 CASES["decode_layers"] = Case(network_file.decode_layers, lambda: {"data": net().to_bytes(), "source": "x"})
 CASES["read_npy"] = Case(network_file.read_npy, lambda: {"data": NPY, "source": "x", "kinds": "f"})
 CASES["check_int"] = Case(
-    _validation.check_int, lambda: {"name": "n", "value": 3, "minimum": 0, "maximum": 9}
+    lambda value: _validation.check_int("n", value, minimum=0, maximum=9), lambda: {"value": 3}
 )
-CASES["check_int_array"] = Case(_validation.check_int_array, lambda: {"name": "n", "value": [3, 4]})
+CASES["check_int_array"] = Case(
+    lambda value: _validation.check_int_array("n", value), lambda: {"value": [3, 4]}
+)
 CASES["check_real_array"] = Case(
-    _validation.check_real_array, lambda: {"name": "x", "value": [0.5], "ndim": 1}
+    lambda value: _validation.check_real_array("x", value, ndim=1), lambda: {"value": [0.5]}
 )
 CASES["check_probability_vector"] = Case(
-    _validation.check_probability_vector, lambda: {"name": "p", "value": [0.5, 0.5]}
+    lambda value: _validation.check_probability_vector("p", value), lambda: {"value": [0.5, 0.5]}
 )
 CASES["Greedy"] = Case(Greedy, dict)
 CASES["plot_mission"] = Case(plotting.plot_mission, lambda: {"record": RECORD, "path": None})
@@ -699,6 +701,11 @@ EXEMPT = {
     "write_network_file": "QNetwork.save, fuzzed, is this function",
     "encode_layers": "QNetwork.to_bytes: takes only the checked layers of a QNetwork",
     "fail": "raises by design: it is how every check reports",
+    **dict.fromkeys(
+        ["bar_kind", "budget_text", "reward_limits", "smoothed", "write_figures"],
+        "figure helpers of write_figures (issue 14), fed by the package's own table and policy set and "
+        "run by tests/test_plotting.py; not fuzzed yet (an open gap, reported)",
+    ),
     "main": "the command line: driven with hostile input by test_cli_one_line.py",
     "guarded": "the command line's error handler: test_cli_one_line.py",
     "check_figure_targets": "the command line's --out check: test_cli_one_line.py",
@@ -751,10 +758,6 @@ def test_every_public_callable_is_fuzzed_or_exempt_with_a_reason():
 ACCEPTS_ANYTHING = {
     ("coordinated_action", "policy_action"),  # returned as given: any action type (eq. (12))
     ("coordinated_action", "end_action"),
-    ("check_int", "name"),  # a label used in the message
-    ("check_int_array", "name"),
-    ("check_real_array", "name"),
-    ("check_probability_vector", "name"),
     ("decode_layers", "source"),
 }
 
