@@ -394,13 +394,11 @@ CASES["table_one"] = Case(
     {"missions"},
     max_size=3,
 )
-CASES["train_scenarios"] = Case(
-    lambda budget, seed: experiments.train_scenarios(
-        budget, seed, scenarios=[(2, 1)], executor=THREADS, hidden=(3,), batch_size=2, memory_size=4
+CASES["train_scenarios"] = Case(  # the budget stays 5: None means the default 300,000 transitions
+    lambda seed: experiments.train_scenarios(
+        5, seed, scenarios=[(2, 1)], executor=THREADS, hidden=(3,), batch_size=2, memory_size=4
     ),
-    lambda: {"budget": 5, "seed": 0},
-    {"budget"},
-    max_size=20,
+    lambda: {"seed": 0},
 )
 CASES["format_table"] = Case(experiments.format_table, lambda: {"rows": []})
 CASES["sweep"] = Case(
