@@ -2,12 +2,15 @@
 
 The networks change only at a replay, every ``replay_every`` episodes, so the episodes between two replays
 are independent given the networks and ε; each has its own generator (A-083). This twin plays such a group
-of episodes in lockstep — one batched Q forward, reward, Bayes filter and NB consensus per agent per step
-over the whole group — and hands the transitions to the replay memories in the reference's order (episode
-by episode, step by step, agent by agent). Every batched operation is bitwise equal to the reference's
-(:mod:`refimpl.batch`, A-090), so the trained networks are byte-identical to :func:`learning.train`'s;
-``tests/test_batch_learning.py`` checks it. The inputs are built here and valid by construction, so the
-unchecked kernels of :mod:`refimpl.batch` are called directly.
+of episodes in lockstep — per step one batched reward, Bayes filter, NB consensus and input encoding over
+every acting agent of every episode, and one Q forward per agent — and hands the transitions to the replay
+memories in the reference's order (episode by episode, step by step). The replays of all agents run
+together: their parameters and Adam moments are stacked, so one matrix product or one elementwise Adam
+operation serves every agent. Every batched operation repeats the reference's floating-point operations per
+element, in the same order (:mod:`refimpl.batch`, A-090): matrix products as per-agent BLAS calls of the
+reference's shapes, elementwise operations unchanged by stacking, reductions along the same axes. So the
+trained networks are byte-identical to :func:`learning.train`'s; ``tests/test_batch_learning.py`` checks
+it. The inputs are built here and valid by construction, so the unchecked kernels are called directly.
 """
 
 from __future__ import annotations
@@ -17,111 +20,344 @@ from collections.abc import Callable
 import numpy as np
 
 from .batch import _belief_update, _input_vectors, _novelty_biased, _reward, _sample_observations
-from .firesearch import END, FireSearch
-from .learning import Learners, TrainingConfig, TrainingResult
+from .firesearch import END
+from .learning import Learners, TrainingConfig, TrainingResult, _capacity
 from .qnet import QNetwork
 
 __all__ = ["train_batched"]
 
+_ALIGN = 8  # float64 entries per 64 bytes: every stacked parameter array starts on a 64-byte boundary
+
+
+def _aligned_zeros(rows: int, columns: int) -> np.ndarray:
+    """A zeroed (rows, columns) float64 array whose data starts on a 64-byte boundary."""
+    raw = np.zeros(rows * columns + _ALIGN)
+    start = (-raw.ctypes.data % 64) // 8
+    return raw[start : start + rows * columns].reshape(rows, columns)
+
+
+class _Team:
+    """The m networks of a team with their parameters, gradients and Adam moments stacked, one row of a
+    (m, P) array per agent: ``W[l]`` is an (m, n_in, n_out) view, ``b[l]`` an (m, 1, n_out) view.
+
+    The networks are rebound to views of the rows (:meth:`QNetwork._adopt`), so they always hold the
+    current parameters. :meth:`step` is :func:`refimpl.qnet.train_step` of every agent of a slice at once:
+    the same gradient and Adam arithmetic (A-052 – A-055), element by element.
+    """
+
+    def __init__(self, networks: tuple[QNetwork, ...], optimizer_like: object) -> None:
+        self.networks = networks
+        m, shapes = len(networks), [W.shape for W, _ in networks[0].layers]
+        offsets, total = [], 0
+        for n_in, n_out in shapes:
+            offsets.append((total, total + -(-(n_in * n_out) // _ALIGN) * _ALIGN))
+            total = offsets[-1][1] + -(-n_out // _ALIGN) * _ALIGN
+        self.theta, self.grad = _aligned_zeros(m, total), _aligned_zeros(m, total)
+        self.moment1, self.moment2 = np.zeros((m, total)), np.zeros((m, total))
+        self.buffer1, self.buffer2 = np.zeros((m, total)), np.zeros((m, total))
+        self.W, self.b, self.dW, self.db = [], [], [], []
+        for (n_in, n_out), (w_at, b_at) in zip(shapes, offsets, strict=True):
+            for array, weights, biases in ((self.theta, self.W, self.b), (self.grad, self.dW, self.db)):
+                weights.append(array[:, w_at : w_at + n_in * n_out].reshape(m, n_in, n_out))
+                biases.append(array[:, b_at : b_at + n_out].reshape(m, 1, n_out))
+        for j, network in enumerate(networks):
+            for l, (W, b) in enumerate(network.layers):
+                self.W[l][j], self.b[l][j, 0] = W, b
+            network._adopt([(W[j], b[j, 0]) for W, b in zip(self.W, self.b, strict=True)])
+        self.lr, self.beta1 = optimizer_like.lr, optimizer_like.beta1  # type: ignore[attr-defined]
+        self.beta2, self.eps = optimizer_like.beta2, optimizer_like.eps  # type: ignore[attr-defined]
+        self.steps = [0] * m
+
+    def forward(self, agents: slice, x: np.ndarray) -> tuple[list[np.ndarray], np.ndarray]:
+        """The activations and Q of the agents' (k, B, n) inputs: ``network(x)`` of each agent (gemm)."""
+        activations, h = [x], x
+        for W, b in zip(self.W[:-1], self.b[:-1], strict=True):
+            h = np.matmul(h, W[agents])
+            h += b[agents]
+            np.maximum(h, 0.0, out=h)
+            activations.append(h)
+        q = np.matmul(h, self.W[-1][agents])
+        q += self.b[-1][agents]
+        return activations, q
+
+    def step(self, agents: slice, activations: list[np.ndarray], error: np.ndarray, count: float) -> None:
+        """One gradient step per agent, given ``mask * (q - targets)`` and ``sum(mask)``: the gradient of
+        :meth:`QNetwork.loss_and_gradients` and one :meth:`Adam.step`, into the stacked rows in place."""
+        delta = error
+        delta *= 2.0 / count
+        for depth in range(len(self.W) - 1, -1, -1):
+            a_prev = activations[depth]
+            np.matmul(a_prev.transpose(0, 2, 1), delta, out=self.dW[depth][agents])
+            np.sum(delta, axis=1, keepdims=True, out=self.db[depth][agents])
+            if depth > 0:
+                delta = np.matmul(delta, self.W[depth][agents].transpose(0, 2, 1))
+                delta *= a_prev > 0.0
+        first = agents.start or 0
+        self.steps[agents] = [self.steps[first] + 1] * len(self.steps[agents])
+        correction1 = 1.0 - self.beta1 ** self.steps[first]
+        correction2 = 1.0 - self.beta2 ** self.steps[first]
+        theta, g = self.theta[agents], self.grad[agents]
+        m, v, work, root = (
+            self.moment1[agents],
+            self.moment2[agents],
+            self.buffer1[agents],
+            self.buffer2[agents],
+        )
+        m *= self.beta1
+        np.multiply(g, 1.0 - self.beta1, out=work)
+        m += work
+        v *= self.beta2
+        np.multiply(g, g, out=work)
+        work *= 1.0 - self.beta2
+        v += work
+        np.divide(m, correction1, out=work)
+        work *= self.lr
+        np.divide(v, correction2, out=root)
+        np.sqrt(root, out=root)
+        root += self.eps
+        work /= root
+        theta -= work
+
+
+class _Memories:
+    """The agents' replay memories as stacked arrays, (m, capacity, …): rings of ``capacity`` entries, or
+    the whole history when ``capacity`` is None (growing); the content of each agent's
+    :class:`refimpl.learning.ReplayMemory`."""
+
+    def __init__(self, n_agents: int, capacity: int | None, n_inputs: int) -> None:
+        self.capacity, rows = capacity, capacity or 1024
+        self.inputs = np.zeros((n_agents, rows, n_inputs))
+        self.next_inputs = np.zeros((n_agents, rows, n_inputs))
+        self.actions = np.zeros((n_agents, rows), dtype=np.int64)
+        self.rewards = np.zeros((n_agents, rows))
+        self.ended = np.zeros((n_agents, rows), dtype=bool)
+        self.size = [0] * n_agents
+        self.cursor = [0] * n_agents
+
+    def _grow(self, rows: int) -> None:
+        for name in ("inputs", "next_inputs", "actions", "rewards", "ended"):
+            old = getattr(self, name)
+            new = np.zeros((old.shape[0], rows, *old.shape[2:]), dtype=old.dtype)
+            new[:, : old.shape[1]] = old
+            setattr(self, name, new)
+
+    def add(
+        self, j: int, x: np.ndarray, a: np.ndarray, r: np.ndarray, x_next: np.ndarray, e: np.ndarray
+    ) -> None:
+        """Add agent j's transitions in order, as that many ``ReplayMemory.add`` calls would."""
+        k, at = len(a), self.cursor[j]
+        if self.capacity is None:
+            if at + k > self.actions.shape[1]:
+                self._grow(max(2 * self.actions.shape[1], at + k))
+            positions: slice | np.ndarray = slice(at, at + k)
+            self.cursor[j] = self.size[j] = at + k
+        else:
+            keep = min(k, self.capacity)  # of more than a ring's worth, only the last ones remain
+            x, a, r, x_next, e = x[-keep:], a[-keep:], r[-keep:], x_next[-keep:], e[-keep:]
+            positions = (at + k - keep + np.arange(keep)) % self.capacity
+            self.cursor[j] = (at + k) % self.capacity
+            self.size[j] = min(self.size[j] + k, self.capacity)
+        self.inputs[j, positions], self.next_inputs[j, positions] = x, x_next
+        self.actions[j, positions], self.rewards[j, positions], self.ended[j, positions] = a, r, e
+
+    def gather(self, agents: np.ndarray, batch: np.ndarray) -> tuple[np.ndarray, ...]:
+        """Inputs, next inputs, actions, rewards and ended flags of ``batch`` (…, k, B) of ``agents`` (k,)."""
+        j = agents[:, None]
+        return tuple(
+            array[j, batch]
+            for array in (self.inputs, self.next_inputs, self.actions, self.rewards, self.ended)
+        )
+
+
+def _targets(
+    team: _Team, agents: slice, q: np.ndarray, batch: tuple[np.ndarray, ...], config: TrainingConfig
+) -> np.ndarray:
+    """:func:`refimpl.learning.q_target` of every agent's minibatch, (k, B, n_out), given its Q values and
+    the minibatch's (next inputs, actions, rewards, ended)."""
+    x_next, actions, rewards, ended = batch
+    _, q_next = team.forward(agents, x_next)
+    targets = q.copy()
+    k, b = np.indices(actions.shape)
+    bootstrap = np.where(ended, 0.0, config.gamma * q_next.max(axis=2))
+    targets[k, b, actions] = (1.0 - config.beta) * q[k, b, actions] + config.beta * (rewards + bootstrap)
+    return targets
+
+
+def _replay(team: _Team, memories: _Memories, config: TrainingConfig, rng: np.random.Generator) -> None:
+    """Every agent's replay (:func:`refimpl.learning._replay`), the agents stacked; the minibatches are
+    drawn first, in the reference's order (agent by agent, step by step)."""
+    m = len(team.networks)
+    if config.replay == "history":
+        samples = [
+            rng.choice(size, size=min(config.batch_size, size), replace=False) for size in memories.size
+        ]
+        same = all(len(s) == len(samples[0]) for s in samples)
+        groups = (
+            [(slice(None), np.stack(samples))]
+            if same
+            else [(slice(j, j + 1), s[None]) for j, s in enumerate(samples)]
+        )
+        for agents, batch in groups:
+            x, x_next, actions, rewards, ended = memories.gather(np.arange(m)[agents], batch)
+            activations, q = team.forward(agents, x)
+            targets = _targets(team, agents, q, (x_next, actions, rewards, ended), config)
+            count = float(targets.shape[1] * targets.shape[2])
+            for step in range(config.updates_per_replay):
+                if step:
+                    activations, q = team.forward(agents, x)
+                q -= targets  # mask * (q - targets) with the all-ones mask
+                team.step(agents, activations, q, count)
+        return
+    batches = np.array(
+        [
+            [rng.integers(size, size=config.batch_size) for _ in range(config.updates_per_replay)]
+            for size in memories.size
+        ]
+    ).transpose(1, 0, 2)  # (steps, m, B)
+    xs, next_xs, actions, rewards, ended = memories.gather(np.arange(m), batches)
+    k, b = np.indices(actions.shape[1:])
+    everyone = slice(None)
+    for step in range(config.updates_per_replay):
+        activations, q = team.forward(everyone, xs[step])
+        batch = (next_xs[step], actions[step], rewards[step], ended[step])
+        targets = _targets(team, everyone, q, batch, config)
+        mask = np.zeros_like(targets)
+        mask[k, b, actions[step]] = 1.0
+        q -= targets
+        q *= mask
+        team.step(everyone, activations, q, float(config.batch_size))
+
 
 class _Group:
-    """``G`` episodes played in lockstep; per episode the transitions in the reference's order."""
+    """``G`` episodes of m agents played in lockstep; row ``e·m + j`` is agent j of episode e."""
 
-    def __init__(self, model: FireSearch, n_agents: int, rngs: list[np.random.Generator]) -> None:
-        self.model, self.rngs = model, rngs
+    def __init__(self, learners: Learners, rngs: list[np.random.Generator]) -> None:
+        model, m = learners.model, learners.config.n_agents
+        self.model, self.m, self.rngs = model, m, rngs
         g = len(rngs)
         self.true_states = np.array([1 + int(rng.integers(model.n_rooms)) for rng in rngs])
-        self.locations = np.full((g, n_agents), model.home, dtype=np.int64)
-        self.beliefs = np.broadcast_to(model.initial_belief(), (g, n_agents, model.n_states)).copy()
-        self.active = np.ones((g, n_agents), dtype=bool)
+        self.locations = np.full(g * m, model.home, dtype=np.int64)
+        self.beliefs = np.broadcast_to(model.initial_belief(), (g * m, model.n_states)).copy()
+        self.active = np.ones(g * m, dtype=bool)
         self.steps = np.zeros(g, dtype=np.int64)
-        self.transitions: list[list[tuple[int, np.ndarray, int, float, np.ndarray, bool]]] = [
-            [] for _ in rngs
-        ]
+        self.agents = np.tile(np.arange(m), g)
+        self.team = np.full(g * m, m)
+        self.log: list[tuple[np.ndarray, ...]] = []  # per step: rows, x, a, r, x', ended
 
-    def inputs(self, rows: np.ndarray, agent: int) -> np.ndarray:
+    def inputs(self, rows: np.ndarray) -> np.ndarray:
         n = self.model.n_rooms
-        return _input_vectors(n, self.locations[rows, agent], self.beliefs[rows, agent], n)
+        return _input_vectors(n, self.locations[rows], self.beliefs[rows], n)
 
 
-def _play_group(group: _Group, networks: tuple[QNetwork, ...], epsilon: float, max_steps: int) -> None:
-    """Play every episode of the group to its end: the reference's ``_run_episode``, batched per agent."""
-    model, n_agents = group.model, len(networks)
+def _play_group(
+    group: _Group, networks: tuple[QNetwork, ...], epsilon: float, config: TrainingConfig
+) -> None:
+    """Play every episode of the group to its end: the reference's ``_run_episode``, batched over the
+    acting agents of all episodes (one Q forward per agent), the draws from each episode's generator in
+    the reference's order."""
+    model, m, n = group.model, group.m, group.model.n_rooms
+    n_actions, rng_random = model.n_actions, [rng.random for rng in group.rngs]
+    rng_integers = [rng.integers for rng in group.rngs]
     while True:
-        running = np.flatnonzero(group.active.any(axis=1) & (group.steps < max_steps))
-        if running.size == 0:
+        running = group.active.reshape(-1, m).any(axis=1) & (group.steps < config.max_steps)
+        episodes = np.flatnonzero(running)
+        if episodes.size == 0:
             return
-        acting = group.active[running]  # (R, m): who acts in this step
-        position = np.cumsum(acting, axis=0) - 1  # row of (r, j) among agent j's acting rows
-        inputs = [group.inputs(running[acting[:, j]], j) for j in range(n_agents)]
-        q = [networks[j].forward_rows(inputs[j]) for j in range(n_agents)]
+        rows = np.flatnonzero(group.active & np.repeat(running, m))  # episode by episode, agent by agent
+        agents = group.agents[rows]
+        x = group.inputs(rows)
+        greedy = np.empty(rows.size, dtype=np.int64)
+        for j in range(m):
+            mine = np.flatnonzero(agents == j)
+            if mine.size:
+                greedy[mine] = np.argmax(networks[j].forward_rows(x[mine]), axis=1)
 
-        actions = np.full(acting.shape, END, dtype=np.int64)
-        for r, e in enumerate(running):  # each episode's own draws, in the reference's order
-            for j in np.flatnonzero(acting[r]):
-                if group.rngs[e].random() < epsilon:
-                    actions[r, j] = group.rngs[e].integers(model.n_actions)
-                else:
-                    actions[r, j] = np.argmax(q[j][position[r, j]])
-        rewards = np.zeros(acting.shape)
-        for j in range(n_agents):
-            rows = np.flatnonzero(acting[:, j])
-            e_rows = running[rows]
-            agent, team = np.full(rows.size, j), np.full(rows.size, n_agents)
-            values = _reward(model.n_rooms, group.beliefs[e_rows, j], group.locations[e_rows, j], agent, team)
-            rewards[rows, j] = values[np.arange(rows.size), actions[rows, j]]
+        actions, uniforms, at = greedy.tolist(), [], 0
+        for e, count in zip(episodes.tolist(), np.bincount(rows // m)[episodes].tolist(), strict=True):
+            random, integers = rng_random[e], rng_integers[e]
+            for i in range(at, at + count):  # ε-greedy, agent by agent (learning._choose)
+                if random() < epsilon:
+                    actions[i] = int(integers(n_actions))
+            for i in range(at, at + count):  # then the scouts' observation uniforms
+                if actions[i] != END:
+                    uniforms.append(random())
+            at += count
+        a = np.array(actions, dtype=np.int64)
+        rewards = _reward(n, group.beliefs[rows], group.locations[rows], agents, group.team[rows])
+        r = rewards[np.arange(rows.size), a]
 
-        scouts = acting & (actions != END)
-        uniforms = np.zeros(acting.shape)
-        for r, e in enumerate(running):
-            for j in np.flatnonzero(scouts[r]):
-                uniforms[r, j] = group.rngs[e].random()
-        for j in range(n_agents):
-            rows = np.flatnonzero(scouts[:, j])
-            e_rows, a = running[rows], actions[rows, j]
-            o = _sample_observations(group.true_states[e_rows], a, uniforms[rows, j])
-            group.locations[e_rows, j] = a - 1
-            group.beliefs[e_rows, j] = _belief_update(model.n_rooms, group.beliefs[e_rows, j], a, o)[0]
-        several = np.flatnonzero(scouts.sum(axis=1) > 1)
+        scouting = np.flatnonzero(a != END)
+        scouts, scout_actions = rows[scouting], a[scouting]
+        o = _sample_observations(group.true_states[scouts // m], scout_actions, np.array(uniforms))
+        group.locations[scouts] = scout_actions - 1
+        group.beliefs[scouts] = _belief_update(n, group.beliefs[scouts], scout_actions, o)[0]
+        if config.next_state == "own":  # A-161: s' before consensus
+            x_next = group.inputs(rows)
+        members = np.zeros(group.active.shape, dtype=bool)
+        members[scouts] = True
+        members = members.reshape(-1, m)
+        several = np.flatnonzero(members.sum(axis=1) > 1)
         if several.size:
-            e_rows = running[several]
-            components = np.where(scouts[several], 1 + group.locations[e_rows], -1)
-            common = _novelty_biased(group.beliefs[e_rows], components, scouts[several], 0.8)
-            for k, (r, e) in enumerate(zip(several, e_rows, strict=True)):
-                group.beliefs[e, scouts[r]] = common[k]
+            beliefs = group.beliefs.reshape(-1, m, model.n_states)
+            chosen = members[several]
+            components = np.where(chosen, 1 + group.locations.reshape(-1, m)[several], -1)
+            common = _novelty_biased(beliefs[several], components, chosen, 0.8)
+            which, j = np.nonzero(chosen)
+            beliefs[several[which], j] = common[which]
+        if config.next_state == "consensus":
+            x_next = group.inputs(rows)
 
-        group.steps[running] += 1
-        next_inputs = [group.inputs(running[acting[:, j]], j) for j in range(n_agents)]
-        for r, e in enumerate(running):
-            for j in np.flatnonzero(acting[r]):
-                k, ended = position[r, j], bool(actions[r, j] == END)
-                transition = (
-                    int(j),
-                    inputs[j][k],
-                    int(actions[r, j]),
-                    float(rewards[r, j]),
-                    next_inputs[j][k],
-                )
-                group.transitions[e].append((*transition, ended))
-                group.active[e, j] = not ended
+        group.steps[episodes] += 1
+        ended = a == END
+        group.active[rows[ended]] = False
+        group.log.append((rows, x, a, r, x_next, ended))
+
+
+def _take(learners: Learners, group: _Group, memories: _Memories) -> bool:
+    """Book the group's episodes while the budget lasts and store their transitions, episode by episode and
+    step by step (the reference's order); True when a replay is due."""
+    m = group.m
+    rows, x, a, r, x_next, ended = (np.concatenate(column) for column in zip(*group.log, strict=True))
+    episode = rows // m
+    order = np.argsort(episode, kind="stable")  # per episode: step by step, agent by agent
+    counts = np.bincount(episode, minlength=len(group.rngs)).tolist()
+    rewards, at, taken, due = r[order].tolist(), 0, 0, False
+    for count in counts:
+        if not learners.within_budget:
+            break
+        total = 0.0
+        for value in rewards[at : at + count]:  # the reference's running sum
+            total += value
+        due = learners.book(total, count)
+        at, taken = at + count, taken + 1
+    keep = episode < taken
+    order = np.argsort((rows % m * len(group.rngs) + episode)[keep], kind="stable")
+    index = np.flatnonzero(keep)[order]
+    agents = rows[index] % m
+    starts = np.searchsorted(agents, np.arange(m + 1))
+    for j in range(m):
+        mine = index[starts[j] : starts[j + 1]]
+        memories.add(j, x[mine], a[mine], r[mine], x_next[mine], ended[mine])
+    return due
 
 
 def train_batched(
     config: TrainingConfig, seed: int, *, progress: Callable[[int], None] | None = None
 ) -> TrainingResult:
-    """:func:`refimpl.learning.train`, vectorised over the episodes between two replays; same result."""
+    """:func:`refimpl.learning.train`, vectorised over the episodes between two replays; same result.
+
+    ``progress`` is called with the number of transitions done after each group of ``replay_every``
+    episodes (an episode batch).
+    """
     learners = Learners.start(config, seed)
+    team = _Team(learners.networks, learners.optimizers[0])
+    memories = _Memories(config.n_agents, _capacity(config), learners.networks[0].n_inputs)
     while learners.within_budget:
-        group = _Group(learners.model, config.n_agents, learners.episode_generators(config.replay_every))
-        _play_group(group, learners.networks, learners.epsilon, config.max_steps)
-        for transitions in group.transitions:  # episode by episode, as the reference adds them
-            total = 0.0
-            for j, x, a, r, x_next, ended in transitions:
-                learners.memories[j].add(x, a, r, x_next, ended)
-                total += r
-            learners.finish_episode(total, len(transitions))
-            if progress is not None:
-                progress(learners.transitions)
-            if not learners.within_budget:
-                break
+        group = _Group(learners, learners.episode_generators(config.replay_every))
+        _play_group(group, learners.networks, learners.epsilon, config)
+        if _take(learners, group, memories):
+            _replay(team, memories, config, learners.replay_rng)
+            learners.decay()
+        if progress is not None:
+            progress(learners.transitions)
     return learners.result()

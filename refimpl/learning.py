@@ -6,12 +6,13 @@ belief; each step every active agent picks an ε-greedy action from its own netw
 [1] for its belief and location, scouts (or ends), updates its belief, and the scouting agents agree on a
 novelty-biased belief (§II-C). The transition (input, action, reward, next input, ended) goes to the agent's
 replay memory. Every ``replay_every`` episodes each network takes ``updates_per_replay`` gradient steps on
-minibatches with the target of [1]
+minibatches (the replay regime is a reading, A-160) with the target of [1]
 
     target = (1 − β) Q(s, a) + β (r + γ max_a' Q(s', a')),     (r alone when a = end)
 
 and ε decays by ``epsilon_decay`` down to ``epsilon_min``. The same network predicts Q(s', ·) (no target
-network, A-081). The eq. (12) coordinated end is not part of training (A-082).
+network, A-081); s' is the next input after the step's consensus, or, as a reading, before it (A-161).
+The eq. (12) coordinated end is not part of training (A-082).
 
 The budget is a number of agent transitions (or, if asked, of episodes), the same for every scenario
 (A-080): larger buildings with
@@ -33,13 +34,44 @@ from .consensus import novelty_biased_consensus
 from .firesearch import END, FireSearch
 from .qnet import Adam, QNetwork, train_step
 
-__all__ = ["Learners", "ReplayMemory", "TrainingConfig", "TrainingResult", "q_target", "train"]
+__all__ = [
+    "COMPANION_REPLAY",
+    "NEXT_STATES",
+    "REPLAYS",
+    "Learners",
+    "ReplayMemory",
+    "TrainingConfig",
+    "TrainingResult",
+    "q_target",
+    "train",
+]
+
+REPLAYS = ("ring", "history")
+"""The replay regimes (A-160): the readings of :attr:`TrainingConfig.replay`."""
+NEXT_STATES = ("consensus", "own")
+"""Where s' of the Q target is taken (A-161): the readings of :attr:`TrainingConfig.next_state`."""
+_READINGS = {"replay": REPLAYS, "next_state": NEXT_STATES}
 
 
 @dataclass(frozen=True)
 class TrainingConfig:
     """Hyper-parameters of the independent learners' training, §II-B, as [1] runs it (note, "The
-    Q-network and training of [1]"; A-080 – A-082)."""
+    Q-network and training of [1]"; A-080 – A-082), and two training readings:
+
+    - ``replay`` (A-160): ``"ring"`` (default): every ``replay_every`` episodes each network takes
+      ``updates_per_replay`` gradient steps, each on a fresh minibatch of ``batch_size`` transitions drawn
+      with replacement from its ``memory_size`` ring memory, targets from the current network, only the
+      taken action trained (A-052). ``"history"`` (the companion code's regime): every ``replay_every``
+      episodes one sample of ``batch_size`` distinct transitions (all, if fewer) from the agent's whole
+      history (``memory_size`` is not used), its targets computed once, then ``updates_per_replay``
+      full-batch gradient steps on the mean squared error over every output. The companion code runs it
+      with ``batch_size=256, updates_per_replay=512`` (:data:`COMPANION_REPLAY`).
+    - ``next_state`` (A-161): the s' of the Q target: ``"consensus"`` (default): the agent's input after
+      the step's NB consensus; ``"own"`` (the companion code): after its own Bayes update, before consensus.
+
+    The defaults are the readings the shipped weights were trained with; :meth:`to_dict` lists a reading
+    only when it differs from its default, so the shipped manifest is unchanged.
+    """
 
     n_rooms: int = 10
     n_agents: int = 3
@@ -57,6 +89,8 @@ class TrainingConfig:
     batch_size: int = 64
     memory_size: int = 20_000
     max_steps: int = 150  # per agent per episode
+    replay: str = "ring"  # A-160
+    next_state: str = "consensus"  # A-161
 
     def __post_init__(self) -> None:
         for name in ("n_rooms", "n_agents", "replay_every", "updates_per_replay"):
@@ -80,34 +114,57 @@ class TrainingConfig:
                 fail(name, value, "must lie in [0.0, 1.0]")
         if self.learning_rate == 0:
             fail("learning_rate", self.learning_rate, "must be > 0")
+        for name, readings in _READINGS.items():
+            if getattr(self, name) not in readings:
+                fail(name, getattr(self, name), f"must be one of {', '.join(map(repr, readings))}")
 
     def to_dict(self) -> dict[str, Any]:
-        return asdict(self) | {"hidden": list(self.hidden)}
+        """The config as JSON-ready data (for the manifest); a reading appears only when not the default."""
+        data = asdict(self) | {"hidden": list(self.hidden)}
+        for name, readings in _READINGS.items():
+            if data[name] == readings[0]:
+                del data[name]
+        return data
+
+
+COMPANION_REPLAY: dict[str, Any] = {"replay": "history", "batch_size": 256, "updates_per_replay": 512}
+"""The companion code's replay (A-160): ``TrainingConfig(**COMPANION_REPLAY)``; its next state is
+``next_state="own"`` (A-161)."""
 
 
 class ReplayMemory:
-    """A ring buffer of one agent's transitions (input, action, reward, next input, ended)."""
+    """One agent's transitions (input, action, reward, next input, ended): a ring buffer of ``capacity``
+    entries, or, with ``capacity=None``, the whole history (A-160)."""
 
-    def __init__(self, capacity: int, n_inputs: int) -> None:
-        self.capacity = check_int("capacity", capacity, minimum=1)
-        self.inputs = np.zeros((capacity, n_inputs))
-        self.next_inputs = np.zeros((capacity, n_inputs))
-        self.actions = np.zeros(capacity, dtype=np.int64)
-        self.rewards = np.zeros(capacity)
-        self.ended = np.zeros(capacity, dtype=bool)
+    def __init__(self, capacity: int | None, n_inputs: int) -> None:
+        self.capacity = None if capacity is None else check_int("capacity", capacity, minimum=1)
+        rows = 1024 if capacity is None else capacity
+        self.inputs = np.zeros((rows, n_inputs))
+        self.next_inputs = np.zeros((rows, n_inputs))
+        self.actions = np.zeros(rows, dtype=np.int64)
+        self.rewards = np.zeros(rows)
+        self.ended = np.zeros(rows, dtype=bool)
         self.size = 0
         self._next = 0
 
     def add(self, x: np.ndarray, action: int, reward: float, x_next: np.ndarray, ended: bool) -> None:
         k = self._next
+        if self.capacity is None and k == len(self.actions):  # the whole history: grow by doubling
+            for name in ("inputs", "next_inputs", "actions", "rewards", "ended"):
+                array = getattr(self, name)
+                setattr(self, name, np.concatenate([array, np.zeros_like(array)]))
         self.inputs[k], self.actions[k], self.rewards[k] = x, action, reward
         self.next_inputs[k], self.ended[k] = x_next, ended
-        self._next = (k + 1) % self.capacity
-        self.size = min(self.size + 1, self.capacity)
+        self._next = k + 1 if self.capacity is None else (k + 1) % self.capacity
+        self.size = self._next if self.capacity is None else min(self.size + 1, self.capacity)
 
     def sample(self, rng: np.random.Generator, batch_size: int) -> np.ndarray:
         """Indices of a minibatch drawn uniformly with replacement."""
         return rng.integers(self.size, size=batch_size)
+
+    def sample_distinct(self, rng: np.random.Generator, batch_size: int) -> np.ndarray:
+        """Indices of ``min(batch_size, size)`` distinct transitions, drawn uniformly (A-160)."""
+        return rng.choice(self.size, size=min(batch_size, self.size), replace=False)
 
 
 def q_target(
@@ -172,11 +229,13 @@ def _run_episode(
     networks: tuple[QNetwork, ...],
     memories: list[ReplayMemory],
     epsilon: float,
-    max_steps: int,
+    config: TrainingConfig,
     rng: np.random.Generator,
 ) -> tuple[float, int]:
-    """Play one episode, storing every agent transition; returns the team reward and the transitions."""
-    model, total, count = episode.model, 0.0, 0
+    """Play one episode, storing every agent transition; returns the team reward and the transitions.
+    The stored next input is taken after the step's consensus or, under ``next_state="own"``, before it
+    (A-161)."""
+    model, total, count, max_steps = episode.model, 0.0, 0, config.max_steps
     while any(episode.active) and episode.steps < max_steps:
         acting = [j for j in range(episode.n_agents) if episode.active[j]]
         inputs = {j: episode.inputs(j) for j in acting}
@@ -190,6 +249,7 @@ def _run_episode(
             observation = model.sample_observation(episode.true_state, actions[j], float(rng.random()))
             episode.locations[j] = actions[j] - 1
             episode.beliefs[j] = model.belief_update(episode.beliefs[j], actions[j], observation)
+        own = {j: episode.inputs(j) for j in acting} if config.next_state == "own" else {}
         if len(scouts) > 1:
             common = novelty_biased_consensus(
                 np.stack([episode.beliefs[j] for j in scouts]),
@@ -201,31 +261,42 @@ def _run_episode(
         for j in acting:
             ended = actions[j] == END
             episode.active[j] = not ended
-            memories[j].add(inputs[j], actions[j], rewards[j], episode.inputs(j), ended)
+            memories[j].add(inputs[j], actions[j], rewards[j], own[j] if own else episode.inputs(j), ended)
             total += rewards[j]
             count += 1
     return total, count
 
 
+def _targets(
+    network: QNetwork, memory: ReplayMemory, batch: np.ndarray, config: TrainingConfig
+) -> np.ndarray:
+    return q_target(
+        network(memory.inputs[batch]),
+        network(memory.next_inputs[batch]),
+        memory.actions[batch],
+        memory.rewards[batch],
+        memory.ended[batch],
+        config.beta,
+        config.gamma,
+    )
+
+
 def _replay(
     network: QNetwork, optimizer: Adam, memory: ReplayMemory, config: TrainingConfig, rng: np.random.Generator
 ) -> None:
+    """One replay of one agent in the config's regime (A-160)."""
+    if config.replay == "history":  # one sample, targets fixed, full-batch steps on every output
+        batch = memory.sample_distinct(rng, config.batch_size)
+        x, targets = memory.inputs[batch], _targets(network, memory, batch, config)
+        for _ in range(config.updates_per_replay):
+            train_step(network, optimizer, x, targets)
+        return
     for _ in range(config.updates_per_replay):
         batch = memory.sample(rng, config.batch_size)
-        x, x_next = memory.inputs[batch], memory.next_inputs[batch]
-        actions = memory.actions[batch]
-        targets = q_target(
-            network(x),
-            network(x_next),
-            actions,
-            memory.rewards[batch],
-            memory.ended[batch],
-            config.beta,
-            config.gamma,
-        )
+        targets = _targets(network, memory, batch, config)
         mask = np.zeros_like(targets)
-        mask[np.arange(len(batch)), actions] = 1.0
-        train_step(network, optimizer, x, targets, mask)
+        mask[np.arange(len(batch)), memory.actions[batch]] = 1.0
+        train_step(network, optimizer, memory.inputs[batch], targets, mask)
 
 
 @dataclass
@@ -264,7 +335,7 @@ class Learners:
             model,
             networks,
             [Adam(lr=config.learning_rate) for _ in networks],
-            [ReplayMemory(config.memory_size, n_inputs) for _ in networks],
+            [ReplayMemory(_capacity(config), n_inputs) for _ in networks],
             episode_seeds,
             np.random.default_rng(replay_seed),
             config.epsilon_start,
@@ -274,14 +345,21 @@ class Learners:
         """The generators of the next ``count`` episodes (episode k uses the k-th child seed)."""
         return [np.random.default_rng(child) for child in self.episode_seeds.spawn(count)]
 
-    def finish_episode(self, total: float, count: int) -> None:
-        """Book an episode's team reward and transitions; replay and decay ε every ``replay_every``."""
+    def book(self, total: float, count: int) -> bool:
+        """Book an episode's team reward and transitions; True when a replay is due (every
+        ``replay_every`` episodes)."""
         self.rewards.append(total)
         self.transitions += count
-        if len(self.rewards) % self.config.replay_every == 0:
-            for network, optimizer, memory in zip(self.networks, self.optimizers, self.memories, strict=True):
-                _replay(network, optimizer, memory, self.config, self.replay_rng)
-            self.epsilon = max(self.config.epsilon_min, self.epsilon * self.config.epsilon_decay)
+        return len(self.rewards) % self.config.replay_every == 0
+
+    def replay(self) -> None:
+        """Every agent's replay, in agent order, then the ε decay."""
+        for network, optimizer, memory in zip(self.networks, self.optimizers, self.memories, strict=True):
+            _replay(network, optimizer, memory, self.config, self.replay_rng)
+        self.decay()
+
+    def decay(self) -> None:
+        self.epsilon = max(self.config.epsilon_min, self.epsilon * self.config.epsilon_decay)
 
     @property
     def within_budget(self) -> bool:
@@ -291,6 +369,10 @@ class Learners:
 
     def result(self) -> TrainingResult:
         return TrainingResult(self.config, self.seed, self.networks, np.array(self.rewards), self.transitions)
+
+
+def _capacity(config: TrainingConfig) -> int | None:
+    return None if config.replay == "history" else config.memory_size
 
 
 def train(
@@ -307,9 +389,10 @@ def train(
         (episode_rng,) = learners.episode_generators(1)
         episode = _Episode(learners.model, config.n_agents, int(episode_rng.integers(config.n_rooms)))
         total, count = _run_episode(
-            episode, learners.networks, learners.memories, learners.epsilon, config.max_steps, episode_rng
+            episode, learners.networks, learners.memories, learners.epsilon, config, episode_rng
         )
-        learners.finish_episode(total, count)
+        if learners.book(total, count):
+            learners.replay()
         if progress is not None:
             progress(learners.transitions)
     return learners.result()

@@ -126,6 +126,14 @@ class QNetwork:
         q += b
         return q[:, 0, :]
 
+    def _adopt(self, layers: Layers) -> None:
+        """Use ``layers`` (arrays of this network's shapes, already holding its values) as the live
+        parameters: the training twin stacks a team's parameters and rebinds each network to its rows."""
+        self._layers = list(layers)
+        self._hidden = tuple(self._layers[:-1])
+        self._output = self._layers[-1]
+        self._views = tuple((_read_only(W), _read_only(b)) for W, b in self._layers)
+
     def _forward_unchecked(self, x: np.ndarray) -> np.ndarray:
         """:meth:`forward` without validation, for float64 input of the right shape."""
         h = x

@@ -92,3 +92,82 @@ def test_an_episode_budget_trains_exactly_that_many_episodes():
 def test_exactly_one_budget(kwargs, match):
     with pytest.raises(ValueError, match=match):
         TrainingConfig(**kwargs)
+
+
+def _one_episode(config, seed=4):
+    """The memories after the first episode of a training run (the networks untouched)."""
+    from refimpl.learning import Learners, _Episode, _run_episode
+
+    learners = Learners.start(config, seed)
+    (rng,) = learners.episode_generators(1)
+    episode = _Episode(learners.model, config.n_agents, int(rng.integers(config.n_rooms)))
+    total = _run_episode(episode, learners.networks, learners.memories, 1.0, config, rng)
+    return learners.memories, total
+
+
+def test_next_state_reading_changes_only_the_stored_next_inputs():
+    """A-161: "own" stores s' before consensus; the play, the rewards and every other field are the same."""
+    base = TrainingConfig(n_rooms=6, n_agents=3, transitions=1_000, hidden=(8,))
+    after, total_after = _one_episode(base)
+    before, total_before = _one_episode(
+        TrainingConfig(**{**base.to_dict(), "hidden": (8,), "next_state": "own"})
+    )
+    assert total_after == total_before
+    changed = 0
+    for a, b in zip(after, before, strict=True):
+        assert a.size == b.size
+        for name in ("inputs", "actions", "rewards", "ended"):
+            assert getattr(a, name).tobytes() == getattr(b, name).tobytes()
+        differ = np.any(a.next_inputs[: a.size] != b.next_inputs[: b.size], axis=1)
+        changed += int(differ.sum())
+        # the location part of s' is the same; only the belief part (after vs before consensus) differs
+        assert np.array_equal(a.next_inputs[: a.size, :7], b.next_inputs[: b.size, :7])
+        assert not np.any(differ & a.ended[: a.size])  # an agent that ends takes no part in consensus
+    assert changed > 0
+    ref = train(base, 1)
+    own = train(TrainingConfig(**{**base.to_dict(), "hidden": (8,), "next_state": "own"}), 1)
+    assert [n.to_bytes() for n in ref.networks] != [n.to_bytes() for n in own.networks]
+
+
+def test_history_replay_keeps_every_transition_and_draws_distinct_samples():
+    """A-160: the whole history (no ring), one sample of distinct transitions per replay."""
+    memory = ReplayMemory(None, 2)
+    for k in range(3000):
+        memory.add(np.full(2, k), k % 5, float(k), np.full(2, k + 1), False)
+    assert memory.size == 3000 and memory.actions[:3000].tolist() == [k % 5 for k in range(3000)]
+    batch = memory.sample_distinct(np.random.default_rng(0), 256)
+    assert len(set(batch.tolist())) == 256 and batch.max() < 3000
+    assert memory.sample_distinct(np.random.default_rng(0), 5000).size == 3000
+
+
+def test_replay_reading_changes_the_replays_only():
+    """A-160: the episodes before the first replay are the same; the networks after it differ; the
+    history regime with one full-batch step on a sample of 64 is not the ring regime."""
+    ring = TrainingConfig(n_rooms=4, n_agents=2, transitions=None, episodes=20, hidden=(8,))
+    history = TrainingConfig(
+        n_rooms=4, n_agents=2, transitions=None, episodes=20, hidden=(8,), replay="history"
+    )
+    a, b = train(ring, 2), train(history, 2)
+    assert a.episode_rewards[:10].tobytes() == b.episode_rewards[:10].tobytes()
+    assert [n.to_bytes() for n in a.networks] != [n.to_bytes() for n in b.networks]
+
+
+def test_readings_in_the_manifest_only_when_not_the_default():
+    assert "replay" not in TrainingConfig().to_dict() and "next_state" not in TrainingConfig().to_dict()
+    data = TrainingConfig(replay="history", next_state="own").to_dict()
+    assert data["replay"] == "history" and data["next_state"] == "own"
+    assert TrainingConfig(**(data | {"hidden": tuple(data["hidden"])})) == TrainingConfig(
+        replay="history", next_state="own"
+    )
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"replay": "fifo"}, r"replay='fifo': must be one of 'ring', 'history'"),
+        ({"next_state": "after"}, r"next_state='after': must be one of 'consensus', 'own'"),
+    ],
+)
+def test_config_rejects_unknown_readings(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        TrainingConfig(**kwargs)
