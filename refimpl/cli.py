@@ -78,12 +78,34 @@ def _team(policy: str, rooms: int, agents: int, weights: Path) -> tuple[list[obj
 
 
 def _progress_bar(total: int, description: str, unit: str = "row") -> Any:
-    """A tqdm bar on stderr when the ``progress`` extra is installed, else a silent stand-in."""
+    """A progress bar on stderr: tqdm's when stderr is a terminal and the ``progress`` extra is installed;
+    plain lines (no carriage returns) when stderr is not a terminal (a log); else a silent stand-in."""
+    if not sys.stderr.isatty():
+        return contextlib.nullcontext(_PlainProgress(total, description, unit))
     try:
         from tqdm import tqdm
     except ImportError:
-        return contextlib.nullcontext(SimpleNamespace(update=lambda n=1: None))
+        return contextlib.nullcontext(SimpleNamespace(n=0, update=lambda n=1: None))
     return tqdm(total=total, desc=description, unit=unit, file=sys.stderr, leave=False)
+
+
+class _PlainProgress:
+    """Progress as plain lines on stderr, one per tenth of the work, for logs."""
+
+    def __init__(self, total: int, description: str, unit: str) -> None:
+        self.total, self.description, self.unit = total, description, unit
+        self.n, self._tenths = 0, 0
+
+    def update(self, n: int = 1) -> None:
+        self.n += n
+        tenths = 10 * min(self.n, self.total) // max(self.total, 1)
+        if tenths > self._tenths:
+            self._tenths = tenths
+            done = min(self.n, self.total)
+            print(
+                f"{self.description}: {10 * tenths} % ({done:,} of {self.total:,} {self.unit})",
+                file=sys.stderr,
+            )
 
 
 def _print_evaluation(title: str, result: Evaluation, as_json: bool) -> None:
@@ -128,9 +150,9 @@ def _train(args: argparse.Namespace, folder: Path) -> None:
         file=sys.stderr,
     )
     started = time.perf_counter()
-    with _progress_bar(len(SCENARIOS), "training", unit="scenario") as bar:
-        results = train_scenarios(
-            None if options else budget, args.seed, progress=lambda result: bar.update(1), **options
+    with _progress_bar(budget * len(SCENARIOS), "training", unit=unit) as bar:
+        results = train_scenarios(  # ticks after every episode batch of every scenario
+            None if options else budget, args.seed, progress=lambda done: bar.update(done - bar.n), **options
         )
     save_policies(results, folder)
     print(f"trained in {time.perf_counter() - started:.0f} s", file=sys.stderr)
@@ -148,7 +170,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     policies = load_policies(weights)
     started = time.perf_counter()
     n_rows = sum(2 if s == PSE else 3 for s in SCENARIOS)
-    with _progress_bar(n_rows, "Table I") as bar:
+    with _progress_bar(n_rows, "Table I", unit="rows") as bar:
 
         def advance(label: str) -> None:
             bar.update(1)

@@ -8,8 +8,10 @@ whole building. Training gives every scenario the same budget of agent transitio
 
 from __future__ import annotations
 
+import multiprocessing
+import os
 from collections.abc import Callable, Sequence
-from concurrent.futures import Executor
+from concurrent.futures import FIRST_COMPLETED, Executor, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -18,8 +20,9 @@ import numpy as np
 
 from .baselines import Greedy
 from .batch import evaluate_many
+from .batch_learning import train_batched
 from .evaluation import Evaluation
-from .learning import TrainingConfig, TrainingResult, train
+from .learning import TrainingConfig, TrainingResult
 from .policies import QPolicy
 from .policy_store import StoredPolicy, scenario_label
 from .sweeps import sweep
@@ -58,9 +61,34 @@ PAPER_TABLE_I: dict[tuple[int, int, str], tuple[float, float, float]] = {
 }
 
 
-def _train_one(task: tuple[TrainingConfig, int]) -> TrainingResult:
-    config, seed = task
-    return train(config, seed)
+_REPORTS: Any = None  # in the workers of train_scenarios' own process pool: the queue of progress reports
+
+
+def _start_worker(queue: Any) -> None:
+    global _REPORTS
+    _REPORTS = queue
+
+
+def _units(config: TrainingConfig) -> int:
+    """The budget of one training in its own unit: agent transitions, or episodes (A-080)."""
+    return config.transitions if config.transitions is not None else int(config.episodes or 0)
+
+
+def _train_one(task: tuple[TrainingConfig, int, int]) -> TrainingResult:
+    """One scenario's training with the fastest exact trainer, the vectorised twin (byte-identical to
+    :func:`refimpl.learning.train`); reports its progress after each episode batch when asked."""
+    config, seed, index = task
+    if _REPORTS is None:
+        return train_batched(config, seed)
+    batches = 0
+
+    def report(transitions: int) -> None:
+        nonlocal batches
+        batches += 1
+        done = transitions if config.transitions is not None else batches * config.replay_every
+        _REPORTS.put((index, min(done, _units(config))))
+
+    return train_batched(config, seed, progress=report)
 
 
 def train_scenarios(
@@ -69,17 +97,69 @@ def train_scenarios(
     *,
     scenarios: Sequence[tuple[int, int]] = SCENARIOS,
     executor: Executor | None = None,
-    progress: Callable[[TrainingResult], None] | None = None,
+    progress: Callable[[int], None] | None = None,
     **config: Any,
 ) -> list[TrainingResult]:
-    """Train the PSE and the dedicated teams, one task per scenario, as a sweep through ``executor``
-    (default: a process pool on the local cores); ``progress`` sees each result as it arrives. Results do
-    not depend on the executor: each task is seeded. ``budget`` is in agent transitions; for a budget in
-    episodes pass ``budget=None, episodes=N`` (A-080)."""
-    tasks = [
-        (TrainingConfig(n_rooms=n, n_agents=r, transitions=budget, **config), seed) for n, r in scenarios
-    ]
-    return sweep(_train_one, tasks, executor=executor, progress=progress)
+    """Train the PSE and the dedicated teams, one task per scenario (§IV, A-080), with the vectorised
+    training twin, and return the results in scenario order. Results do not depend on the executor: each
+    task is seeded (A-093). ``budget`` is in agent transitions; for a budget in episodes pass
+    ``budget=None, episodes=N``.
+
+    A training run cannot be split (every replay needs all earlier episodes), so the tasks are handed out
+    longest first — fewest agents first: a smaller team completes more, shorter episodes in the same
+    budget, and the twin's cost grows with the number of episode batches — which keeps both cores of a
+    2-core machine busy until near the end. By default a process pool on the local cores runs them;
+    ``executor`` may be any :class:`concurrent.futures.Executor` instead.
+
+    ``progress`` is called with the work done so far, summed over the scenarios, in the budget's unit
+    (at most ``budget × len(scenarios)``): after every episode batch of every scenario with the default
+    pool, after every finished scenario with another executor.
+    """
+    configs = [TrainingConfig(n_rooms=n, n_agents=r, transitions=budget, **config) for n, r in scenarios]
+    tasks = [(c, seed, index) for index, c in enumerate(configs)]
+    order = sorted(range(len(tasks)), key=lambda k: (configs[k].n_agents, k))  # longest first
+    if not tasks:
+        return []
+    if executor is not None:
+        done = 0
+
+        def finished(result: TrainingResult) -> None:
+            nonlocal done
+            done += _units(result.config)
+            if progress is not None:
+                progress(done)
+
+        in_order = sweep(_train_one, [tasks[k] for k in order], executor=executor, progress=finished)
+        results = dict(zip(order, in_order, strict=True))
+        return [results[k] for k in range(len(tasks))]
+    return _train_in_pool(tasks, order, progress)
+
+
+def _train_in_pool(
+    tasks: list[tuple[TrainingConfig, int, int]], order: list[int], progress: Callable[[int], None] | None
+) -> list[TrainingResult]:
+    """:func:`train_scenarios` on a process pool of its own, its workers reporting every episode batch."""
+    queue = multiprocessing.get_context().Queue() if progress is not None else None
+    done, reported = [0] * len(tasks), 0
+    results: dict[int, TrainingResult] = {}
+    workers = min(len(tasks), os.cpu_count() or 1)
+    with ProcessPoolExecutor(workers, initializer=_start_worker, initargs=(queue,)) as pool:
+        futures = {pool.submit(_train_one, tasks[k]): k for k in order}
+        pending = set(futures)
+        while pending:
+            finished, pending = wait(pending, timeout=0.5, return_when=FIRST_COMPLETED)
+            for future in finished:
+                results[futures[future]] = future.result()
+            if queue is not None and progress is not None:
+                while not queue.empty():
+                    index, units = queue.get()
+                    done[index] = max(done[index], units)
+                for future in finished:
+                    done[futures[future]] = _units(tasks[futures[future]][0])
+                if sum(done) != reported:
+                    reported = sum(done)
+                    progress(reported)
+    return [results[k] for k in range(len(tasks))]
 
 
 @dataclass(frozen=True)

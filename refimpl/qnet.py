@@ -51,6 +51,7 @@ class QNetwork:
         self._hidden = tuple(checked[:-1])
         self._output = checked[-1]
         self._views = tuple((_read_only(W), _read_only(b)) for W, b in checked)
+        self._single = (checked[0][0].shape[0],)  # the shape of one input
 
     @classmethod
     def init(
@@ -105,6 +106,9 @@ class QNetwork:
         The input must be finite. A batch row equals the single-input result up to the rounding of
         the BLAS kernel (matrix-matrix versus matrix-vector products sum in different orders).
         """
+        single = type(x) is np.ndarray and x.dtype == np.float64 and x.shape == self._single
+        if single and np.isfinite(x).all():  # one float64 input: only the finiteness is left to check
+            return self._forward_unchecked(x)
         x = check_real_array("x", x)
         if x.ndim not in (1, 2) or x.shape[-1] != self.n_inputs:
             fail("x", x, f"must have shape ({self.n_inputs},) or (B, {self.n_inputs}), got {x.shape}")

@@ -1,0 +1,60 @@
+"""`train_scenarios` (so `refimpl train` and `reproduce --train`): the exact fast trainer, longest task
+first, progress per episode batch, plain progress lines in logs."""
+
+from concurrent.futures import ThreadPoolExecutor
+
+from refimpl.cli import main
+from refimpl.experiments import SCENARIOS, train_scenarios
+from refimpl.learning import TrainingConfig, train
+
+TINY = {"hidden": (8,), "batch_size": 8, "memory_size": 100}
+
+
+def test_train_scenarios_gives_the_reference_trainers_bytes_and_ticks_per_episode_batch():
+    seen = []
+    results = train_scenarios(400, 3, progress=seen.append, **TINY)  # the default process pool
+    assert [(r.config.n_rooms, r.config.n_agents) for r in results] == list(SCENARIOS)  # scenario order
+    for result in results:
+        reference = train(TrainingConfig(n_rooms=result.config.n_rooms, n_agents=result.config.n_agents,
+                                         transitions=400, **TINY), 3)  # fmt: skip
+        assert [n.to_bytes() for n in result.networks] == [n.to_bytes() for n in reference.networks]
+        assert result.episode_rewards.tobytes() == reference.episode_rewards.tobytes()
+    assert seen == sorted(seen) and seen[-1] == 400 * len(SCENARIOS)
+
+
+def test_train_scenarios_with_an_executor_and_an_episode_budget():
+    seen = []
+    with ThreadPoolExecutor(2) as pool:
+        results = train_scenarios(None, 0, executor=pool, progress=seen.append, episodes=12, **TINY)
+    assert [r.episodes for r in results] == [12] * len(SCENARIOS)
+    assert seen == [12, 24, 36, 48]  # one tick per finished scenario with a foreign executor
+
+
+def test_the_training_progress_is_plain_lines_in_a_log(tmp_path, capsys):
+    assert main(["train", "--budget", "300", "--out", str(tmp_path / "set")]) == 0
+    err = capsys.readouterr().err
+    assert "\r" not in err
+    lines = [line for line in err.splitlines() if line.startswith("training: ")]
+    assert (
+        lines[-1]
+        == f"training: 100 % ({300 * len(SCENARIOS):,} of {300 * len(SCENARIOS):,} agent transitions)"
+    )
+    assert len(lines) >= 2
+
+
+class _Recording(ThreadPoolExecutor):
+    def __init__(self):
+        super().__init__(1)
+        self.order = []
+
+    def submit(self, fn, /, *args, **kwargs):
+        self.order.append((args[0][0].n_rooms, args[0][0].n_agents))
+        return super().submit(fn, *args, **kwargs)
+
+
+def test_the_longest_training_is_handed_out_first():
+    scenarios = [(25, 8), (18, 5), (10, 3), (20, 6)]
+    with _Recording() as pool:
+        results = train_scenarios(100, 0, scenarios=scenarios, executor=pool, **TINY)
+    assert pool.order == [(10, 3), (18, 5), (20, 6), (25, 8)]  # fewest agents: most episode batches
+    assert [(r.config.n_rooms, r.config.n_agents) for r in results] == scenarios
