@@ -132,6 +132,19 @@ def test_q_forward_single(benchmark, pse_networks):
     benchmark(network.forward, x)
 
 
+def test_q_forward_bare_numpy(benchmark, pse_networks):
+    """The yardstick of ``test_q_forward_single`` (issue 15: ≤ 1.5×): the same weights as a bare
+    three-matmul numpy MLP, no checks."""
+    (W0, b0), (W1, b1), (W2, b2) = pse_networks[0].layers
+    x = FireSearch(10).input_vector(10, FireSearch(10).initial_belief())
+
+    def bare(x):
+        return np.maximum(np.maximum(x @ W0 + b0, 0.0) @ W1 + b1, 0.0) @ W2 + b2
+
+    assert np.array_equal(bare(x), pse_networks[0].forward(x))
+    benchmark(bare, x)
+
+
 def test_q_forward_batch_1024(benchmark, pse_networks):
     network = pse_networks[0]
     x = np.random.default_rng(0).random((1024, network.n_inputs))

@@ -1,7 +1,10 @@
 """Training throughput in environment (agent) steps per second: the reference and its vectorised twin.
 
 Each round trains the PSE (10 rooms, 3 agents, 22 → 64 → 64 → 11 networks) on a fixed budget of agent
-transitions, replays included; the steps per second are the budget over pytest-benchmark's median.
+transitions, replays included; the steps per second are the budget over pytest-benchmark's median. Both
+trainers run in one benchmark run, side by side (issue 15's target: the twin ≥ 20,000 per second on one
+core, ``OPENBLAS_NUM_THREADS=1``). On a shared machine add ``--benchmark-timer time.process_time`` to
+time CPU seconds instead of wall seconds.
 """
 
 from __future__ import annotations

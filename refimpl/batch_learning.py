@@ -80,6 +80,27 @@ class _Team:
         q += self.b[-1][agents]
         return activations, q
 
+    def greedy_rows(self, agents: np.ndarray, x: np.ndarray) -> np.ndarray:
+        """The argmax of Q (ties lowest) of each input row ``x[i]`` under agent ``agents[i]``'s network:
+        :meth:`QNetwork.forward_rows` of every agent at once. The rows are stacked per agent into an
+        (m, R, 1, n) array, padded with zeros, so each row still gets the single forward's own
+        vector-matrix product with its agent's weights (A-090)."""
+        order = np.argsort(agents, kind="stable")
+        counts = np.bincount(agents, minlength=len(self.networks))
+        sorted_agents = agents[order]
+        slot = np.arange(agents.size) - (np.cumsum(counts) - counts)[sorted_agents]
+        h = np.zeros((counts.size, counts.max(), 1, x.shape[1]))
+        h[sorted_agents, slot, 0] = x[order]
+        for W, b in zip(self.W[:-1], self.b[:-1], strict=True):
+            h = np.matmul(h, W[:, None])
+            h += b[:, None]
+            np.maximum(h, 0.0, out=h)
+        q = np.matmul(h, self.W[-1][:, None])
+        q += self.b[-1][:, None]
+        greedy = np.empty(agents.size, dtype=np.int64)
+        greedy[order] = np.argmax(q[sorted_agents, slot, 0], axis=1)
+        return greedy
+
     def step(self, agents: slice, activations: list[np.ndarray], error: np.ndarray, count: float) -> None:
         """One gradient step per agent, given ``mask * (q - targets)`` and ``sum(mask)``: the gradient of
         :meth:`QNetwork.loss_and_gradients` and one :meth:`Adam.step`, into the stacked rows in place."""
@@ -242,6 +263,7 @@ class _Group:
         self.steps = np.zeros(g, dtype=np.int64)
         self.agents = np.tile(np.arange(m), g)
         self.team = np.full(g * m, m)
+        self.current = self.inputs(np.arange(g * m))  # every agent's input for its next decision
         self.log: list[tuple[np.ndarray, ...]] = []  # per step: rows, x, a, r, x', ended
 
     def inputs(self, rows: np.ndarray) -> np.ndarray:
@@ -249,12 +271,9 @@ class _Group:
         return _input_vectors(n, self.locations[rows], self.beliefs[rows], n)
 
 
-def _play_group(
-    group: _Group, networks: tuple[QNetwork, ...], epsilon: float, config: TrainingConfig
-) -> None:
+def _play_group(group: _Group, team: _Team, epsilon: float, config: TrainingConfig) -> None:
     """Play every episode of the group to its end: the reference's ``_run_episode``, batched over the
-    acting agents of all episodes (one Q forward per agent), the draws from each episode's generator in
-    the reference's order."""
+    acting agents of all episodes, the draws from each episode's generator in the reference's order."""
     model, m, n = group.model, group.m, group.model.n_rooms
     n_actions, rng_random = model.n_actions, [rng.random for rng in group.rngs]
     rng_integers = [rng.integers for rng in group.rngs]
@@ -265,12 +284,8 @@ def _play_group(
             return
         rows = np.flatnonzero(group.active & np.repeat(running, m))  # episode by episode, agent by agent
         agents = group.agents[rows]
-        x = group.inputs(rows)
-        greedy = np.empty(rows.size, dtype=np.int64)
-        for j in range(m):
-            mine = np.flatnonzero(agents == j)
-            if mine.size:
-                greedy[mine] = np.argmax(networks[j].forward_rows(x[mine]), axis=1)
+        x = group.current[rows]
+        greedy = team.greedy_rows(agents, x)
 
         actions, uniforms, at = greedy.tolist(), [], 0
         for e, count in zip(episodes.tolist(), np.bincount(rows // m)[episodes].tolist(), strict=True):
@@ -304,8 +319,9 @@ def _play_group(
             common = _novelty_biased(beliefs[several], components, chosen, 0.8)
             which, j = np.nonzero(chosen)
             beliefs[several[which], j] = common[which]
+        group.current[rows] = group.inputs(rows)
         if config.next_state == "consensus":
-            x_next = group.inputs(rows)
+            x_next = group.current[rows]
 
         group.steps[episodes] += 1
         ended = a == END
@@ -354,7 +370,7 @@ def train_batched(
     memories = _Memories(config.n_agents, _capacity(config), learners.networks[0].n_inputs)
     while learners.within_budget:
         group = _Group(learners, learners.episode_generators(config.replay_every))
-        _play_group(group, learners.networks, learners.epsilon, config)
+        _play_group(group, team, learners.epsilon, config)
         if _take(learners, group, memories):
             _replay(team, memories, config, learners.replay_rng)
             learners.decay()
