@@ -55,7 +55,10 @@ class _Team:
         self.theta, self.grad = _aligned_zeros(m, total), _aligned_zeros(m, total)
         self.moment1, self.moment2 = np.zeros((m, total)), np.zeros((m, total))
         self.buffer1, self.buffer2 = np.zeros((m, total)), np.zeros((m, total))
-        self.W, self.b, self.dW, self.db = [], [], [], []
+        self.W: list[np.ndarray] = []
+        self.b: list[np.ndarray] = []
+        self.dW: list[np.ndarray] = []
+        self.db: list[np.ndarray] = []
         for (n_in, n_out), (w_at, b_at) in zip(shapes, offsets, strict=True):
             for array, weights, biases in ((self.theta, self.W, self.b), (self.grad, self.dW, self.db)):
                 weights.append(array[:, w_at : w_at + n_in * n_out].reshape(m, n_in, n_out))
@@ -229,19 +232,19 @@ def _replay(team: _Team, memories: _Memories, config: TrainingConfig, rng: np.ra
                 q -= targets  # mask * (q - targets) with the all-ones mask
                 team.step(agents, activations, q, count)
         return
-    batches = np.array(
+    samples = np.array(
         [
             [rng.integers(size, size=config.batch_size) for _ in range(config.updates_per_replay)]
             for size in memories.size
         ]
     ).transpose(1, 0, 2)  # (steps, m, B)
-    xs, next_xs, actions, rewards, ended = memories.gather(np.arange(m), batches)
+    xs, next_xs, actions, rewards, ended = memories.gather(np.arange(m), samples)
     k, b = np.indices(actions.shape[1:])
     everyone = slice(None)
     for step in range(config.updates_per_replay):
         activations, q = team.forward(everyone, xs[step])
-        batch = (next_xs[step], actions[step], rewards[step], ended[step])
-        targets = _targets(team, everyone, q, batch, config)
+        minibatch = (next_xs[step], actions[step], rewards[step], ended[step])
+        targets = _targets(team, everyone, q, minibatch, config)
         mask = np.zeros_like(targets)
         mask[k, b, actions[step]] = 1.0
         q -= targets
@@ -308,9 +311,9 @@ def _play_group(group: _Group, team: _Team, epsilon: float, config: TrainingConf
         group.beliefs[scouts] = _belief_update(n, group.beliefs[scouts], scout_actions, o)[0]
         if config.next_state == "own":  # A-161: s' before consensus
             x_next = group.inputs(rows)
-        members = np.zeros(group.active.shape, dtype=bool)
-        members[scouts] = True
-        members = members.reshape(-1, m)
+        scouting_rows = np.zeros(group.active.shape, dtype=bool)
+        scouting_rows[scouts] = True
+        members = scouting_rows.reshape(-1, m)
         several = np.flatnonzero(members.sum(axis=1) > 1)
         if several.size:
             beliefs = group.beliefs.reshape(-1, m, model.n_states)
