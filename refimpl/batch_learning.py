@@ -22,7 +22,7 @@ import numpy as np
 from .batch import _belief_update, _input_vectors, _novelty_biased, _reward, _sample_observations
 from .firesearch import END
 from .learning import Learners, TrainingConfig, TrainingResult, _capacity
-from .qnet import QNetwork
+from .qnet import Adam, QNetwork
 
 __all__ = ["train_batched"]
 
@@ -45,7 +45,7 @@ class _Team:
     the same gradient and Adam arithmetic (A-052 – A-055), element by element.
     """
 
-    def __init__(self, networks: tuple[QNetwork, ...], optimizer_like: object) -> None:
+    def __init__(self, networks: tuple[QNetwork, ...], optimizer: Adam) -> None:
         self.networks = networks
         m, shapes = len(networks), [W.shape for W, _ in networks[0].layers]
         offsets, total = [], 0
@@ -67,8 +67,12 @@ class _Team:
             for l, (W, b) in enumerate(network.layers):
                 self.W[l][j], self.b[l][j, 0] = W, b
             network._adopt([(W[j], b[j, 0]) for W, b in zip(self.W, self.b, strict=True)])
-        self.lr, self.beta1 = optimizer_like.lr, optimizer_like.beta1  # type: ignore[attr-defined]
-        self.beta2, self.eps = optimizer_like.beta2, optimizer_like.eps  # type: ignore[attr-defined]
+        self.lr, self.beta1, self.beta2, self.eps = (
+            optimizer.lr,
+            optimizer.beta1,
+            optimizer.beta2,
+            optimizer.eps,
+        )
         self.steps = [0] * m
 
     def forward(self, agents: slice, x: np.ndarray) -> tuple[list[np.ndarray], np.ndarray]:
