@@ -4,6 +4,10 @@ Each runs refimpl's own checks first (so invalid inputs still raise as they shou
 the wrong answer for valid input.
 """
 
+import os
+import sys
+import time
+
 import numpy as np
 
 from refimpl.conformance.adapter import ReferenceAdapter
@@ -67,3 +71,91 @@ class OtherTieBreak(ReferenceAdapter):
 def make_round_robin_off_by_one():
     """A factory function (not a class) for the CLI tests."""
     return RoundRobinOffByOne()
+
+
+# --- adapters that must never give a green run (issue 10 §1) -------------------------------------------
+
+
+class _Stop(BaseException):
+    """A BaseException that is neither SystemExit nor KeyboardInterrupt."""
+
+
+class ExitingAdapter(OnlyEtaAdapter):
+    """Calls sys.exit in the case of 25 rooms."""
+
+    def num_subenvironments(self, dim_s_env, delta_s):
+        if dim_s_env == 25:
+            sys.exit(3)
+        return super().num_subenvironments(dim_s_env, delta_s)
+
+
+class InterruptingAdapter(OnlyEtaAdapter):
+    """Raises KeyboardInterrupt in the case of 25 rooms."""
+
+    def num_subenvironments(self, dim_s_env, delta_s):
+        if dim_s_env == 25:
+            raise KeyboardInterrupt("pressed by the adapter")
+        return super().num_subenvironments(dim_s_env, delta_s)
+
+
+class BaseExceptionAdapter(OnlyEtaAdapter):
+    """Raises a bare BaseException subclass in the case of 25 rooms."""
+
+    def num_subenvironments(self, dim_s_env, delta_s):
+        if dim_s_env == 25:
+            raise _Stop("not an Exception")
+        return super().num_subenvironments(dim_s_env, delta_s)
+
+
+class OsExitAdapter(OnlyEtaAdapter):
+    """Ends its process with os._exit in the case of 25 rooms."""
+
+    def num_subenvironments(self, dim_s_env, delta_s):
+        if dim_s_env == 25:
+            os._exit(7)
+        return super().num_subenvironments(dim_s_env, delta_s)
+
+
+class HangingAdapter(OnlyEtaAdapter):
+    """Never returns in the case of 25 rooms."""
+
+    def num_subenvironments(self, dim_s_env, delta_s):
+        while dim_s_env == 25:
+            time.sleep(0.05)
+        return super().num_subenvironments(dim_s_env, delta_s)
+
+
+class SlowAdapter(OnlyEtaAdapter):
+    """Takes half a second per case (for interrupting a run)."""
+
+    def num_subenvironments(self, dim_s_env, delta_s):
+        time.sleep(0.5)
+        return super().num_subenvironments(dim_s_env, delta_s)
+
+
+class MisspelledAdapter:
+    """Its only method is misspelled: it implements no vector function."""
+
+    def agent_count(self, r, eta):
+        return ReferenceAdapter().agent_counts(r, eta)
+
+
+class NoMethodsAdapter:
+    """Implements nothing."""
+
+
+def failing_factory():
+    """A factory that raises (with a two-line message)."""
+    raise RuntimeError("no licence for the solver\nsecond line")
+
+
+def exiting_factory():
+    """A factory that calls sys.exit."""
+    sys.exit("factory gave up")
+
+
+class LaxEtaAdapter:
+    """Gets the mathematics of eq. (5) right but rejects no input: fails only the invalid cases."""
+
+    def num_subenvironments(self, dim_s_env, delta_s):
+        return -(-dim_s_env // delta_s) if delta_s else 0

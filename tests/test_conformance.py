@@ -425,7 +425,9 @@ def test_cli_conformance_passes_the_reference_and_writes_a_report(tmp_path, caps
     assert args.handler(args) == 0
     assert capsys.readouterr().out == f"conformance: {len(CASES)} pass, 0 fail, 0 skip, 0 xfail, 0 xpass\n"
     report = json.loads(out.read_text(encoding="utf-8"))
-    assert report["schema"] == "refimpl-conformance-report/1" and report["adapter"] == adapter
+    assert report["schema"] == "refimpl-conformance-report/2" and report["adapter"] == adapter
+    assert report["partial"] is False and report["outcome"] == "passed" and report["reason"] == ""
+    assert report["total"] == len(CASES) and report["unmatched_methods"] == []
     assert [entry["id"] for entry in report["cases"]] == [case.id for case in CASES]
     assert set(report["cases"][0]) == {
         "file",
@@ -461,9 +463,20 @@ def test_cli_conformance_reads_skip_and_xfail_files(tmp_path, capsys):
 def test_cli_conformance_uses_another_vector_directory(tmp_path, capsys):
     (tmp_path / "qnet.json").write_bytes((VECTORS_DIR / "qnet.json").read_bytes())
     args = _parse(["conformance", "--adapter", "broken_adapters:OnlyEtaAdapter", "--vectors", str(tmp_path)])
-    assert args.handler(args) == 0
+    assert args.handler(args) == 2  # nothing of these vectors ran
     out = capsys.readouterr().out
     assert "skip 8: the adapter has no method 'qnetwork_forward'" in out
+    args = _parse(
+        [
+            "conformance",
+            "--adapter",
+            "refimpl.conformance.adapter:ReferenceAdapter",
+            "--vectors",
+            str(tmp_path),
+        ]
+    )
+    assert args.handler(args) == 0
+    assert "conformance: 8 pass" in capsys.readouterr().out
 
 
 def test_cli_vectors_generate_writes_the_shipped_bytes(tmp_path, capsys):

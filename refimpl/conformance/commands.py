@@ -1,21 +1,38 @@
 """The CLI subcommands ``refimpl vectors generate DIR`` and ``refimpl conformance --adapter ...``.
 
 :func:`register` adds both to the ``refimpl`` parser; each sets ``handler`` to a function taking the
-parsed ``argparse.Namespace`` and returning the exit status (0 all passed, 1 some case failed).
+parsed ``argparse.Namespace`` and returning the exit status (see :func:`cmd_conformance`).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
+import os
+import sys
+import time
 from collections import Counter
 from pathlib import Path
 from typing import Any
 
-from .adapter import load_adapter
 from .generate import write_vectors
-from .harness import failure_text, read_patterns, run_cases
+from .harness import (
+    DEFAULT_TIMEOUT,
+    REPORT_SCHEMA,
+    VERDICTS,
+    Result,
+    Runner,
+    coverage_problem,
+    expand_require,
+    failure_text,
+    read_patterns,
+    summarise,
+    unmatched_methods,
+)
+from .vector_schema import VectorFileError, one_line
 from .vectors import load_vectors
+from .worker import FactoryError
 
 __all__ = ["cmd_conformance", "cmd_vectors_generate", "register"]
 
@@ -44,16 +61,45 @@ def register(subparsers: Any) -> None:
     conformance = subparsers.add_parser(
         "conformance",
         help="check an implementation against the vectors through its adapter",
-        description="Run every vector case through an adapter and report pass / fail / skip per case.",
-        epilog="example:\n  refimpl conformance --adapter mypkg.adapter:make --skip skip.txt --report r.json",
+        description="Run every vector case through an adapter and report pass / fail / skip per case.\n"
+        "Exit status: 0 every case that ran passed, 1 a case failed (or timed out), 2 nothing was checked,\n"
+        "a required function was not covered, or the run could not start; 130 interrupted.",
+        epilog="examples:\n"
+        "  refimpl conformance --adapter mypkg.adapter:make --skip skip.txt --report r.json\n"
+        "  refimpl conformance --adapter ./my_adapter.py:Adapter --require all --only valid",
         formatter_class=_FORMATTER,
     )
     conformance.add_argument(
-        "--adapter", required=True, metavar="MODULE:FACTORY", help="factory of the adapter"
+        "--adapter",
+        required=True,
+        metavar="MODULE:FACTORY",
+        help="factory of the adapter: an importable module (installed or on PYTHONPATH) or a .py file path",
     )
     conformance.add_argument("--skip", metavar="FILE", help="patterns of cases not to run (ids or flag:NAME)")
     conformance.add_argument("--xfail", metavar="FILE", help="patterns of cases expected to fail")
-    conformance.add_argument("--report", metavar="FILE", help="write the JSON report here")
+    conformance.add_argument(
+        "--only",
+        metavar="VERDICT[,VERDICT]",
+        type=_verdicts,
+        default=(),
+        help="run only cases of these verdicts",
+    )
+    conformance.add_argument(
+        "--require",
+        metavar="FUNCTION[,FUNCTION]",
+        type=_names,
+        action="append",
+        default=[],
+        help="fail unless every case of these functions ran (apart from those skipped on purpose); 'all'",
+    )
+    conformance.add_argument(
+        "--timeout",
+        metavar="SECONDS",
+        type=_seconds,
+        default=DEFAULT_TIMEOUT,
+        help=f"time limit per case and for the factory (default {DEFAULT_TIMEOUT:g}; 0 for none)",
+    )
+    conformance.add_argument("--report", metavar="FILE", help="write the JSON report here (kept up to date)")
     conformance.add_argument(
         "--vectors", metavar="DIR", help="vector directory (default: the shipped vectors)"
     )
@@ -63,6 +109,31 @@ def register(subparsers: Any) -> None:
     conformance.set_defaults(handler=cmd_conformance)
 
 
+def _names(text: str) -> tuple[str, ...]:
+    names = tuple(name.strip() for name in text.split(",") if name.strip())
+    if not names:
+        raise argparse.ArgumentTypeError(f"{text!r}: give one or more names separated by commas")
+    return names
+
+
+def _verdicts(text: str) -> tuple[str, ...]:
+    names = _names(text)
+    for name in names:
+        if name not in VERDICTS:
+            raise argparse.ArgumentTypeError(f"{name!r}: must be one of {', '.join(VERDICTS)}")
+    return names
+
+
+def _seconds(text: str) -> float | None:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: must be a number of seconds") from None
+    if not 0 <= value < math.inf:
+        raise argparse.ArgumentTypeError(f"{text!r}: must be >= 0 (0 for no limit)")
+    return value or None
+
+
 def cmd_vectors_generate(args: argparse.Namespace) -> int:
     """Handler of ``refimpl vectors generate DIR``."""
     paths = write_vectors(args.directory)
@@ -70,24 +141,147 @@ def cmd_vectors_generate(args: argparse.Namespace) -> int:
     return 0
 
 
+class _ReportFile:
+    """The JSON report of a run, rewritten as cases finish (at most every ``_EVERY`` seconds, and at the
+    end): a valid document throughout, ``partial`` until the run has finished."""
+
+    _EVERY = 0.2
+
+    def __init__(self, args: argparse.Namespace) -> None:
+        self.path = Path(args.report) if args.report else None
+        self.results: list[Result] = []
+        self.written = 0.0
+        self.document: dict[str, Any] = {
+            "schema": REPORT_SCHEMA,
+            "adapter": args.adapter,
+            "vectors": args.vectors,
+            "strict_messages": args.strict_messages,
+            "timeout": args.timeout,
+            "only": list(args.only),
+            "require": [name for names in args.require for name in names],
+            "partial": True,
+            "outcome": "running",
+            "reason": "",
+            "problems": [],
+            "total": 0,
+            "methods": [],
+            "unmatched_methods": [],
+        }
+        self.write()
+
+    def add(self, result: Result) -> None:
+        self.results.append(result)
+        if time.monotonic() - self.written >= self._EVERY:
+            self.write()
+
+    def finish(self, outcome: str, reason: str, *, partial: bool = False) -> None:
+        self.document.update(outcome=outcome, reason=reason, partial=partial)
+        self.write(final=True)
+
+    def write(self, final: bool = False) -> None:
+        if self.path is None:
+            return
+        document = self.document | {
+            "summary": summarise(self.results),
+            "cases": [result.to_dict() for result in self.results],
+        }
+        text = json.dumps(document, indent=1) + "\n"
+        if self.path.exists() and not self.path.is_file():  # a device or pipe: written once, at the end
+            if final:
+                self.path.write_text(text, encoding="utf-8")
+            return
+        temporary = self.path.with_name(self.path.name + ".partial")
+        temporary.write_text(text, encoding="utf-8")
+        os.replace(temporary, self.path)
+        self.written = time.monotonic()
+
+
+def _error(report: _ReportFile | None, reason: str, status: int = 2, outcome: str = "error") -> int:
+    print(f"refimpl: error: {one_line(reason)}", file=sys.stderr)
+    if report is not None:
+        report.finish(outcome, one_line(reason), partial=outcome == "interrupted")
+    return status
+
+
 def cmd_conformance(args: argparse.Namespace) -> int:
-    """Handler of ``refimpl conformance``: print failures and a summary, write the report, 1 on failure."""
-    adapter = load_adapter(args.adapter)
-    report = run_cases(
-        adapter,
-        load_vectors(args.vectors),
-        adapter_name=args.adapter,
-        skip=read_patterns(args.skip),
-        xfail=read_patterns(args.xfail),
-        strict_messages=args.strict_messages,
-    )
-    for result in report.results:
-        if result.status == "fail":
-            print(failure_text(result, args.adapter, args.vectors))
-    skipped = Counter(result.message for result in report.results if result.status == "skip")
+    """Handler of ``refimpl conformance``: print failures and a summary, keep the report up to date.
+
+    Exit status 0 when every case that ran passed, 1 when a case failed, 2 when nothing was checked,
+    a required function was not covered or the run could not start, 130 when interrupted; every
+    non-zero status comes with one line on stderr, and the report (if any) says what happened.
+    """
+    try:
+        report = _ReportFile(args)
+    except OSError as exc:
+        return _error(None, f"--report={args.report!r}: cannot be written ({exc.strerror or exc})")
+    try:
+        return _run(args, report)
+    except KeyboardInterrupt:
+        done, total = len(report.results), report.document["total"]
+        return _error(report, f"interrupted after {done} of {total} cases", 130, "interrupted")
+    except BaseException as exc:  # a bug: the report still says the run did not finish
+        report.finish(
+            "error", f"the harness failed: {type(exc).__name__}: {one_line(str(exc))}", partial=True
+        )
+        raise
+
+
+def _run(args: argparse.Namespace, report: _ReportFile) -> int:
+    try:
+        skip, xfail = read_patterns(args.skip), read_patterns(args.xfail)
+    except OSError as exc:
+        return _error(report, f"cannot read a pattern file: {exc.filename}: {exc.strerror or exc}")
+    try:
+        cases = load_vectors(args.vectors)
+    except VectorFileError as exc:
+        report.document["problems"] = list(exc.problems)
+        return _error(report, str(exc))
+    except ValueError as exc:
+        return _error(report, str(exc))
+    functions = {case.function for case in cases}
+    try:
+        require = expand_require([name for names in args.require for name in names], functions)
+    except ValueError as exc:
+        return _error(report, f"--{exc}")
+    report.document["total"] = len(cases)
+    options = {"skip": skip, "xfail": xfail, "only": args.only, "strict_messages": args.strict_messages}
+    try:
+        runner = Runner(args.adapter, timeout=args.timeout, **options)
+    except FactoryError as exc:
+        return _error(report, str(exc))
+    with runner:
+        unmatched = unmatched_methods(runner.methods, functions)
+        report.document.update(methods=list(runner.methods), unmatched_methods=unmatched)
+        if unmatched:
+            print(f"note: the adapter's public methods {', '.join(unmatched)} match no vector function")
+        for case in cases:
+            result = runner.run(case)
+            report.add(result)
+            if result.status == "fail":
+                print(failure_text(result, args.adapter, args.vectors), flush=True)
+    return _conclude(report, require)
+
+
+def _conclude(report: _ReportFile, require: list[str]) -> int:
+    results = report.results
+    skipped = Counter(result.message for result in results if result.status == "skip")
     for reason, count in sorted(skipped.items()):
         print(f"skip {count}: {reason}")
-    print("conformance: " + ", ".join(f"{count} {status}" for status, count in report.summary.items()))
-    if args.report:
-        Path(args.report).write_text(json.dumps(report.to_dict(), indent=1) + "\n", encoding="utf-8")
-    return 0 if report.ok else 1
+    summary = summarise(results)
+    print("conformance: " + ", ".join(f"{count} {status}" for status, count in summary.items()))
+    if summary["fail"]:
+        failed = [result.case.id for result in results if result.status == "fail"]
+        ran = len(results) - summary["skip"]
+        listed = ", ".join(failed[:3]) + (", ..." if len(failed) > 3 else "")
+        reason = f"{len(failed)} of {ran} cases that ran failed ({listed})"
+        print(f"refimpl: conformance failed: {reason}", file=sys.stderr)
+        report.finish("failed", reason)
+        return 1
+    problem = coverage_problem(results, require)
+    if problem is not None:
+        unmatched, methods = report.document["unmatched_methods"], report.document["methods"]
+        if unmatched and len(unmatched) == len(methods):  # the adapter implements no function at all
+            problem += f"; the adapter's methods {', '.join(unmatched)} match no vector function"
+        return _error(report, problem, outcome="not-checked")
+    report.finish("passed", "")
+    return 0

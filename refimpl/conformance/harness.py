@@ -5,32 +5,41 @@ case, one of its alternatives. Outputs match by :func:`compare` (floats within t
 everything else exactly). An expected error matches when the adapter raises that type (or a subclass)
 with a message naming the argument; with ``strict_messages`` the message must also match the case's
 pattern (refimpl's own wording: used when refimpl itself runs through the harness).
+
+A run is never silently green: :func:`coverage_problem` says when nothing ran or a function the run
+requires was not covered, and :func:`unmatched_methods` names adapter methods that match no function.
 """
 
 from __future__ import annotations
 
-import copy
+import difflib
 import fnmatch
 import json
 import math
 import re
-from collections.abc import Iterable, Mapping, Sequence
+import shlex
+from collections.abc import Callable, Collection, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
-import numpy as np
-
 from .._validation import fail
 from .vectors import VECTORS_DIR, Case
+from .worker import AdapterProcess, Outcome, call, one_line, plain, public_methods
 
 __all__ = [
+    "DEFAULT_TIMEOUT",
     "REPORT_SCHEMA",
     "STATUSES",
+    "VERDICTS",
     "Report",
     "Result",
+    "Runner",
     "compare",
+    "coverage_problem",
+    "expand_require",
     "failure_text",
+    "judge",
     "names_argument",
     "plain",
     "read_patterns",
@@ -38,21 +47,31 @@ __all__ = [
     "run_case",
     "run_cases",
     "selected",
+    "summarise",
+    "unmatched_methods",
 ]
 
-REPORT_SCHEMA = "refimpl-conformance-report/1"
+REPORT_SCHEMA = "refimpl-conformance-report/2"
+DEFAULT_TIMEOUT = 60.0
+"""Seconds a case (and the adapter's factory) may take in a worker process before it fails as timed out."""
 Status = Literal["pass", "fail", "skip", "xfail", "xpass"]
 STATUSES: tuple[Status, ...] = ("pass", "fail", "skip", "xfail", "xpass")
+VERDICTS = ("valid", "invalid", "acceptable")
 _SHORT_CALL = 300  # longest inputs printed inline in a reproduction; longer ones are loaded from the file
 
 
 @dataclass(frozen=True)
 class Result:
-    """The status of one case and, unless it passed cleanly, why."""
+    """The status of one case and, unless it passed cleanly, why.
+
+    ``deselected`` marks a skip the run asked for (skip patterns, a verdict filter), as opposed to one
+    the adapter caused (no method, ``NotImplementedError``).
+    """
 
     case: Case
     status: Status
     message: str = ""
+    deselected: bool = False
 
     def to_dict(self) -> dict[str, Any]:
         c = self.case
@@ -70,22 +89,20 @@ class Result:
 
 @dataclass(frozen=True)
 class Report:
-    """The results of one run, in case order."""
+    """The results of one run, in case order, and the adapter's public methods."""
 
     adapter: str
     strict_messages: bool
     results: tuple[Result, ...]
+    methods: tuple[str, ...] = ()
     summary: dict[str, int] = field(init=False)
 
     def __post_init__(self) -> None:
-        counts = {status: 0 for status in STATUSES}
-        for result in self.results:
-            counts[result.status] += 1
-        object.__setattr__(self, "summary", counts)
+        object.__setattr__(self, "summary", summarise(self.results))
 
     @property
     def ok(self) -> bool:
-        """True when no case failed."""
+        """True when no case failed (see :func:`coverage_problem` for whether anything was checked)."""
         return self.summary["fail"] == 0
 
     def to_dict(self) -> dict[str, Any]:
@@ -98,17 +115,12 @@ class Report:
         }
 
 
-def plain(value: Any) -> Any:
-    """An adapter's return value as JSON-like data: numpy arrays and scalars, tuples and ranges converted."""
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, Mapping):
-        return {key: plain(item) for key, item in value.items()}
-    if isinstance(value, (list, tuple, range)):
-        return [plain(item) for item in value]
-    return value
+def summarise(results: Iterable[Result]) -> dict[str, int]:
+    """The number of results of each status."""
+    counts = {status: 0 for status in STATUSES}
+    for result in results:
+        counts[result.status] += 1
+    return counts
 
 
 def _show(value: Any) -> str:
@@ -162,57 +174,65 @@ def names_argument(message: str, argument: str) -> bool:
     return re.search(rf"(?<![A-Za-z0-9_]){re.escape(argument)}(?![A-Za-z0-9_])", message) is not None
 
 
-def _error_problem(error: Mapping[str, str], exc: BaseException, strict: bool) -> str | None:
+def _error_problem(error: Mapping[str, str], outcome: Outcome, strict: bool) -> str | None:
     wanted = f"{error['type']} naming {error['argument']!r}"
-    message = str(exc)
-    got = f"{type(exc).__name__}: {message}"
-    if error["type"] not in {cls.__name__ for cls in type(exc).__mro__}:
-        return f"expected {wanted}, got {got}"
-    if not names_argument(message, error["argument"]):
-        return f"expected {wanted}, got a message that does not name it: {got}"
-    if strict and re.search(error["match"], message) is None:
-        return f"expected {wanted} matching {error['match']!r}, got {got}"
+    if error["type"] not in outcome.types:
+        return f"expected {wanted}, got {outcome.exception}"
+    if not names_argument(outcome.message, error["argument"]):
+        return f"expected {wanted}, got a message that does not name it: {outcome.exception}"
+    if strict and re.search(error["match"], outcome.message) is None:
+        return f"expected {wanted} matching {error['match']!r}, got {outcome.exception}"
     return None
 
 
-def _problem(
-    outcome: Mapping[str, Any], raised: BaseException | None, output: Any, case: Case, strict: bool
-) -> str | None:
-    """None when the adapter's result fits ``outcome`` (``{"output": ...}`` or ``{"error": ...}``)."""
-    if "error" in outcome:
-        if raised is None:
-            error = outcome["error"]
-            return f"expected {error['type']} naming {error['argument']!r}, got the output {_show(output)}"
-        return _error_problem(outcome["error"], raised, strict)
-    if raised is not None:
-        return f"expected an output, the adapter raised {type(raised).__name__}: {raised}"
-    return compare(outcome["output"], output, case.rtol, case.atol)
+def _problem(expected: Mapping[str, Any], outcome: Outcome, case: Case, strict: bool) -> str | None:
+    """None when ``outcome`` fits ``expected`` (``{"output": ...}`` or ``{"error": ...}``)."""
+    if "error" in expected:
+        if outcome.kind == "output":
+            error, got = expected["error"], _show(outcome.value)
+            return f"expected {error['type']} naming {error['argument']!r}, got the output {got}"
+        return _error_problem(expected["error"], outcome, strict)
+    if outcome.kind == "raised":
+        return f"expected an output, the adapter raised {outcome.exception}"
+    return compare(expected["output"], outcome.value, case.rtol, case.atol)
 
 
-def run_case(adapter: object, case: Case, *, strict_messages: bool = False) -> Result:
-    """Call the adapter's method for ``case`` on a copy of its inputs and judge the outcome.
+def judge(case: Case, outcome: Outcome, *, strict_messages: bool = False) -> Result:
+    """The result of ``case`` given what the adapter did.
 
-    A missing method or ``NotImplementedError`` skips the case; any other exception is its outcome.
+    No method or ``NotImplementedError`` skips the case. A time-out, a worker that died and an
+    exception that is not an ``Exception`` (``SystemExit``, ``KeyboardInterrupt``, ...) fail it.
     """
-    method = getattr(adapter, case.function, None)
-    if not callable(method):
-        return Result(case, "skip", f"the adapter has no method {case.function!r}")
-    raised: BaseException | None = None
-    output: Any = None
-    try:
-        output = plain(method(**copy.deepcopy(case.inputs)))
-    except NotImplementedError as exc:
-        return Result(case, "skip", f"NotImplementedError: {exc}")
-    except Exception as exc:  # the adapter's error is what the case judges
-        raised = exc
+    if outcome.kind == "missing":
+        return Result(case, "skip", outcome.message)
+    if outcome.kind in ("timeout", "died"):
+        return Result(case, "fail", outcome.message)
+    if outcome.kind == "raised":
+        if "NotImplementedError" in outcome.types:
+            return Result(case, "skip", outcome.exception)
+        if "Exception" not in outcome.types:
+            return Result(case, "fail", f"the adapter raised {outcome.exception}, which is not an Exception")
     outcomes = [case.expected, *case.alternatives]
-    problems = [_problem(outcome, raised, output, case, strict_messages) for outcome in outcomes]
+    problems = [_problem(expected, outcome, case, strict_messages) for expected in outcomes]
     if problems[0] is None:
         return Result(case, "pass")
     if None in problems:
         return Result(case, "pass", f"matched acceptable alternative {problems.index(None) - 1}")
     extra = " (no acceptable alternative matched either)" if len(outcomes) > 1 else ""
     return Result(case, "fail", problems[0] + extra)
+
+
+def run_case(adapter: object, case: Case, *, strict_messages: bool = False) -> Result:
+    """Call the adapter's method for ``case`` here, on a copy of its inputs, and judge the outcome.
+
+    In this process a ``KeyboardInterrupt`` stops the run (it cannot be told from Ctrl-C) and there is
+    no time limit: :class:`Runner` with an adapter name runs the adapter in a worker process instead.
+    """
+    return judge(
+        case,
+        call(adapter, case.function, case.inputs, catch_interrupt=False),
+        strict_messages=strict_messages,
+    )
 
 
 def read_patterns(path: str | Path | None) -> tuple[str, ...]:
@@ -240,6 +260,70 @@ def selected(case: Case, patterns: Iterable[str]) -> bool:
     return False
 
 
+class Runner:
+    """Runs cases one at a time: skip and xfail patterns, a verdict filter, then the adapter.
+
+    ``adapter`` is an object (called in this process) or a ``"module:factory"`` name, built in a
+    worker process where each case has ``timeout`` seconds (``None``: no limit); building it may raise
+    :class:`.worker.FactoryError`. Use as a context manager, or call :meth:`close`.
+    """
+
+    def __init__(
+        self,
+        adapter: object,
+        *,
+        skip: Iterable[str] = (),
+        xfail: Iterable[str] = (),
+        only: Collection[str] = (),
+        strict_messages: bool = False,
+        timeout: float | None = DEFAULT_TIMEOUT,
+    ) -> None:
+        for verdict in only:
+            if verdict not in VERDICTS:
+                fail("only", verdict, f"must be one of {', '.join(VERDICTS)}")
+        if timeout is not None and not (isinstance(timeout, (int, float)) and 0 < timeout < math.inf):
+            fail("timeout", timeout, "must be a positive number of seconds or None")
+        self.skip, self.xfail, self.only = tuple(skip), tuple(xfail), tuple(only)
+        self.strict_messages = strict_messages
+        self._adapter, self._process = adapter, None
+        if isinstance(adapter, str):
+            self.name = adapter
+            self._process = AdapterProcess(adapter, timeout)
+            self._process.start()
+            self.methods = self._process.methods
+        else:
+            self.name = f"{type(adapter).__module__}:{type(adapter).__qualname__}"
+            self.methods = public_methods(adapter)
+
+    def __enter__(self) -> Runner:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Stop the worker process, if any."""
+        if self._process is not None:
+            self._process.close()
+
+    def run(self, case: Case) -> Result:
+        """The result of one case."""
+        if selected(case, self.skip):
+            return Result(case, "skip", "listed in the skip patterns", deselected=True)
+        if self.only and case.verdict not in self.only:
+            return Result(
+                case, "skip", f"verdict {case.verdict} not selected (only {', '.join(self.only)})", True
+            )
+        if self._process is not None:
+            outcome = self._process.call(case.function, case.inputs)
+        else:
+            outcome = call(self._adapter, case.function, case.inputs, catch_interrupt=False)
+        result = judge(case, outcome, strict_messages=self.strict_messages)
+        if selected(case, self.xfail) and result.status in ("pass", "fail"):
+            result = Result(case, "xfail" if result.status == "fail" else "xpass", result.message)
+        return result
+
+
 def run_cases(
     adapter: object,
     cases: Sequence[Case],
@@ -247,29 +331,78 @@ def run_cases(
     adapter_name: str | None = None,
     skip: Iterable[str] = (),
     xfail: Iterable[str] = (),
+    only: Collection[str] = (),
     strict_messages: bool = False,
+    timeout: float | None = DEFAULT_TIMEOUT,
+    on_result: Callable[[Result], None] | None = None,
 ) -> Report:
-    """Run every case; ``skip`` and ``xfail`` are patterns (see :func:`read_patterns`).
+    """Run every case (see :class:`Runner`); ``skip`` and ``xfail`` are patterns (:func:`read_patterns`).
 
-    A case selected by ``skip`` is not run. A failing case selected by ``xfail`` becomes ``xfail`` and
-    a passing one ``xpass``; neither counts as a failure.
+    A case selected by ``skip``, or whose verdict is not in ``only`` (when given), is not run. A failing
+    case selected by ``xfail`` becomes ``xfail`` and a passing one ``xpass``; neither counts as a
+    failure. ``on_result`` is called after each case (to write a report as the run goes).
     """
-    skip, xfail = tuple(skip), tuple(xfail)
-    name = adapter_name or f"{type(adapter).__module__}:{type(adapter).__qualname__}"
-    results = []
-    for case in cases:
-        if selected(case, skip):
-            results.append(Result(case, "skip", "listed in the skip patterns"))
-            continue
-        result = run_case(adapter, case, strict_messages=strict_messages)
-        if selected(case, xfail) and result.status in ("pass", "fail"):
-            result = Result(case, "xfail" if result.status == "fail" else "xpass", result.message)
-        results.append(result)
-    return Report(name, strict_messages, tuple(results))
+    options = {"skip": skip, "xfail": xfail, "only": only, "strict_messages": strict_messages}
+    with Runner(adapter, timeout=timeout, **options) as runner:  # type: ignore[arg-type]
+        results = []
+        for case in cases:
+            results.append(runner.run(case))
+            if on_result is not None:
+                on_result(results[-1])
+    return Report(adapter_name or runner.name, strict_messages, tuple(results), runner.methods)
+
+
+def unmatched_methods(methods: Iterable[str], functions: Collection[str]) -> list[str]:
+    """The adapter's public methods that match no vector function, each with a close name if any."""
+    out = []
+    for name in methods:
+        if name not in functions:
+            close = difflib.get_close_matches(name, sorted(functions), n=1, cutoff=0.8)
+            out.append(f"{name} (did you mean {close[0]}?)" if close else name)
+    return out
+
+
+def expand_require(require: Iterable[str], functions: Collection[str]) -> list[str]:
+    """The functions a run requires: ``all`` is every function of the vectors; unknown names raise."""
+    names: list[str] = []
+    for name in require:
+        if name == "all":
+            names.extend(sorted(functions))
+        elif name in functions:
+            names.append(name)
+        else:
+            close = difflib.get_close_matches(name, sorted(functions), n=1, cutoff=0.8)
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            fail("require", name, f"is not a function of the vectors{hint}")
+    return list(dict.fromkeys(names))
+
+
+def coverage_problem(results: Sequence[Result], require: Iterable[str] = ()) -> str | None:
+    """None when the run checked something and covered every required function, else why not.
+
+    A required function is covered when every one of its cases ran, apart from those the run itself
+    deselected (skip patterns, verdict filter), and at least one ran.
+    """
+    if not any(result.status != "skip" for result in results):
+        reasons = sorted({result.message for result in results})
+        listed = "; ".join(reasons[:3]) + ("; ..." if len(reasons) > 3 else "")
+        return f"nothing ran: all {len(results)} cases were skipped ({listed})"
+    for function in require:
+        own = [result for result in results if result.case.function == function]
+        if not any(result.status != "skip" for result in own):
+            return f"required function {function} was not checked: all its {len(own)} cases were skipped"
+        missed = [result for result in own if result.status == "skip" and not result.deselected]
+        if missed:
+            first = missed[0]
+            return (
+                f"required function {function} is not fully covered: {len(missed)} of its {len(own)} "
+                f"cases were skipped ({first.case.id}: {first.message})"
+            )
+    return None
 
 
 def _literal(value: Any) -> str:
-    """Python source for a JSON value, strings in double quotes (safe inside a single-quoted shell word)."""
+    """Python source for a JSON value; strings and keys as JSON literals (valid Python escapes)."""
     if isinstance(value, str):
         return json.dumps(value)
     if isinstance(value, dict):
@@ -279,13 +412,23 @@ def _literal(value: Any) -> str:
     return repr(value)
 
 
+def _is_name(text: str) -> bool:
+    return text.isidentifier() and text.isascii()
+
+
 def reproduction(case: Case, adapter_name: str, directory: str | None = None) -> str:
-    """A shell command that calls the adapter on the case's inputs and prints what it returns."""
+    """A shell command (one line, safe to paste) that calls the adapter on the case's inputs and prints it.
+
+    Short inputs are written into the command; long ones, and any whose names are not plain
+    identifiers, are loaded from the vector file with :func:`.vectors.load_case`. The Python source is
+    quoted with ``shlex.quote``, and every string in it is a JSON-escaped literal.
+    """
     arguments = ", ".join(f"{key}={_literal(value)}" for key, value in case.inputs.items())
     load = "from refimpl.conformance.adapter import load_adapter"
     load += f"; adapter = load_adapter({json.dumps(adapter_name)})"
-    if len(arguments) <= _SHORT_CALL and "'" not in arguments:
-        call = f"adapter.{case.function}({arguments})"
+    inline = _is_name(case.function) and all(_is_name(key) for key in case.inputs)
+    if inline and len(arguments) <= _SHORT_CALL:
+        call_text = f"adapter.{case.function}({arguments})"
     else:
         where = (
             ""
@@ -296,16 +439,21 @@ def reproduction(case: Case, adapter_name: str, directory: str | None = None) ->
             "; from refimpl.conformance.vectors import load_case"
             f"; case = load_case({json.dumps(case.file)}, {json.dumps(case.id)}{where})"
         )
-        call = f"adapter.{case.function}(**case.inputs)"
-    return f"python -c '{load}; print({call})'"
+        call_text = "getattr(adapter, case.function)(**case.inputs)"
+    return f"python -c {shlex.quote(f'{load}; print({call_text})')}"
 
 
 def failure_text(result: Result, adapter_name: str, directory: str | None = None) -> str:
-    """The report of a failed case: id, equation, file, comment, the mismatch and a reproduction."""
+    """The report of a failed case: id, equation, file, flags, comment, the mismatch and a reproduction.
+
+    Every line comes from the case or the adapter; each is kept to one line (newlines and control
+    characters escaped), so a vector file cannot forge output lines.
+    """
     case = result.case
+    flags = f" [flags: {', '.join(case.flags)}]" if case.flags else ""
     return (
-        f"FAIL {case.id} [{case.equation}] ({case.file})\n"
-        f"  case: {case.comment}\n"
-        f"  {result.message}\n"
+        f"FAIL {one_line(case.id)} [{one_line(case.equation)}] ({one_line(case.file)}){one_line(flags)}\n"
+        f"  case: {one_line(case.comment)}\n"
+        f"  {one_line(result.message)}\n"
         f"  reproduce: {reproduction(case, adapter_name, directory)}"
     )

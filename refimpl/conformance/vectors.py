@@ -15,12 +15,14 @@ from pathlib import Path
 from typing import Any, Literal
 
 from .._validation import fail
+from .vector_schema import SCHEMA_NAME, VectorFileError, check_document, one_line, read_document
 
 __all__ = [
     "SCHEMA_FILE",
     "SCHEMA_NAME",
     "VECTORS_DIR",
     "Case",
+    "VectorFileError",
     "dumps",
     "load_case",
     "load_file",
@@ -28,7 +30,6 @@ __all__ = [
     "vector_paths",
 ]
 
-SCHEMA_NAME = "refimpl-conformance-vectors/1"
 SCHEMA_FILE = "schema.json"
 VECTORS_DIR = Path(__file__).resolve().parent / "vectors"
 """The vectors shipped with the package."""
@@ -59,18 +60,17 @@ class Case:
 
 
 def load_file(path: str | Path) -> list[Case]:
-    """Read the cases of one vector file; a file with another schema name raises ``ValueError``."""
+    """Read and check the cases of one vector file (see :mod:`.vector_schema`).
+
+    Any problem raises :class:`.vector_schema.VectorFileError` (a ``ValueError``) listing each one on
+    one line that names the file and the case.
+    """
     path = Path(path)
-    try:
-        document = json.loads(path.read_text(encoding="utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        fail("path", str(path), f"is not valid JSON ({exc})")
-    if not isinstance(document, dict) or document.get("schema") != SCHEMA_NAME:
-        fail("path", str(path), f"is not a vector file: its 'schema' must be {SCHEMA_NAME!r}")
-    try:
-        return _cases(path, document)
-    except (KeyError, TypeError, AttributeError) as exc:
-        fail("path", str(path), f"is not a well-formed vector file (missing or malformed {exc})")
+    document = read_document(path)
+    problems = check_document(document, str(path))
+    if problems:
+        raise VectorFileError(problems)
+    return _cases(path, document)
 
 
 def _cases(path: Path, document: dict[str, Any]) -> list[Case]:
@@ -87,8 +87,8 @@ def _cases(path: Path, document: dict[str, Any]) -> list[Case]:
             verdict=raw["verdict"],
             expected={key: raw[key] for key in ("output", "error") if key in raw},
             alternatives=tuple(raw.get("alternatives", ())),
-            rtol=tolerances["rtol"],
-            atol=tolerances["atol"],
+            rtol=float(tolerances["rtol"]),
+            atol=float(tolerances["atol"]),
         )
         for raw in document["cases"]
     ]
@@ -103,8 +103,25 @@ def vector_paths(directory: str | Path | None = None) -> list[Path]:
 
 
 def load_vectors(directory: str | Path | None = None) -> list[Case]:
-    """Every case of every vector file in ``directory`` (default: the shipped vectors), file by file."""
-    return [case for path in vector_paths(directory) for case in load_file(path)]
+    """Every case of every vector file in ``directory`` (default: the shipped vectors), file by file.
+
+    A directory without vector files, or a case id found in two files, raises ``VectorFileError``.
+    """
+    paths = vector_paths(directory)
+    if not paths:
+        where = one_line(str(VECTORS_DIR if directory is None else directory))
+        raise VectorFileError([f"{where}: holds no vector files (*.json besides {SCHEMA_FILE})"])
+    cases: list[Case] = []
+    first: dict[str, str] = {}
+    for path in paths:
+        for case in load_file(path):
+            if case.id in first:
+                raise VectorFileError(
+                    [f"{one_line(str(path))}: case {case.id!r}: the id is also in {first[case.id]}"]
+                )
+            first[case.id] = path.name
+            cases.append(case)
+    return cases
 
 
 def load_case(file: str, case_id: str, directory: str | Path | None = None) -> Case:

@@ -1,0 +1,174 @@
+"""The harness as a pytest plugin: ``pytest --refimpl-adapter=module:factory`` runs one item per case.
+
+Installed with refimpl (entry point ``pytest11``), the plugin does nothing unless ``--refimpl-adapter``
+is given; it then adds one item per vector case, named by the case id, that fails with the same text
+as ``refimpl conformance``. The other options mirror the CLI's: ``--refimpl-vectors``,
+``--refimpl-skip``, ``--refimpl-xfail``, ``--refimpl-only``, ``--refimpl-require``, ``--refimpl-timeout``
+and ``--refimpl-strict-messages``. The adapter runs in a worker process (as in the CLI); a run in
+which nothing was checked, or a required function was not covered, makes the session fail.
+"""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+import pytest
+
+__all__ = ["CaseError", "CaseItem"]
+
+_STATE = pytest.StashKey[Any]()
+
+
+def pytest_addoption(parser: pytest.Parser) -> None:
+    group = parser.getgroup("refimpl", "refimpl conformance vectors (docs/conformance.md)")
+    group.addoption(
+        "--refimpl-adapter",
+        metavar="MODULE:FACTORY",
+        help="run every conformance case through this adapter (importable module or path/to/file.py)",
+    )
+    group.addoption(
+        "--refimpl-vectors", metavar="DIR", help="vector directory (default: the shipped vectors)"
+    )
+    group.addoption("--refimpl-skip", metavar="FILE", help="patterns of cases not to run (ids or flag:NAME)")
+    group.addoption("--refimpl-xfail", metavar="FILE", help="patterns of cases expected to fail")
+    group.addoption("--refimpl-only", metavar="VERDICT[,VERDICT]", help="run only cases of these verdicts")
+    group.addoption(
+        "--refimpl-require",
+        metavar="FUNCTION[,FUNCTION]",
+        action="append",
+        default=[],
+        help="fail the session unless every case of these functions ran ('all': every function)",
+    )
+    group.addoption("--refimpl-timeout", metavar="SECONDS", help="time limit per case (default 60; 0: none)")
+    group.addoption(
+        "--refimpl-strict-messages",
+        action="store_true",
+        help="also match error messages to refimpl's wording",
+    )
+
+
+class _State:
+    """The cases, the runner and the results of this session's conformance run."""
+
+    def __init__(self, config: pytest.Config) -> None:
+        from .commands import _names, _seconds, _verdicts
+        from .harness import DEFAULT_TIMEOUT, Runner, expand_require, read_patterns, unmatched_methods
+        from .vectors import load_vectors
+        from .worker import FactoryError
+
+        option = config.option
+        self.adapter, self.vectors = option.refimpl_adapter, option.refimpl_vectors
+        try:
+            only = _verdicts(option.refimpl_only) if option.refimpl_only else ()
+            timeout = DEFAULT_TIMEOUT if option.refimpl_timeout is None else _seconds(option.refimpl_timeout)
+            names = [name for text in option.refimpl_require for name in _names(text)]
+            self.skip, self.xfail = read_patterns(option.refimpl_skip), read_patterns(option.refimpl_xfail)
+            self.cases = load_vectors(self.vectors)
+            functions = {case.function for case in self.cases}
+            self.require = expand_require(names, functions)
+            self.runner = Runner(
+                self.adapter,
+                skip=self.skip,
+                only=only,
+                strict_messages=option.refimpl_strict_messages,
+                timeout=timeout,
+            )
+        except (argparse.ArgumentTypeError, ValueError, OSError, FactoryError) as exc:
+            raise pytest.UsageError(f"refimpl conformance: {exc}") from None
+        self.unmatched = unmatched_methods(self.runner.methods, functions)
+        self.results: list[Any] = []
+        self.problem: str | None = None
+
+
+def pytest_sessionstart(session: pytest.Session) -> None:
+    if session.config.option.refimpl_adapter:
+        session.config.stash[_STATE] = _State(session.config)
+
+
+def pytest_report_header(config: pytest.Config) -> list[str]:
+    state = config.stash.get(_STATE, None)
+    if state is None:
+        return []
+    lines = [f"refimpl conformance: adapter {state.adapter}, {len(state.cases)} cases"]
+    if state.unmatched:
+        lines.append(
+            f"note: the adapter's public methods {', '.join(state.unmatched)} match no vector function"
+        )
+    return lines
+
+
+class CaseError(Exception):
+    """A case that failed; its message is the harness's failure text."""
+
+
+class CaseItem(pytest.Item):
+    """One vector case run through the adapter."""
+
+    def __init__(self, *, case: Any, **kwargs: Any) -> None:
+        super().__init__(**kwargs)
+        self.case = case
+
+    def runtest(self) -> None:
+        from .harness import failure_text
+
+        state = self.config.stash[_STATE]
+        result = state.runner.run(self.case)
+        state.results.append(result)
+        if result.status == "skip":
+            pytest.skip(result.message)
+        if result.status == "fail":
+            raise CaseError(failure_text(result, state.adapter, state.vectors))
+
+    def repr_failure(self, excinfo: pytest.ExceptionInfo[BaseException], style: Any = None) -> str:
+        if isinstance(excinfo.value, CaseError):
+            return str(excinfo.value)
+        return str(super().repr_failure(excinfo))
+
+    def reportinfo(self) -> tuple[str, int | None, str]:
+        return self.case.file, None, self.case.id
+
+
+class _Cases(pytest.Collector):
+    def collect(self) -> list[pytest.Item]:
+        from .harness import selected
+
+        state = self.config.stash[_STATE]
+        items: list[pytest.Item] = []
+        for case in state.cases:
+            item = CaseItem.from_parent(self, name=case.id, case=case)
+            if selected(case, state.xfail):
+                item.add_marker(pytest.mark.xfail(reason="listed in the xfail patterns", strict=False))
+            items.append(item)
+        return items
+
+
+@pytest.hookimpl(tryfirst=True)  # before -k and -m deselect
+def pytest_collection_modifyitems(
+    session: pytest.Session, config: pytest.Config, items: list[pytest.Item]
+) -> None:
+    if _STATE in config.stash:
+        collector = _Cases.from_parent(session, name="refimpl-conformance", nodeid="refimpl-conformance")
+        cases = collector.collect()
+        report = pytest.CollectReport(collector.nodeid, "passed", None, cases)
+        session.ihook.pytest_collectreport(report=report)  # so that "collected N items" counts them
+        items.extend(cases)
+
+
+def pytest_sessionfinish(session: pytest.Session) -> None:
+    from .harness import coverage_problem
+
+    state = session.config.stash.get(_STATE, None)
+    if state is None:
+        return
+    state.runner.close()
+    if state.results and not session.config.option.collectonly:
+        state.problem = coverage_problem(state.results, state.require)
+        if state.problem is not None and session.exitstatus == pytest.ExitCode.OK:
+            session.exitstatus = pytest.ExitCode.TESTS_FAILED
+
+
+def pytest_terminal_summary(terminalreporter: Any, config: pytest.Config) -> None:
+    state = config.stash.get(_STATE, None)
+    if state is not None and state.problem:
+        terminalreporter.write_line(f"refimpl conformance: error: {state.problem}", red=True)
