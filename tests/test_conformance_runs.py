@@ -79,7 +79,8 @@ def test_a_directory_without_vector_files_is_an_error(capsys, tmp_path):
     code, out, err = conformance(capsys, *args, "--report", str(report))
     assert code == 2 and out == ""
     assert err == [
-        f"refimpl: error: {tmp_path / 'empty'}: holds no vector files (*.json besides schema.json)"
+        f"refimpl: error: directory={str(tmp_path / 'empty')!r}: holds no vector files "
+        "(*.json besides schema.json)"
     ]
     document = _report(report)
     assert document["outcome"] == "error" and "holds no vector files" in document["reason"]
@@ -96,7 +97,7 @@ def test_a_skip_pattern_that_skips_everything_is_an_error(capsys, eta, tmp_path)
 
 
 def test_an_adapter_with_no_methods_is_an_error(capsys):
-    code, out, err = conformance(capsys, "--adapter", "broken_adapters:NoMethodsAdapter")
+    code, _out, err = conformance(capsys, "--adapter", "broken_adapters:NoMethodsAdapter")
     assert code == 2 and len(err) == 1
     assert err[0].startswith(
         f"refimpl: error: nothing ran: all {len(CASES)} cases were skipped (the adapter has no"
@@ -123,13 +124,13 @@ def test_a_misspelled_method_is_named(capsys, tmp_path):
 
 
 def test_require_all_fails_when_a_function_is_not_implemented(capsys):
-    code, out, err = conformance(capsys, "--adapter", "broken_adapters:OnlyEtaAdapter", "--require", "all")
+    code, _out, err = conformance(capsys, "--adapter", "broken_adapters:OnlyEtaAdapter", "--require", "all")
     assert code == 2 and len(err) == 1
     assert "required function agent_counts was not checked: all its" in err[0]
 
 
 def test_require_a_function_that_is_implemented_passes(capsys):
-    code, out, err = conformance(
+    code, _out, err = conformance(
         capsys, "--adapter", "broken_adapters:OnlyEtaAdapter", "--require", "num_subenvironments"
     )
     assert code == 0 and err == []
@@ -137,31 +138,32 @@ def test_require_a_function_that_is_implemented_passes(capsys):
 
 def test_require_counts_not_implemented_cases_as_missing(capsys):
     adapter = "broken_adapters:EquationReadingOnly"
-    code, out, err = conformance(capsys, "--adapter", adapter, "--require", "record_end,mission_complete")
+    code, _out, err = conformance(capsys, "--adapter", adapter, "--require", "record_end,mission_complete")
     assert code == 2 and len(err) == 1
     assert "required function mission_complete is not fully covered:" in err[0]
     assert "NotImplementedError: reading" in err[0]
 
 
 def test_require_an_unknown_function_is_an_error_with_a_suggestion(capsys):
-    code, out, err = conformance(
+    code, _out, err = conformance(
         capsys, "--adapter", "broken_adapters:OnlyEtaAdapter", "--require", "agent_count"
     )
     assert code == 2
     assert err == [
-        "refimpl: error: --require='agent_count': is not a function of the vectors (did you mean 'agent_counts'?)"
+        "refimpl: error: --require='agent_count': is not a function of the vectors "
+        "(did you mean 'agent_counts'?)"
     ]
 
 
 def test_a_hanging_case_times_out_and_the_run_goes_on(capsys, eta, tmp_path):
     report = tmp_path / "r.json"
-    args = ["--adapter", "broken_adapters:HangingAdapter", "--vectors", eta, "--timeout", "1"]
+    args = ["--adapter", "broken_adapters:HangingAdapter", "--vectors", eta, "--timeout", "2"]
     code, out, err = conformance(capsys, *args, "--report", str(report))
     assert code == 1 and len(err) == 1
     assert "FAIL num_subenvironments/25-rooms" in out
-    assert "timed out after 1 s (the worker was stopped)" in out
+    assert "timed out after 2 s (the worker was stopped)" in out
     assert "conformance: 9 pass, 1 fail" in out
-    assert _report(report)["timeout"] == 1.0
+    assert _report(report)["timeout"] == 2.0
 
 
 @pytest.mark.parametrize(
@@ -188,13 +190,13 @@ def test_a_factory_that_fails_is_named_in_one_line(capsys, tmp_path, factory, sa
 
 
 def test_a_module_that_cannot_be_imported_is_named(capsys):
-    code, out, err = conformance(capsys, "--adapter", "no_such_module_h10:Adapter")
+    code, _out, err = conformance(capsys, "--adapter", "no_such_module_h10:Adapter")
     assert code == 2 and len(err) == 1
     assert "cannot import module 'no_such_module_h10'" in err[0]
 
 
 def test_an_unwritable_report_is_an_error_before_the_run(capsys, tmp_path):
-    code, out, err = conformance(
+    code, _out, err = conformance(
         capsys, "--adapter", "broken_adapters:OnlyEtaAdapter", "--report", str(tmp_path / "no" / "r.json")
     )
     assert code == 2 and len(err) == 1 and "cannot be written" in err[0]
@@ -224,7 +226,7 @@ def test_an_interrupted_run_leaves_a_partial_report(tmp_path):
     report = tmp_path / "r.json"
     process = _start(tmp_path, "broken_adapters:SlowAdapter", report)
     process.send_signal(signal.SIGINT)
-    out, err = process.communicate(timeout=60)
+    _out, err = process.communicate(timeout=60)
     assert process.returncode == 130
     assert len(err.splitlines()) == 1 and err.startswith("refimpl: error: interrupted after ")
     document = _report(report)
@@ -260,11 +262,11 @@ def test_only_rejects_an_unknown_verdict(capsys):
 
 
 def test_failures_show_the_case_flags(capsys):
-    code, out, err = conformance(capsys, "--adapter", "broken_adapters:RoundRobinOffByOne")
+    code, out, _err = conformance(capsys, "--adapter", "broken_adapters:RoundRobinOffByOne")
     assert code == 1
     assert (
-        "FAIL distribution_matrix/round-robin-7-over-3 [Eq. (9), §III-B] (distribution.json) [flags: round-robin]"
-        in out.splitlines()
+        "FAIL distribution_matrix/round-robin-7-over-3 [Eq. (9), §III-B] (distribution.json) "
+        "[flags: round-robin]" in out.splitlines()
     )
 
 

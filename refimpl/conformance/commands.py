@@ -97,7 +97,7 @@ def register(subparsers: Any) -> None:
         metavar="SECONDS",
         type=_seconds,
         default=DEFAULT_TIMEOUT,
-        help=f"time limit per case and for the factory (default {DEFAULT_TIMEOUT:g}; 0 for none)",
+        help=f"time limit per case (default {DEFAULT_TIMEOUT:g}; 0 for none)",
     )
     conformance.add_argument("--report", metavar="FILE", help="write the JSON report here (kept up to date)")
     conformance.add_argument(

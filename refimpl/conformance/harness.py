@@ -53,7 +53,7 @@ __all__ = [
 
 REPORT_SCHEMA = "refimpl-conformance-report/2"
 DEFAULT_TIMEOUT = 60.0
-"""Seconds a case (and the adapter's factory) may take in a worker process before it fails as timed out."""
+"""Seconds a case may take in a worker process before it fails as timed out (A-131)."""
 Status = Literal["pass", "fail", "skip", "xfail", "xpass"]
 STATUSES: tuple[Status, ...] = ("pass", "fail", "skip", "xfail", "xpass")
 VERDICTS = ("valid", "invalid", "acceptable")

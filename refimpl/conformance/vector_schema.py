@@ -99,7 +99,7 @@ def _int(text: str) -> int | _BadNumber:
 
 def read_document(path: Path) -> Any:
     """The JSON value of ``path``; :class:`VectorFileError` if it cannot be read as JSON (one problem)."""
-    where = one_line(str(path))
+    where = one_line(f"path={str(path)!r}")
     try:
         size = path.stat().st_size
         if size > MAX_BYTES:
@@ -200,7 +200,7 @@ class _Checker:
             self.string(f"{place}.match", value["match"])
             if isinstance(value["match"], str):
                 try:
-                    re.compile(value["match"])
+                    re.search(value["match"], "")  # compiles the pattern
                 except re.error as exc:
                     self.add(f"{place}.match", f"is not a regular expression ({exc})")
 

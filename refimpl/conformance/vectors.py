@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any, Literal
 
 from .._validation import fail
-from .vector_schema import SCHEMA_NAME, VectorFileError, check_document, one_line, read_document
+from .vector_schema import SCHEMA_NAME, VectorFileError, check_document, read_document
 
 __all__ = [
     "SCHEMA_FILE",
@@ -67,7 +67,7 @@ def load_file(path: str | Path) -> list[Case]:
     """
     path = Path(path)
     document = read_document(path)
-    problems = check_document(document, str(path))
+    problems = check_document(document, f"path={str(path)!r}")
     if problems:
         raise VectorFileError(problems)
     return _cases(path, document)
@@ -109,15 +109,15 @@ def load_vectors(directory: str | Path | None = None) -> list[Case]:
     """
     paths = vector_paths(directory)
     if not paths:
-        where = one_line(str(VECTORS_DIR if directory is None else directory))
-        raise VectorFileError([f"{where}: holds no vector files (*.json besides {SCHEMA_FILE})"])
+        where = str(VECTORS_DIR if directory is None else directory)
+        raise VectorFileError([f"directory={where!r}: holds no vector files (*.json besides {SCHEMA_FILE})"])
     cases: list[Case] = []
     first: dict[str, str] = {}
     for path in paths:
         for case in load_file(path):
             if case.id in first:
                 raise VectorFileError(
-                    [f"{one_line(str(path))}: case {case.id!r}: the id is also in {first[case.id]}"]
+                    [f"path={str(path)!r}: case {case.id!r}: the id is also in {first[case.id]}"]
                 )
             first[case.id] = path.name
             cases.append(case)

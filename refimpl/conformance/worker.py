@@ -38,6 +38,8 @@ __all__ = [
     "public_methods",
 ]
 
+STARTUP_TIMEOUT = 60.0
+"""Seconds the worker may take to start and build the adapter, whatever the per-case limit."""
 Kind = Literal["output", "raised", "missing", "timeout", "died"]
 
 
@@ -173,8 +175,10 @@ def _serve(spec: str, connection: Any, parent: int) -> None:
 class AdapterProcess:
     """An adapter built by its factory in a worker process (spawned), called with a time limit.
 
-    ``timeout`` (seconds, ``None`` for none) bounds the factory and each call. A call that runs over
-    kills the process; the next call starts a new one. Use as a context manager, or call :meth:`close`.
+    ``timeout`` (seconds, ``None`` for none) bounds each call, and starting the worker with its factory
+    gets at least ``STARTUP_TIMEOUT`` (a new interpreter importing numpy can take seconds on a busy
+    machine). A call that runs over kills the process; the next call starts a new one. Use as a context
+    manager, or call :meth:`close`.
     """
 
     def __init__(self, spec: str, timeout: float | None) -> None:
@@ -200,13 +204,12 @@ class AdapterProcess:
         process.start()
         there.close()
         self._process, self._connection = process, here
-        answer = self._receive()
+        limit = None if self.timeout is None else max(self.timeout, STARTUP_TIMEOUT)
+        answer = self._receive(limit)
         if isinstance(answer, Outcome):
             self.kill()
             if answer.kind == "timeout":
-                raise FactoryError(
-                    f"the adapter factory {self.spec!r} did not return within {self.timeout:g} s"
-                )
+                raise FactoryError(f"the adapter factory {self.spec!r} did not return within {limit:g} s")
             raise FactoryError(f"the adapter factory {self.spec!r} failed: {answer.message}")
         kind, payload = answer
         if kind != "ready":
@@ -226,15 +229,15 @@ class AdapterProcess:
         except (OSError, ValueError) as exc:
             self.kill()
             return Outcome("died", message=f"the adapter's process could not be reached ({exc})")
-        answer = self._receive()
+        answer = self._receive(self.timeout)
         if isinstance(answer, Outcome) and answer.kind in ("timeout", "died"):
             self.kill()
             return answer
         return answer  # type: ignore[no-any-return]
 
-    def _receive(self) -> Any:
-        if not self._connection.poll(self.timeout):
-            return Outcome("timeout", message=f"timed out after {self.timeout:g} s (the worker was stopped)")
+    def _receive(self, limit: float | None) -> Any:
+        if not self._connection.poll(limit):
+            return Outcome("timeout", message=f"timed out after {limit:g} s (the worker was stopped)")
         try:
             return self._connection.recv()
         except (EOFError, OSError):
