@@ -355,3 +355,14 @@ def test_a_reproduction_is_safe_to_paste_whatever_the_id_and_inputs(tmp_path, ca
         timeout=60,
     ).stdout
     assert shown == argv[2] and not (tmp_path / "PWNED").exists()
+
+
+def test_the_hand_checks_know_every_field_of_the_schema():
+    from refimpl.conformance import vector_schema
+
+    schema = SCHEMA.schema
+    case = schema["$defs"]["case"]
+    assert tuple(schema["required"]) == vector_schema._HEADER == tuple(schema["properties"])
+    assert tuple(case["required"]) == vector_schema._CASE
+    assert set(case["properties"]) == {*vector_schema._CASE, "output", "error", "alternatives"}
+    assert schema["properties"]["schema"]["const"] == vector_schema.SCHEMA_NAME

@@ -3,9 +3,12 @@
 - :mod:`.vectors`: the JSON vector files (schema ``vectors/schema.json``), loading and canonical writing;
 - :mod:`.generate`: the cases, with expected outcomes computed by refimpl (``refimpl vectors generate``);
 - :mod:`.adapter`: the :class:`Adapter` protocol an implementation plugs in through, and refimpl's own;
-- :mod:`.harness`: running an adapter on the cases, pass / fail / skip, reproductions, reports
+- :mod:`.vector_schema`: the checks every vector file passes before it is used (the schema, by hand);
+- :mod:`.harness`: running an adapter on the cases, pass / fail / skip, coverage, reproductions
   (``refimpl conformance --adapter module:factory``);
-- :mod:`.commands`: the two CLI subcommands.
+- :mod:`.worker`: calling the adapter, in a worker process with a time limit;
+- :mod:`.commands`: the two CLI subcommands, and the report;
+- :mod:`.pytest_plugin`: the harness as a pytest plugin (``pytest --refimpl-adapter=module:factory``).
 
 docs/conformance.md explains the files field by field and how to write an adapter.
 """

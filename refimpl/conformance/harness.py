@@ -117,7 +117,7 @@ class Report:
 
 def summarise(results: Iterable[Result]) -> dict[str, int]:
     """The number of results of each status."""
-    counts = {status: 0 for status in STATUSES}
+    counts: dict[str, int] = {status: 0 for status in STATUSES}
     for result in results:
         counts[result.status] += 1
     return counts

@@ -150,7 +150,9 @@ def pytest_collection_modifyitems(
     if _STATE in config.stash:
         collector = _Cases.from_parent(session, name="refimpl-conformance", nodeid="refimpl-conformance")
         cases = collector.collect()
-        report = pytest.CollectReport(collector.nodeid, "passed", None, cases)
+        report = pytest.CollectReport(
+            collector.nodeid, "passed", None, list[pytest.Item | pytest.Collector](cases)
+        )
         session.ihook.pytest_collectreport(report=report)  # so that "collected N items" counts them
         items.extend(cases)
 

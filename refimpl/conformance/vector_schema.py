@@ -44,8 +44,8 @@ _MAX_PROBLEMS = 50
 
 _ID = r"[a-z][a-z0-9_]*/[a-z0-9][a-z0-9.-]*"
 _FILE, _FUNCTION, _FLAG, _AMBIGUITY = r"[a-z0-9_]+", r"[a-z][a-z0-9_]*", r"[a-z0-9][a-z0-9-]*", r"A-[0-9]{3}"
-_HEADER = ("schema", "file", "title", "spec", "generator", "notes", "verdicts", "functions", "flags")
-_HEADER += ("tolerances", "cases")
+_HEADER: tuple[str, ...] = ("schema", "file", "title", "spec", "generator", "notes", "verdicts")
+_HEADER += ("functions", "flags", "tolerances", "cases")
 _CASE = ("id", "function", "comment", "flags", "verdict", "inputs")
 _VERDICTS = ("valid", "invalid", "acceptable")
 
@@ -238,8 +238,8 @@ def check_document(document: Any, where: str) -> list[str]:
         if key != "cases":
             check.walk(key, value, 1)
     _header(check, document)
-    functions = document.get("functions") if isinstance(document.get("functions"), dict) else {}
-    flags = document.get("flags") if isinstance(document.get("flags"), dict) else {}
+    functions: dict[str, Any] = document["functions"] if isinstance(document.get("functions"), dict) else {}
+    flags: dict[str, Any] = document["flags"] if isinstance(document.get("flags"), dict) else {}
     if "cases" not in document:
         return check.problems[:_MAX_PROBLEMS]
     cases = document["cases"]
