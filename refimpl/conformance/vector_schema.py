@@ -72,7 +72,7 @@ class _BadNumber:
         self.text = text if len(text) <= 20 else f"a number of {len(text)} characters"
 
 
-class _Duplicated(dict):  # type: ignore[type-arg]
+class _Duplicated(dict[str, Any]):
     """An object in which a key occurs more than once (JSON readers disagree on which value wins)."""
 
     duplicate: str = ""

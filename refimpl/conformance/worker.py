@@ -233,7 +233,7 @@ class AdapterProcess:
         if isinstance(answer, Outcome) and answer.kind in ("timeout", "died"):
             self.kill()
             return answer
-        return answer  # type: ignore[no-any-return]
+        return answer
 
     def _receive(self, limit: float | None) -> Any:
         if not self._connection.poll(limit):
