@@ -8,9 +8,10 @@ so the results do not depend on the executor: serial, threads, local processes o
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from concurrent.futures import Executor, ProcessPoolExecutor
 from dataclasses import dataclass, field
 from typing import Any, TypeVar
@@ -48,17 +49,8 @@ def sweep(
     if len(tasks) == 0:
         return []
     if executor is None:
-        workers = min(len(tasks), os.cpu_count() or 1)
-        pool = ProcessPoolExecutor(max_workers=workers, initializer=_leave_interrupts_to_the_parent)
-        try:
-            results = sweep(function, tasks, executor=pool, progress=progress)
-        except BaseException:  # Ctrl-C, SIGTERM: stop the workers now rather than wait for their tasks
-            for process in list((pool._processes or {}).values()):  # no public way before Python 3.14
-                process.terminate()
-            pool.shutdown(wait=False, cancel_futures=True)
-            raise
-        pool.shutdown()
-        return results
+        with interruptible_pool(min(len(tasks), os.cpu_count() or 1)) as pool:
+            return sweep(function, tasks, executor=pool, progress=progress)
     results = []
     for result in executor.map(function, tasks):
         results.append(result)
@@ -67,11 +59,30 @@ def sweep(
     return results
 
 
-def _leave_interrupts_to_the_parent() -> None:
+def _start_worker(initializer: Callable[..., None] | None, *initargs: Any) -> None:
     """Pool workers ignore Ctrl-C (the parent stops them), so an interrupt prints one line, not one each;
     SIGTERM ends a worker at once (a forked worker would otherwise inherit the parent's handler)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    if initializer is not None:
+        initializer(*initargs)
+
+
+@contextlib.contextmanager
+def interruptible_pool(
+    workers: int, initializer: Callable[..., None] | None = None, initargs: tuple[Any, ...] = ()
+) -> Iterator[ProcessPoolExecutor]:
+    """A local process pool that Ctrl-C or SIGTERM stops at once: its workers are terminated rather than
+    waited for (``ProcessPoolExecutor`` alone would finish every running task first)."""
+    pool = ProcessPoolExecutor(workers, initializer=_start_worker, initargs=(initializer, *initargs))
+    try:
+        yield pool
+    except BaseException:
+        for process in list((pool._processes or {}).values()):  # no public way before Python 3.14
+            process.terminate()
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    pool.shutdown()
 
 
 @dataclass(frozen=True)

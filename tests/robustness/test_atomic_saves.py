@@ -38,7 +38,7 @@ def pausing(name):
         if len(calls) == stop_at:
             sys.stderr.write(f"STOP {name}\\n")
             sys.stderr.flush()
-            time.sleep(3)  # long enough for the signal, short where the save defers it
+            time.sleep(float(sys.argv[4]))  # long enough for the signal, short where the save defers it
         return real(*args, **kwargs)
     return call
 proxy = Pausing()
@@ -53,8 +53,8 @@ ENV = os.environ | {"PYTHONPATH": str(ROOT)}
 SIGNALS = (signal.SIGKILL, signal.SIGTERM, signal.SIGINT)
 
 
-def child(stop_at, out, seed=0):
-    command = [sys.executable, "-c", CHILD, str(stop_at), str(out), str(seed)]
+def child(stop_at, out, seed=0, pause=3.0):
+    command = [sys.executable, "-c", CHILD, str(stop_at), str(out), str(seed), str(pause)]
     return subprocess.Popen(
         command, stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True, env=ENV, start_new_session=True
     )
@@ -171,7 +171,7 @@ def test_a_second_writer_is_refused_while_the_first_saves(sets, tmp_path):
     old, _, calls, before, _ = sets
     target = tmp_path / "weights"
     shutil.copytree(old, target)
-    first = child(len(calls) // 2, target)
+    first = child(len(calls) // 2, target, pause=120.0)  # in the middle of writing the files
     assert wait_for_stop(first)
     second = subprocess.run(
         [sys.executable, "-m", "refimpl.cli", "train", "--out", str(target), "--episodes", "5", "--force"],

@@ -653,46 +653,9 @@ EXEMPT = {
             "TrainingResult",
             "StoredPolicy",
             "RewardCase",
-            "Report",
-            "Result",
-            "Case",
-            "Cases",
-            "Function",
-            "Raises",
-            "VectorFile",
         ],
         RECORDS,
     ),
-    **dict.fromkeys(
-        [
-            "Adapter",
-            "ReferenceAdapter",
-            "load_adapter",
-            "mission_outcome",
-            "network_from_json",
-            "team_member",
-            "cmd_conformance",
-            "cmd_vectors_generate",
-            "register",
-            "build_files",
-            "write_vectors",
-            "compare",
-            "failure_text",
-            "names_argument",
-            "plain",
-            "read_patterns",
-            "reproduction",
-            "run_case",
-            "run_cases",
-            "selected",
-            "dumps",
-            "load_case",
-            "load_vectors",
-            "vector_paths",
-        ],
-        HARNESS,
-    ),
-    "load_file": "a file reader: hostile vector files in test_hostile_files.py",
     "read_bounded": "a file reader: oversized and sparse files in test_hostile_files.py",
     "read_json": "a file reader: deep and broken JSON in test_hostile_files.py",
     "read_network_file": "a file reader: hostile network files in test_hostile_files.py",
@@ -724,8 +687,12 @@ EXEMPT = {
 }
 
 
+EXEMPT_PACKAGES = {"refimpl.conformance": HARNESS}
+
+
 def public_callables():
-    """(module, name) of every callable in every refimpl module's ``__all__``."""
+    """(module, name) of every callable in every refimpl module's ``__all__``, but for the packages of
+    :data:`EXEMPT_PACKAGES`."""
     import refimpl
 
     found = []
@@ -733,6 +700,8 @@ def public_callables():
         try:
             module = importlib.import_module(info.name)
         except ImportError:  # a module of an absent extra
+            continue
+        if info.name.startswith(tuple(EXEMPT_PACKAGES)):
             continue
         found += [(info.name, n) for n in getattr(module, "__all__", []) if callable(getattr(module, n))]
     return found

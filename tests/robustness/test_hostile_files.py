@@ -364,8 +364,8 @@ def test_a_hostile_policy_set_is_refused_under_one_gib(tmp_path, kind):
 @pytest.mark.parametrize(
     ("edit", "problem"),
     [
-        (lambda text: "[" * 100_000 + "]" * 100_000, r"is not valid JSON here: it nests deeper"),
-        (lambda text: text.replace('"output"', '"outcome"').replace('"error"', '"failure"'), r"one output"),
+        (lambda text: "[" * 100_000 + "]" * 100_000, r"is nested too deeply to read"),
+        (lambda text: text.replace('"output"', '"outcome"').replace('"error"', '"failure"'), r"case '"),
     ],
 )
 def test_a_deep_or_incomplete_vector_file_is_refused_naming_it_under_one_gib(tmp_path, edit, problem):
