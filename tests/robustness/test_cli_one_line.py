@@ -2,6 +2,7 @@
 (exit 2) or ``refimpl: internal error, please report: …`` (exit 70); Ctrl-C is ``refimpl: interrupted``
 (exit 130) and SIGTERM ``refimpl: terminated`` (exit 143), and neither leaves partial output behind."""
 
+import contextlib
 import json
 import os
 import signal
@@ -121,11 +122,16 @@ def test_a_signal_during_training_is_one_line_and_leaves_nothing(tmp_path, sig, 
     env = os.environ | {"PYTHONPATH": str(ROOT)}
     out = tmp_path / "set"
     command = [sys.executable, "-m", "refimpl.cli", "train", "--out", str(out), "--episodes", "100000"]
-    process = subprocess.Popen(command, stderr=subprocess.PIPE, text=True, env=env)
-    assert process.stderr.readline().startswith("training 4 scenarios")
-    time.sleep(1.0)
-    process.send_signal(sig)
-    _, err = process.communicate(timeout=60)
+    process = subprocess.Popen(command, stderr=subprocess.PIPE, text=True, env=env, start_new_session=True)
+    try:
+        assert process.stderr.readline().startswith("training 4 scenarios")
+        time.sleep(1.0)
+        process.send_signal(sig)
+        _, err = process.communicate(timeout=60)
+    finally:  # whatever happens, no process of this test outlives it
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(process.pid, signal.SIGKILL)
+        process.wait()
     assert process.returncode == status, err
     assert err.strip().splitlines()[-1] == f"refimpl: {word}" and "Traceback" not in err
     assert sorted(p.name for p in tmp_path.iterdir()) == []  # no set, no temporary folder, no lock
