@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
+from vector_rejections import assert_rejects, cases
 
 from refimpl.completion import READINGS, coordinated_action, mission_complete, record_end
 from refimpl.distribution import agent_counts, counts_from_matrix, distribution_matrix
@@ -92,19 +93,23 @@ def test_coordinated_action():
     assert coordinated_action("scout", [3, 1], 2, "end", reading="example", initial_counts=[3, 2]) == "scout"
 
 
+def _coordinated(counts, l, reading, initial_counts):
+    return coordinated_action(1, counts, l, 0, reading=reading, initial_counts=initial_counts)
+
+
+@pytest.mark.parametrize("case", cases("mission_complete"))
+def test_eq12_rejects_the_vectors_invalid_input(case):
+    assert_rejects(mission_complete, case)
+    assert_rejects(_coordinated, case)
+
+
+# Inputs the vectors do not hold (JSON cannot tell 2.0 from 2, nor hold a numpy array).
 @pytest.mark.parametrize(
     ("kwargs", "exc", "match"),
     [
-        ({"counts": [3, 2], "l": 0}, ValueError, r"l=0: must be >= 1"),
         ({"counts": [3, 2], "l": 2.0}, TypeError, r"l=2.0: must be an integer"),
-        ({"counts": [3, -1], "l": 2}, ValueError, r"counts=.*>= 0"),
         ({"counts": [3.0, 2.0], "l": 2}, TypeError, r"counts=.*integers"),
         ({"counts": np.array([], dtype=int), "l": 2}, ValueError, r"counts=.*non-empty"),
-        (
-            {"counts": [3, 2], "l": 2, "reading": "vote"},
-            ValueError,
-            r"reading='vote': must be one of",
-        ),
         (
             {"counts": [3, 2], "l": 2, "reading": "half"},
             ValueError,
@@ -114,11 +119,6 @@ def test_coordinated_action():
             {"counts": [3, 2], "l": 2, "reading": "example", "initial_counts": [3]},
             ValueError,
             r"initial_counts=.*shape of counts",
-        ),
-        (
-            {"counts": [3, 2], "l": 2, "reading": "example", "initial_counts": [2, 2]},
-            ValueError,
-            r"counts=.*<= initial_counts",
         ),
     ],
 )
@@ -130,14 +130,20 @@ def test_eq12_rejects_bad_input(kwargs, exc, match):
         coordinated_action(1, args.pop("counts"), args.pop("l"), 0, **args)
 
 
+def _record_end(D, ended):
+    return record_end(D, ended if isinstance(ended, int) else np.asarray(ended))
+
+
+@pytest.mark.parametrize("case", cases("record_end"))
+def test_eq11_rejects_the_vectors_invalid_ends(case):
+    assert_rejects(_record_end, case)
+
+
 @pytest.mark.parametrize(
     ("ended", "exc", "match"),
     [
-        (5, ValueError, r"ended=5: must be an agent index < r = 5"),
         (-1, ValueError, r"ended=-1: must be >= 0"),
-        (True, TypeError, r"not a bool"),
         (np.array([1, 0, 0, 0, 0]), TypeError, r"boolean mask"),
-        (np.array([True, False]), ValueError, r"shape \(5,\)"),
     ],
 )
 def test_eq11_rejects_bad_ended(ended, exc, match):

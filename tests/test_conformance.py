@@ -24,7 +24,7 @@ from refimpl.conformance.adapter import (
     network_from_json,
     team_member,
 )
-from refimpl.conformance.cases import FILES, FLAGS, Cases, Raises
+from refimpl.conformance.cases import FILES, FLAGS, Cases, Invalid, Raises, Valid
 from refimpl.conformance.commands import register
 from refimpl.conformance.generate import build_files, write_vectors
 from refimpl.conformance.harness import (
@@ -552,11 +552,15 @@ def test_network_from_json_builds_the_network():
 def test_declaring_a_case_checks_flags_and_declared_errors():
     cases = Cases("num_subenvironments")
     with pytest.raises(ValueError, match="flags='no-such-flag': of case num_subenvironments/x"):
-        cases.valid("x", "", dim_s_env=1, delta_s=1, flags=["no-such-flag"])
+        Valid("x", "", {"dim_s_env": 1, "delta_s": 1}, ("no-such-flag",)).declare(cases)
     with pytest.raises(RuntimeError, match="refimpl raised ValueError"):
-        cases.valid("x", "", dim_s_env=0, delta_s=1)
+        Valid("x", "", {"dim_s_env": 0, "delta_s": 1}).declare(cases)
     with pytest.raises(RuntimeError, match="refimpl returned 1"):
-        cases.invalid("x", "", Raises(ValueError, "dim_s_env", "must be >= 1"), dim_s_env=1, delta_s=1)
+        Invalid(
+            "x", "", Raises(ValueError, "dim_s_env", "must be >= 1"), {"dim_s_env": 1, "delta_s": 1}
+        ).declare(cases)
     with pytest.raises(RuntimeError, match="does not name 'delta_s'"):
-        cases.invalid("x", "", Raises(ValueError, "delta_s", "must be >= 1"), dim_s_env=0, delta_s=1)
+        Invalid(
+            "x", "", Raises(ValueError, "delta_s", "must be >= 1"), {"dim_s_env": 0, "delta_s": 1}
+        ).declare(cases)
     assert cases.built == []

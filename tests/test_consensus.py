@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from vector_rejections import assert_rejects, cases
 
 from refimpl.consensus import (
     ConsensusResult,
@@ -292,6 +293,19 @@ def test_nb_is_on_the_simplex_and_ignores_agent_order(seed: int, n: int, s: int,
 
 # --- validation ------------------------------------------------------------------------------
 
+
+@pytest.mark.parametrize(
+    ("function", "case"),
+    [
+        pytest.param(function, case.values[0], id=case.id)
+        for function in (consensus_step, average_consensus, novelty_biased_consensus)
+        for case in cases(function.__name__)
+    ],
+)
+def test_consensus_rejects_the_vectors_invalid_input(function, case) -> None:
+    assert_rejects(function, case)
+
+
 GOOD = np.array([[0.5, 0.5], [0.2, 0.8]])
 
 
@@ -334,7 +348,6 @@ def test_string_beliefs_are_rejected() -> None:
         ),
         ([[0.0, 1.0], [1.0, 0.0]], TypeError, r"adjacency=.*bool array, got dtype float64"),
         (_complete(3), ValueError, r"adjacency=.*shape \(N, N\)=\(2, 2\), got \(3, 3\)"),
-        (np.ones((2, 2), dtype=bool), ValueError, r"adjacency=.*diagonal must be False"),
     ],
 )
 def test_consensus_rejects_invalid_adjacency(adjacency, error, pattern) -> None:
@@ -373,9 +386,7 @@ def test_alpha_sum_just_above_tolerance_is_rejected() -> None:
         ({"gain": 1.0}, ValueError, r"gain=1\.0: gain \* max_degree must be < 1; max_degree=1"),
         ({"gain": "0.1"}, TypeError, r"gain='0\.1': must be an array of real numbers"),
         ({"gain": np.nan}, ValueError, r"gain=nan: must contain only finite"),
-        ({"tol": -1e-3}, ValueError, r"tol=-0\.001: must be >= 0"),
         ({"tol": [1e-3]}, ValueError, r"tol=\[0\.001\]: must be 0-dimensional"),
-        ({"max_iter": 0}, ValueError, r"max_iter=0: must be >= 1"),
         ({"max_iter": 10.0}, TypeError, r"max_iter=10\.0: must be an integer"),
         ({"max_iter": True}, TypeError, r"max_iter=True: must be an integer"),
         (
@@ -412,11 +423,6 @@ def test_gain_limit_uses_the_largest_degree() -> None:
     ("kwargs", "error", "pattern"),
     [
         (
-            {"components": [0.0, 1.0]},
-            TypeError,
-            r"components=\[0\.0, 1\.0\]: must be an array of integers, got dtype float64",
-        ),
-        (
             {"components": [True, False]},
             TypeError,
             r"components=.*must be an array of integers, got dtype bool",
@@ -427,13 +433,7 @@ def test_gain_limit_uses_the_largest_degree() -> None:
             r"components=\[0, 1, 1\]: must have shape \(N,\)=\(2,\), got \(3,\)",
         ),
         ({"components": [[0, 1]]}, ValueError, r"components=.*must have shape \(N,\)=\(2,\), got \(1, 2\)"),
-        (
-            {"components": [0, 2]},
-            ValueError,
-            r"components=\[0, 2\]: entries must lie in \[-1, S - 1\] with S=2",
-        ),
         ({"components": [-2, 0]}, ValueError, r"components=\[-2, 0\]: entries must lie in \[-1, S - 1\]"),
-        ({"components": [0, 1], "focus_weight": 1.0}, ValueError, r"focus_weight=1\.0: must lie in \(0, 1\)"),
         ({"components": [0, 1], "focus_weight": 0.0}, ValueError, r"focus_weight=0\.0: must lie in \(0, 1\)"),
         (
             {"components": [0, 1], "focus_weight": "0.8"},

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
+from vector_rejections import assert_rejects, cases
 
 from refimpl.distribution import agent_counts, counts_from_matrix, distribution_matrix
 
@@ -59,12 +60,16 @@ def test_distribution_matrix_worked_example():
     ]  # fmt: skip
 
 
+@pytest.mark.parametrize("case", cases("agent_counts", "distribution_matrix"))
+def test_distribution_rejects_the_vectors_invalid_teams(case):
+    assert_rejects(agent_counts, case)
+    assert_rejects(distribution_matrix, case)
+
+
+# Inputs the vectors do not hold (JSON cannot tell 3.0 from 3).
 @pytest.mark.parametrize(
     ("r", "eta", "exc", "match"),
     [
-        (2, 3, ValueError, r"r=2: must be >= eta = 3"),
-        (0, 1, ValueError, r"r=0: must be >= 1"),
-        (3, 0, ValueError, r"eta=0: must be >= 1"),
         (3.0, 1, TypeError, r"r=3.0: must be an integer"),
         (3, None, TypeError, r"eta=None: must be an integer"),
     ],
@@ -76,16 +81,17 @@ def test_distribution_rejects_bad_team(r, eta, exc, match):
         distribution_matrix(r, eta)
 
 
+@pytest.mark.parametrize("case", cases("counts_from_matrix"))
+def test_counts_reject_the_vectors_invalid_matrices(case):
+    assert_rejects(counts_from_matrix, case)
+
+
 @pytest.mark.parametrize(
     ("D", "exc", "match"),
     [
-        ([[1, 1], [0, 1]], ValueError, r"row 0 has more than one 1"),
-        ([[2, 0]], ValueError, r"entries must be 0 or 1"),
         ([[0.5, 0.5]], ValueError, r"entries must be 0 or 1"),
-        ([1, 0], ValueError, r"must be 2-D"),
         (np.zeros((2, 0)), ValueError, r"at least one column"),
         ([["a"]], TypeError, r"dtype"),
-        ("D", TypeError, r"D='D'"),
     ],
 )
 def test_counts_rejects_bad_matrix(D, exc, match):

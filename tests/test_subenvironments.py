@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
+from vector_rejections import assert_rejects, cases
 
 from refimpl.subenvironments import asrp_action, num_subenvironments, partition_states
 
@@ -77,13 +78,17 @@ def test_asrp_worked_example():
     assert asrp_action([1.0, 1.0, 1.0], 3) == 0
 
 
+@pytest.mark.parametrize("case", cases("num_subenvironments", "partition_states"))
+def test_partition_rejects_the_vectors_invalid_sizes(case):
+    assert_rejects(num_subenvironments, case)
+    assert_rejects(partition_states, case)
+
+
+# Inputs the vectors do not hold (JSON cannot tell 10.0 from 10).
 @pytest.mark.parametrize(
     ("args", "exc", "match"),
     [
-        ((0, 10), ValueError, r"dim_s_env=0: must be >= 1"),
-        ((10, 0), ValueError, r"delta_s=0: must be >= 1"),
         ((10.0, 3), TypeError, r"dim_s_env=10.0: must be an integer"),
-        ((10, True), TypeError, r"delta_s=True: must be an integer"),
         (("10", 3), TypeError, r"dim_s_env='10': must be an integer"),
         ((-5, 3), ValueError, r"dim_s_env=-5"),
     ],
@@ -95,18 +100,19 @@ def test_partition_rejects_bad_sizes(args, exc, match):
         partition_states(*args)
 
 
+@pytest.mark.parametrize("case", cases("asrp_action"))
+def test_asrp_rejects_the_vectors_invalid_input(case):
+    assert_rejects(asrp_action, case)
+
+
+# Inputs the vectors do not hold (an integral float e; JSON has no NaN or infinity).
 @pytest.mark.parametrize(
     ("q", "e", "exc", "match"),
     [
-        ([1.0, 2.0], 0, ValueError, r"e=0: must be >= 1"),
-        ([1.0, 2.0], 3, ValueError, r"e=3: must be <= len\(q\) = 2"),
         ([1.0, 2.0], 1.0, TypeError, r"e=1.0: must be an integer"),
         ([1.0, float("nan")], 1, ValueError, r"q=.*finite"),
         ([1.0, float("inf")], 1, ValueError, r"q=.*finite"),
-        ([], 1, ValueError, r"q=.*at least one"),
-        ([[1.0, 2.0]], 1, ValueError, r"q=.*1-dimensional"),
         (["a", "b"], 1, TypeError, r"q=.*real numbers"),
-        ("ab", 1, TypeError, r"q=.*real numbers"),
     ],
 )
 def test_asrp_rejects_bad_input(q, e, exc, match):

@@ -1,7 +1,8 @@
 """Conformance vectors and the harness that checks another implementation against refimpl.
 
 - :mod:`.vectors`: the JSON vector files (schema ``vectors/schema.json``), loading and canonical writing;
-- :mod:`.generate`: the cases, with expected outcomes computed by refimpl (``refimpl vectors generate``);
+- :mod:`.cases`: the cases as data, one module per vector file;
+- :mod:`.generate`: the files, with expected outcomes computed by refimpl (``refimpl vectors generate``);
 - :mod:`.adapter`: the :class:`Adapter` protocol an implementation plugs in through, and refimpl's own;
 - :mod:`.harness`: running an adapter on the cases, pass / fail / skip, reproductions, reports
   (``refimpl conformance --adapter module:factory``);

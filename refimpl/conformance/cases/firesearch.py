@@ -1,0 +1,134 @@
+"""firesearch.json — §IV: the fire-search model, the reward of [1] and the BM baseline."""
+
+from __future__ import annotations
+
+from .base import Acceptable, Function, Valid, VectorFile, initial_belief, invalid
+from .base import value_error as ve
+
+__all__ = ["FILE", "TABLE"]
+
+MODEL, REWARDS, PADDED = ("fire-model",), ("reward-of-1",), ("padded-input",)
+SEARCH, SURE, B4 = [0.1, 0.4, 0.3, 0.1, 0.1], [0.05, 0.8, 0.1, 0.05], initial_belief(4)
+ENDED = [0.1, 0.6, 0.2, 0.1]
+TIE = [0.1, 0.4, 0.4, 0.1]
+
+
+def _at(n_rooms: int, belief: list[float], location: int, agent: int, n_agents: int) -> dict[str, object]:
+    return dict(n_rooms=n_rooms, belief=belief, location=location, agent=agent, n_agents=n_agents)
+
+
+# fmt: off
+TABLE = {
+    "firesearch_belief_update": (
+        Valid("scout-sees-video", "4 rooms, scout room 1 (action 2), video",
+              dict(n_rooms=4, belief=B4, action=2, observation=0), MODEL),
+        Valid("scout-sees-none", "the same scout seeing nothing",
+              dict(n_rooms=4, belief=B4, action=2, observation=2), MODEL),
+        Valid("pse-thermal", "the PSE (10 rooms), scout room 0, thermal",
+              dict(n_rooms=10, belief=initial_belief(10), action=1, observation=1), MODEL),
+        Valid("end-keeps-belief", "after end only 'unknown'; the belief stays",
+              dict(n_rooms=3, belief=ENDED, action=0, observation=3), MODEL),
+        *invalid(
+            ("end-then-video", "nothing is sensed after end",
+             ve("observation", "has probability 0 after action=0"),
+             dict(n_rooms=3, belief=ENDED, action=0, observation=0), (*MODEL, "zero-evidence")),
+            ("action-beyond-rooms", "actions are 0 … Δ", ve("action", "must be <= 4"),
+             dict(n_rooms=4, belief=B4, action=5, observation=0)),
+            ("belief-wrong-length", "a belief has Δ + 1 entries",
+             ve("belief", "must have length n_rooms + 1 = 5"),
+             dict(n_rooms=4, belief=[0.5, 0.5], action=1, observation=0)),
+            ("observation-beyond-unknown", "observations are 0 … 3", ve("observation", "must be <= 3"),
+             dict(n_rooms=4, belief=B4, action=1, observation=4)),
+        ),
+    ),
+    "firesearch_reward": (
+        Valid("u-leads-agent-0", "u leads: rank value 20 plus agent 0's tour from home",
+              _at(4, B4, 4, 0, 2), REWARDS),
+        Valid("u-leads-agent-1", "agent 1 of 2 starts at room 2 and tours backwards",
+              _at(4, B4, 4, 1, 2), REWARDS),
+        Valid("u-leads-in-a-room", "agent 0 in room 1: tour from there, own room penalised",
+              _at(4, B4, 1, 0, 2), REWARDS),
+        Valid("search", "c = 0.4 / 0.3 < 0.667 K: ranks 200, 160, 120; the agent stands in room 0",
+              _at(4, SEARCH, 0, 0, 1), REWARDS),
+        Valid("nearly-sure", "c = 0.6 / 0.25 = 2.4: end +100",
+              _at(3, [0.1, 0.6, 0.25, 0.05], 3, 0, 1), REWARDS),
+        Valid("sure", "c = 8 >= K: end +200, rank 1 and 2 rooms 120 and 100", _at(3, SURE, 1, 0, 1), REWARDS),
+        Valid("rank-tolerance", "rooms 0 and 1 lie within 1e-4: they share rank 1",
+              _at(3, [0.19996, 0.30004, 0.3, 0.2], 3, 0, 1), REWARDS),
+        Valid("confidence-threshold",
+              "c = 0.50025 / 0.25 = 2.001 lies just below 0.667 * 3 in float64: search",
+              _at(2, [0.24975, 0.50025, 0.25], 2, 0, 1), (*REWARDS, "confidence-threshold")),
+        *invalid(
+            ("agent-beyond-team", "agents are 0 … n_agents - 1", ve("agent", "must be <= 1"),
+             _at(4, B4, 4, 2, 2)),
+            ("location-beyond-home", "locations are rooms 0 … Δ - 1 and home Δ",
+             ve("location", "must be <= 4"),
+             _at(4, B4, 5, 0, 1)),
+        ),
+    ),
+    "firesearch_greedy_action": (
+        Valid("u-leads-from-home", "agent 0 starts its tour", _at(4, B4, 4, 0, 2), REWARDS),
+        Valid("sure-ends", "a sure belief ends", _at(3, SURE, 1, 0, 1), REWARDS),
+        Valid("own-room-penalty", "standing in the top room, the agent scouts the next",
+              _at(4, SEARCH, 0, 0, 1), REWARDS),
+        Acceptable("tie", "rooms 0 and 1 tie at 200: refimpl scouts room 0 (action 1)", (2,),
+                   _at(3, TIE, 3, 0, 1), (*REWARDS, "argmax-lowest")),
+        *invalid(
+            ("no-agents", "n_agents >= 1", ve("n_agents", "must be >= 1"), _at(3, TIE, 3, 0, 0)),
+        ),
+    ),
+    "firesearch_input_vector": (
+        Valid("full-size", "3 rooms in a PSE of 3, agent in room 1",
+              dict(n_rooms=3, location=1, belief=[0.1, 0.6, 0.2, 0.1], size=3)),
+        Valid("padded-home", "2 rooms in a PSE of 4: home keeps slot 4, zeros pad the belief",
+              dict(n_rooms=2, location=2, belief=initial_belief(2), size=4), PADDED),
+        Valid("padded-room", "2 rooms in a PSE of 4, agent in room 0",
+              dict(n_rooms=2, location=0, belief=[0.2, 0.5, 0.3], size=4), PADDED),
+        *invalid(
+            ("size-below-rooms", "the PSE is at least as large", ve("size", "must be >= 3"),
+             dict(n_rooms=3, location=0, belief=initial_belief(3), size=2)),
+        ),
+    ),
+}
+# fmt: on
+
+ROOMS, BELIEF, LOCATION = "Δ, an integer >= 1", "Δ + 1 probabilities", "0 … Δ (Δ = home)"
+REWARD_ARGS = {
+    "n_rooms": ROOMS,
+    "belief": BELIEF,
+    "location": LOCATION,
+    "agent": "0 … n_agents - 1, the agent's index in its sub-environment",
+    "n_agents": "agents of the sub-environment, >= 1",
+}
+FILE = VectorFile(
+    name="firesearch",
+    title="§IV: the fire-search model, the reward of [1] and the BM baseline",
+    notes=(
+        "One sub-environment of Δ = n_rooms rooms; room k is the paper's room k + 1.",
+        "Belief and fire state: index 0 = u (no fire here), 1 + k = fire in room k (Δ + 1 entries).",
+        "Location: 0 … Δ - 1 = rooms, Δ = home. Actions: 0 = end, 1 + k = scout room k (A-007).",
+        "Observations: 0 video, 1 thermal, 2 none, 3 unknown.",
+    ),
+    functions={
+        "firesearch_belief_update": Function(
+            "§II-A filter with the §IV model",
+            {"n_rooms": ROOMS, "belief": BELIEF, "action": "0 … Δ", "observation": "0 … 3"},
+            "the updated belief, Δ + 1 probabilities",
+        ),
+        "firesearch_reward": Function(
+            "§IV, the reward of [1]", REWARD_ARGS, "R(b, a) for a = 0 … Δ (end first)"
+        ),
+        "firesearch_greedy_action": Function("§IV-A, BM", REWARD_ARGS, "argmax_a R(b, a), an action index"),
+        "firesearch_input_vector": Function(
+            "§III-A 2) with the policy input of [1]",
+            {
+                "n_rooms": ROOMS,
+                "location": LOCATION,
+                "belief": BELIEF,
+                "size": "the PSE's rooms, >= n_rooms",
+            },
+            "2 (size + 1) floats: one-hot location (home at slot size), then the belief padded with zeros",
+        ),
+    },
+    table=TABLE,
+)
