@@ -186,7 +186,12 @@ class Cases:
             if flag not in FLAGS:
                 fail("flags", flag, f"of case {case_id} is not defined in FLAGS")
         verdict = "acceptable" if alternatives else "invalid" if raises else "valid"
-        case = {"id": case_id, "function": self.function, "comment": comment, "flags": list(flags)}
+        case: dict[str, Any] = {
+            "id": case_id,
+            "function": self.function,
+            "comment": comment,
+            "flags": list(flags),
+        }
         case |= {"verdict": verdict, "inputs": inputs} | _reference_outcome(
             case_id, self.function, inputs, raises
         )
