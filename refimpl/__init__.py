@@ -2,13 +2,13 @@
 
 The public API, by section of the paper:
 
-- §II-A, eq. (1): :class:`POMDP`, :func:`absolute_transition_pomdp`, :func:`is_absolute`, :func:`predict`,
+- §II-A, Eq. (1): :class:`POMDP`, :func:`absolute_transition_pomdp`, :func:`is_absolute`, :func:`predict`,
   :func:`belief_update`
-- §II-B, eq. (2): :class:`QNetwork`, :class:`Adam`, :class:`TrainingConfig`, :func:`train`
-- §II-C, eq. (3): :func:`consensus_step`, :func:`average_consensus`, :func:`novelty_biased_consensus`
-- §III-A, eqs. (4)–(7): :func:`num_subenvironments`, :func:`partition_states`, :func:`asrp_action`
-- §III-B, eqs. (8)–(10): :func:`agent_counts`, :func:`distribution_matrix`, :func:`counts_from_matrix`
-- §III-C, eqs. (11)–(12): :func:`record_end`, :func:`mission_complete`, :func:`coordinated_action`
+- §II-B, Eq. (2): :class:`QNetwork`, :class:`Adam`, :class:`TrainingConfig`, :func:`train`
+- §II-C, Eq. (3): :func:`consensus_step`, :func:`average_consensus`, :func:`novelty_biased_consensus`
+- §III-A, Eqs. (4)–(7): :func:`num_subenvironments`, :func:`partition_states`, :func:`asrp_action`
+- §III-B, Eqs. (8)–(10): :func:`agent_counts`, :func:`distribution_matrix`, :func:`counts_from_matrix`
+- §III-C, Eqs. (11)–(12): :func:`record_end`, :func:`mission_complete`, :func:`coordinated_action`
 - §IV: :class:`FireSearch`, :class:`Mission`, :func:`run_mission`, :func:`replay_mission`,
   :class:`QPolicy`, :class:`Greedy` (BM), :func:`evaluate`, :func:`wilson_interval`
 """

@@ -6,7 +6,8 @@ results are bitwise equal to the reference, not merely close: each batched expre
 floating-point operations in the same order as the reference does per row (A-090). Where numpy's own
 reductions would sum in another order, the batch is laid out so that numpy calls the same kernel
 (row sums over contiguous rows, strided dot products for weighted columns, stacked vector-matrix
-products for the Q-network). ``tests/test_batch.py`` checks the identity on random inputs.
+products for the Q-network). ``tests/test_batch.py`` checks the identity on random inputs. Agents and
+sub-environments are 0-based, agent i in sub-environment i mod η (A-010).
 """
 
 from __future__ import annotations
@@ -143,7 +144,7 @@ def batch_belief_update(model: FireSearch, beliefs: Any, actions: Any, observati
 
     Bayes filter of §II-A with the note's drift (A-030, A-032); ``end`` (action 0) keeps the belief
     (A-033). A row whose observation has probability 0 raises ``ValueError`` naming the row (A-023).
-    Bitwise equal to the reference row by row (A-090).
+    Bitwise equal to the reference row by row.
     """
     model = _check_model(model)
     b = _check_beliefs("beliefs", beliefs, 2, model.n_states)
@@ -227,7 +228,7 @@ def batch_reward(model: FireSearch, beliefs: Any, locations: Any, agent: Any, n_
 
     Note, "Reward" with K = 3: dense ranks with the 1e-4 tolerance (A-034), the case by ``u`` leading
     and by the largest / second largest ratio (A-035 … A-037), the own-room penalty (A-040) and the
-    tour term (A-038, A-039). ``agent`` and ``n_agents`` are ints or (B,) arrays. Bitwise equal (A-090).
+    tour term (A-038, A-039). ``agent`` and ``n_agents`` are ints or (B,) arrays. Bitwise equal.
     """
     model = _check_model(model)
     b = _check_beliefs("beliefs", beliefs, 2, model.n_states)
@@ -307,7 +308,7 @@ def batch_novelty_biased(
 
     §II-C, A-029: ``beliefs`` (B, N, S), ``components`` (B, N) with -1 for none, ``members`` (B, N) bool
     selects the agents that take part (in agent order). A row with one member returns that member's
-    belief; a row with no member returns its first agent's belief unchanged (A-091). Bitwise (A-090).
+    belief; a row with no member returns its first agent's belief unchanged (A-091). Bitwise.
     """
     b = _check_beliefs("beliefs", beliefs, 3)
     n_rows, n_agents, n_states = b.shape
@@ -394,8 +395,8 @@ _MISSION_OPTIONS = {
 
 @dataclass(frozen=True)
 class _Scenario:
-    """What every mission of a run shares: the checked options, the partition (eq. (5)), each agent's
-    sub-environment i mod η and index i // η within it (eqs. (8)–(9), A-010), and its decision rule
+    """What every mission of a run shares: the checked options, the partition (Eq. (5)), each agent's
+    sub-environment i mod η and index i // η within it (Eqs. (8)–(9)), and its decision rule
     (A-060). D itself is not stored: an agent's row is its sub-environment plus an active flag (A-094)."""
 
     n_rooms: int
@@ -424,8 +425,8 @@ def _scenario(n_rooms: Any, n_agents: Any, team: Any, options: dict[str, Any]) -
     n_rooms, n_agents, pse_rooms, l, max_steps = check_rules(
         n_rooms, n_agents, *(chosen[name] for name in ("pse_rooms", "l", "reading", "max_steps", "consensus"))
     )
-    blocks = partition_states(n_rooms, pse_rooms)  # eq. (5)
-    initial_counts = agent_counts(n_agents, len(blocks))  # eq. (8); also checks r >= η
+    blocks = partition_states(n_rooms, pse_rooms)  # Eq. (5)
+    initial_counts = agent_counts(n_agents, len(blocks))  # Eq. (8); also checks r >= η
     agents = np.arange(n_agents)
     members = team_rules(team, pse_rooms)
     local = agents // len(blocks)
@@ -448,7 +449,7 @@ def _scenario(n_rooms: Any, n_agents: Any, team: Any, options: dict[str, Any]) -
 
 
 def _groups(scenario: _Scenario) -> list[_Group]:
-    """One group per sub-environment size (at most two: Δ_S and the remainder of eq. (5))."""
+    """One group per sub-environment size (at most two: Δ_S and the remainder of Eq. (5))."""
     groups = []
     for size in np.unique(scenario.sizes):
         agents = np.flatnonzero(scenario.sizes[scenario.subenv] == size)
@@ -497,7 +498,7 @@ class _Missions:
         for g, group in enumerate(self.groups):
             self._observe_and_update(g, group, scouting, actions, observations)
         acted = self.active.copy()
-        self.active &= actions != END  # eq. (11)
+        self.active &= actions != END  # Eq. (11)
         self._agree(scouting)
         self.steps_taken[acted] += 1
         self.active &= self.steps_taken < self.scenario.max_steps  # the step cap (A-064)
@@ -509,7 +510,7 @@ class _Missions:
         scenario = self.scenario
         eta = len(scenario.starts)
         cells = (np.arange(len(self.active))[:, None] * eta + scenario.subenv)[self.active]
-        counts = np.bincount(cells, minlength=len(self.active) * eta).reshape(-1, eta)  # eq. (10)
+        counts = np.bincount(cells, minlength=len(self.active) * eta).reshape(-1, eta)  # Eq. (10)
         initial = scenario.initial_counts
         if scenario.reading == "equation":
             return np.any(counts < scenario.l, axis=1)
@@ -518,7 +519,7 @@ class _Missions:
         return np.any(2 * counts < initial, axis=1)
 
     def _decide(self, deciding: np.ndarray, actions: np.ndarray) -> None:
-        """π_i of eq. (2) for every deciding agent, batched per (group, team member); the earliest
+        """π_i of Eq. (2) for every deciding agent, batched per (group, team member); the earliest
         failing (mission, agent) raises as the reference loop would."""
         failures: list[tuple[int, int, PolicyError]] = []
         for g, group in enumerate(self.groups):
@@ -556,7 +557,7 @@ class _Missions:
         if network is not None:
             size = cast(QPolicy, rule).pse_rooms  # _network finds a network only behind a QPolicy
             q = network.forward_rows(_input_vectors(model.n_rooms, locations, beliefs, size))  # bitwise rows
-            chosen = np.argmax(q[:, : model.n_actions], axis=1)  # ASRP, eq. (7)
+            chosen = np.argmax(q[:, : model.n_actions], axis=1)  # ASRP, Eq. (7)
             suspect = np.flatnonzero(~np.all(np.isfinite(q), axis=1))
         else:
             chosen, suspect = np.zeros(len(agents), dtype=np.int64), np.arange(len(agents))
@@ -716,7 +717,7 @@ def run_missions(
     """The vectorised twin of :func:`refimpl.mission.run_mission`: one mission per generator, all at once.
 
     ``options`` as for :class:`refimpl.mission.Mission` (not ``rng``/``replay``). Record k equals
-    ``run_mission(n_rooms, n_agents, team, rng=rngs[k], **options)`` (A-090): each mission draws from
+    ``run_mission(n_rooms, n_agents, team, rng=rngs[k], **options)``: each mission draws from
     its generator as the reference does. Greedy and QNetwork-backed QPolicy members are batched; other
     rules are asked agent by agent. A failing policy raises ``PolicyError`` for the earliest step,
     lowest mission and agent (A-092).

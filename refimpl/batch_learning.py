@@ -1,4 +1,4 @@
-"""The vectorised twin of :func:`refimpl.learning.train` (§II-B, eq. (2)).
+"""The vectorised twin of :func:`refimpl.learning.train` (§II-B, Eq. (2)).
 
 The networks change only at a replay, every ``replay_every`` episodes, so the episodes between two replays
 are independent given the networks and ε; each has its own generator (A-083). This twin plays such a group

@@ -56,8 +56,8 @@ def _formatter(prog: str) -> argparse.HelpFormatter:
 
 
 def _mission_options(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--l", type=int, default=2, help="eq. (12): agents that must end (default 2)")
-    parser.add_argument("--reading", choices=READINGS, default="equation", help="eq. (12) reading (A-005)")
+    parser.add_argument("--l", type=int, default=2, help="Eq. (12): agents that must end (default 2)")
+    parser.add_argument("--reading", choices=READINGS, default="equation", help="Eq. (12) reading (A-005)")
     parser.add_argument("--consensus", choices=CONSENSUS_RULES, default="nb", help="consensus rule (A-063)")
     parser.add_argument("--max-steps", type=int, default=30, help="per-agent step cap (A-064)")
 

@@ -1,10 +1,10 @@
 """§III-C: completing the active-perception mission.
 
-Eq. (11) records an agent's ``end`` in the distribution matrix; eq. (12) ends every agent once the counts
-say the mission is complete. The paper's equation and its worked example read eq. (12) differently, and
+Eq. (11) records an agent's ``end`` in the distribution matrix; Eq. (12) ends every agent once the counts
+say the mission is complete. The paper's equation and its worked example read Eq. (12) differently, and
 the authors' companion code does a third thing; all three are offered (A-005):
 
-- ``"equation"`` (default): complete once some N_w < l, as eq. (12) is printed;
+- ``"equation"`` (default): complete once some N_w < l, as Eq. (12) is printed;
 - ``"example"``: complete once at least l agents of one sub-environment have ended (the worked example);
 - ``"half"``: complete once some sub-environment keeps fewer than half of its initial agents (the
   companion code of [1]).
@@ -84,7 +84,7 @@ def mission_complete(
     reading: Reading = "equation",
     initial_counts: ArrayLike | None = None,
 ) -> bool:
-    """Whether the coordinated end of eq. (12) fires.
+    """Whether the coordinated end of Eq. (12) fires.
 
     Eq. (12), §III-C, the condition under which every agent plays ``end`` (A-005):
 
@@ -92,8 +92,8 @@ def mission_complete(
     - ``"example"``:  ∃ w: N_w(0) − N_w ≥ l (l agents of sub-environment w have ended);
     - ``"half"``:     ∃ w: N_w < N_w(0) / 2.
 
-    ``counts`` holds the current N_w (eq. (10)); ``initial_counts`` the counts N_w(0) at the start
-    (eq. (8)), required by ``"example"`` and ``"half"``, same length, elementwise >= ``counts``. l ≥ 1.
+    ``counts`` holds the current N_w (Eq. (10)); ``initial_counts`` the counts N_w(0) at the start
+    (Eq. (8)), required by ``"example"`` and ``"half"``, same length, elementwise >= ``counts``. l ≥ 1.
     Each reading is monotone: once true, it stays true as more agents end.
     """
     counts = _check_counts(counts, "counts")

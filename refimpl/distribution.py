@@ -43,7 +43,7 @@ def distribution_matrix(r: int, eta: int) -> np.ndarray:
 
     Eq. (9), §III-B: d_iw = 1 if agent i is assigned to sub-environment w, else 0. Built by the two steps
     of §III-B: the initial allocation gives agent w to sub-environment w (w < η), the sequential assignment
-    deals the remaining r − η agents round-robin, so agent i sits in sub-environment i mod η (A-010).
+    deals the remaining r − η agents round-robin, so agent i sits in sub-environment i mod η.
     Returns an r × η int8 array with exactly one 1 per row (A-002). Requires r ≥ η ≥ 1 (A-004).
     """
     r, eta = _check_team(r, eta)
@@ -57,7 +57,7 @@ def distribution_matrix(r: int, eta: int) -> np.ndarray:
 def check_distribution_matrix(D: Any, name: str = "D") -> np.ndarray:
     """Validate a distribution matrix: 2-D, at least one column, entries 0/1, at most one 1 per row.
 
-    All-zero rows are allowed: they are agents that have ended (eq. (11), A-011). Returns an int8 copy.
+    All-zero rows are allowed: they are agents that have ended (Eq. (11), A-011). Returns an int8 copy.
     """
     if isinstance(D, (str, bytes)):
         fail(name, D, "must be a 2-D array of 0/1", TypeError)

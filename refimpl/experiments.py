@@ -2,7 +2,7 @@
 
 Four scenarios (10Lx3A, the PSE, and the buildings 18Lx5A, 20Lx6A, 25Lx8A). In each building three teams
 are evaluated over 100 missions with l = 2: the dedicated policy trained for the building (η = 1), the PSE
-policy extended by §III (sub-environments of 10 rooms, ASRP, eq. (12)), and the greedy baseline BM on the
+policy extended by §III (sub-environments of 10 rooms, ASRP, Eq. (12)), and the greedy baseline BM on the
 whole building. Training gives every scenario the same budget of agent transitions (A-080).
 """
 

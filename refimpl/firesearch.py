@@ -9,7 +9,7 @@ Conventions for one (sub-)environment of Δ = ``n_rooms`` ≥ 1 rooms (Python ro
 - Hidden fire variable, belief and true state: index 0 = ``u`` (no fire in this sub-environment),
   index 1+k = fire in room k. The belief has Δ+1 entries.
 - Agent location (fully observable, not part of the belief): 0 … Δ−1 = rooms, Δ = home ``h`` (start).
-- Actions: 0 = ``end``, 1+k = scout room k (``end`` first, so eq. (7)'s truncation keeps it: A-007).
+- Actions: 0 = ``end``, 1+k = scout room k (``end`` first, so Eq. (7)'s truncation keeps it: A-007).
 - Observations: 0 video, 1 thermal, 2 none, 3 unknown.
 """
 
@@ -216,7 +216,7 @@ class FireSearch:
         return joint / total
 
     def to_pomdp(self) -> POMDP:
-        """This model's hidden part as a tabular :class:`refimpl.pomdp.POMDP` (eq. (1), §II-A).
+        """This model's hidden part as a tabular :class:`refimpl.pomdp.POMDP` (Eq. (1), §II-A).
 
         States are the fire values, actions ``end`` and the scouts, observations the four sensor
         readings; R is None because the reward of [1] depends on the belief (A-045). The arrays are

@@ -11,7 +11,7 @@ minibatches with the target of [1]
     target = (1 − β) Q(s, a) + β (r + γ max_a' Q(s', a')),     (r alone when a = end)
 
 and ε decays by ``epsilon_decay`` down to ``epsilon_min``. The same network predicts Q(s', ·) (no target
-network, A-081). The eq. (12) coordinated end is not part of training (A-082).
+network, A-081). The Eq. (12) coordinated end is not part of training (A-082).
 
 The budget is a number of agent transitions (or, if asked, of episodes), the same for every scenario
 (A-080): larger buildings with
@@ -297,7 +297,7 @@ def train(
     config: TrainingConfig, seed: int, *, progress: Callable[[int], None] | None = None
 ) -> TrainingResult:
     """Train one Q-network per agent within the config's budget of transitions or episodes (§II-B,
-    eq. (2)).
+    Eq. (2)).
 
     ``progress`` is called with the number of transitions done after each episode (for a progress bar).
     The same config and seed give byte-identical networks and rewards.

@@ -2,13 +2,13 @@
 
 One mission, step by step, written for reading next to the paper:
 
-1. partition the building into η sub-environments of at most Δ_S rooms (eq. (5));
-2. distribute the r agents (eqs. (8)–(9)): agent i goes to sub-environment i mod η and is the
+1. partition the building into η sub-environments of at most Δ_S rooms (Eq. (5));
+2. distribute the r agents (Eqs. (8)–(9)): agent i goes to sub-environment i mod η and is the
    ``i // η``-th agent there; it uses the team's decision rule ``i // η`` (cyclically, A-060);
-3. every step, before acting, the counts N_w of eq. (10) decide the coordinated end (eq. (12), A-061);
-   otherwise each active agent asks its decision rule (with ASRP in smaller sub-environments, eq. (7));
+3. every step, before acting, the counts N_w of Eq. (10) decide the coordinated end (Eq. (12), A-061);
+   otherwise each active agent asks its decision rule (with ASRP in smaller sub-environments, Eq. (7));
 4. scouting agents move, observe and update their own belief (Bayes filter); agents that chose ``end``
-   are recorded in D (eq. (11));
+   are recorded in D (Eq. (11));
 5. the scouting agents of each sub-environment agree on a belief (consensus, §II-C, A-063);
 6. an agent that has taken ``max_steps`` steps retires as if it had ended (A-064).
 
@@ -151,7 +151,7 @@ def decide(
     agent: int,
     step: int,
 ) -> int:
-    """π_i of eq. (2) (with ASRP inside QPolicy) for agent ``agent`` at global step ``step``; a policy
+    """π_i of Eq. (2) (with ASRP inside QPolicy) for agent ``agent`` at global step ``step``; a policy
     that raises or returns an invalid action fails the mission with a PolicyError naming both."""
     try:
         action = rule.act(model, location, belief, local, n_local)
@@ -171,8 +171,8 @@ class Mission:
     wrapped as :class:`refimpl.policies.QPolicy`); the j-th agent of every sub-environment uses
     ``team[j % len(team)]`` (A-060). ``team=None`` makes a mission whose caller chooses every action
     (``step(actions)``), as an RL environment does. ``pse_rooms`` is Δ_S, the PSE's number of rooms
-    (eq. (4)); a building no larger than that is a single environment (η = 1). ``l`` and ``reading``
-    select eq. (12) (A-005).
+    (Eq. (4)); a building no larger than that is a single environment (η = 1). ``l`` and ``reading``
+    select Eq. (12) (A-005).
 
     ``message_loss`` p ∈ [0, 1) drops each directed consensus message of a step independently with
     probability p (A-067). Exactly one of ``rng`` (a fresh mission) and ``replay`` — ``(fire_room,
@@ -204,10 +204,10 @@ class Mission:
             fail("message_loss", message_loss, "must lie in [0, 1): some messages must get through")
         self.message_loss = float(message_loss)
 
-        self.blocks = partition_states(self.n_rooms, self.pse_rooms)  # eq. (5)
+        self.blocks = partition_states(self.n_rooms, self.pse_rooms)  # Eq. (5)
         self.models = [FireSearch(len(block)) for block in self.blocks]
         eta = len(self.blocks)
-        self.D = distribution_matrix(self.n_agents, eta)  # eqs. (8)-(9)
+        self.D = distribution_matrix(self.n_agents, eta)  # Eqs. (8)-(9)
         self.initial_counts = counts_from_matrix(self.D)
         self.subenv = np.argmax(self.D, axis=1)  # i mod eta
         self.local = np.arange(self.n_agents) // eta  # index of the agent within its sub-environment
@@ -267,7 +267,7 @@ class Mission:
     # -- state ---------------------------------------------------------------------------------------
     @property
     def active(self) -> np.ndarray:
-        """Agents still in the mission: those whose row of D holds a 1 (eq. (11))."""
+        """Agents still in the mission: those whose row of D holds a 1 (Eq. (11))."""
         return self.D.sum(axis=1) == 1
 
     @property
@@ -276,11 +276,11 @@ class Mission:
 
     @property
     def counts(self) -> np.ndarray:
-        """N_w of eq. (10) for the current D."""
+        """N_w of Eq. (10) for the current D."""
         return counts_from_matrix(self.D)
 
     def e(self, agent: int) -> int:
-        """Number of actions e of the agent's sub-environment (eq. (6))."""
+        """Number of actions e of the agent's sub-environment (Eq. (6))."""
         return self.models[self.subenv[agent]].n_actions
 
     # -- one step ------------------------------------------------------------------------------------
@@ -288,7 +288,7 @@ class Mission:
         """Advance every active agent by one global step and return its record.
 
         By default each agent's decision rule chooses; ``actions`` (agent index → action, one entry for
-        every active agent) lets a caller choose instead, e.g. an RL environment. Either way eq. (12)
+        every active agent) lets a caller choose instead, e.g. an RL environment. Either way Eq. (12)
         overrides the choice when the mission is complete.
         """
         if self.done:
@@ -300,7 +300,7 @@ class Mission:
             fail("actions", actions, "are required: this mission has no team to choose them")
         complete = mission_complete(
             self.counts, self.l, reading=self.reading, initial_counts=self.initial_counts
-        )  # eq. (12), on the D communicated at the end of the previous step (A-061)
+        )  # Eq. (12), on the D communicated at the end of the previous step (A-061)
         executed = np.full(self.n_agents, NOT_ACTING, dtype=np.int64)
         for i in active.tolist():
             if complete:
@@ -314,7 +314,7 @@ class Mission:
             model = self.models[self.subenv[i]]
             self.locations[i] = int(executed[i]) - 1
             self.beliefs[i] = model.belief_update(self.beliefs[i], int(executed[i]), int(observations[i]))
-        self.D = record_end(self.D, executed == END)  # eq. (11)
+        self.D = record_end(self.D, executed == END)  # Eq. (11)
         received = self._delivered()
         self._agree(observations != NOT_ACTING, received)
 

@@ -1,16 +1,16 @@
 """A PettingZoo ``ParallelEnv`` of the extended fire-search mission (§III over §IV).
 
 The environment drives the reference loop :class:`refimpl.mission.Mission`; the caller's actions take the
-place of the team's decision rules. Everything else is the mission's: the partition (eq. (5)), the
-distribution of agents (eqs. (8)–(9)), the coordinated end (eq. (12)), consensus and the step cap.
+place of the team's decision rules. Everything else is the mission's: the partition (Eq. (5)), the
+distribution of agents (Eqs. (8)–(9)), the coordinated end (Eq. (12)), consensus and the step cap.
 
 - Agents ``"agent_0"`` … ``"agent_{r-1}"``; agent i works in sub-environment i mod η (A-010).
 - Observation: the policy input of the PSE (:meth:`FireSearch.input_vector` with ``size = pse_rooms``),
   a ``Box(0, 1)`` of 2·(Δ_S + 1) values, the same for every agent so one PSE network fits all (A-110).
 - Action: ``Discrete(e)`` with e the number of actions of the agent's own sub-environment (0 = ``end``,
-  1 + k = scout room k): ASRP's truncation, eq. (7), is the space itself (A-111).
+  1 + k = scout room k): ASRP's truncation, Eq. (7), is the space itself (A-111).
 - Reward: the reward of [1] (:meth:`FireSearch.reward`) of the executed action on the belief the agent
-  acted on (A-112). Termination: the agent executed ``end`` (its own or eq. (12)'s); truncation: the step
+  acted on (A-112). Termination: the agent executed ``end`` (its own or Eq. (12)'s); truncation: the step
   cap retired it (A-113). ``infos`` carry the belief over the agent's sub-environment and its location.
 
 Needs the optional ``pettingzoo`` extra; ``import refimpl`` does not import this module.
@@ -44,7 +44,7 @@ class FireSearchParallelEnv(ParallelEnv):
     """The extended fire-search mission as a PettingZoo parallel environment (§III, §IV; A-110 … A-114).
 
     Arguments as for :class:`refimpl.mission.Mission`: a building of ``n_rooms`` rooms, ``n_agents``
-    agents, a PSE of ``pse_rooms`` rooms, eq. (12) with ``l`` and ``reading`` (A-005), the per-agent step
+    agents, a PSE of ``pse_rooms`` rooms, Eq. (12) with ``l`` and ``reading`` (A-005), the per-agent step
     cap ``max_steps`` (A-064) and the ``consensus`` rule (A-063). ``reset(seed=s)`` starts the mission that
     ``run_mission(..., rng=numpy.random.default_rng(s))`` would run (A-114).
     """
@@ -98,7 +98,7 @@ class FireSearchParallelEnv(ParallelEnv):
         return self.observation_spaces[self._check_agent(agent)]
 
     def action_space(self, agent: str) -> spaces.Discrete:
-        """``Discrete(e)``, e the number of actions of the agent's sub-environment (eq. (6), A-111)."""
+        """``Discrete(e)``, e the number of actions of the agent's sub-environment (Eq. (6), A-111)."""
         return self.action_spaces[self._check_agent(agent)]
 
     # -- episode ------------------------------------------------------------------------------------
@@ -122,7 +122,7 @@ class FireSearchParallelEnv(ParallelEnv):
         return observations, {name: self._info(i) for i, name in enumerate(self.agents)}
 
     def step(self, actions: Mapping[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
-        """One global step of the mission with the live agents' ``actions`` (eqs. (11)–(12), A-112, A-113).
+        """One global step of the mission with the live agents' ``actions`` (Eqs. (11)–(12), A-112, A-113).
 
         ``actions`` maps every live agent, and only those, to an action of its ``action_space``. Returns
         (observations, rewards, terminations, truncations, infos) for the agents that were live.

@@ -3,7 +3,7 @@
 :func:`plot_mission` draws a :class:`refimpl.mission.MissionRecord` in two panels that share the room axis:
 
 - left, the agents' paths: the room each agent stands in after every global step (home before the first
-  step), ``x`` where an agent executed ``end``, the sub-environments' borders (eq. (5)) and the fire;
+  step), ``x`` where an agent executed ``end``, the sub-environments' borders (Eq. (5)) and the fire;
 - right, the belief over time: for every room, the probability of fire held by the agents of its
   sub-environment, averaged over them (they agree after NB consensus; A-115).
 
@@ -36,7 +36,7 @@ def _check_record(record: Any) -> MissionRecord:
 
 
 def _layout(record: MissionRecord) -> tuple[list[range], np.ndarray]:
-    """The sub-environments (eq. (5)) and each agent's sub-environment i mod η (eqs. (8)–(9), A-010)."""
+    """The sub-environments (Eq. (5)) and each agent's sub-environment i mod η (Eqs. (8)–(9))."""
     blocks = partition_states(record.n_rooms, record.pse_rooms)
     return blocks, distribution_matrix(record.n_agents, len(blocks)).argmax(axis=1)
 

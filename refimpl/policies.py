@@ -1,7 +1,7 @@
 """Decision rules: how an agent turns its location and belief into an action.
 
-A decision rule is what eq. (2), §II-B, calls π_i. Two kinds exist: :class:`QPolicy` wraps any callable
-from the policy input vector to action values (a trained PSE network, eq. (7) applied on top), and the
+A decision rule is what Eq. (2), §II-B, calls π_i. Two kinds exist: :class:`QPolicy` wraps any callable
+from the policy input vector to action values (a trained PSE network, Eq. (7) applied on top), and the
 greedy baseline :class:`refimpl.baselines.Greedy` (§IV-A). The mission loop only talks to the protocol.
 """
 
@@ -34,7 +34,7 @@ class PolicyError(RuntimeError):
 
 @runtime_checkable
 class DecisionRule(Protocol):
-    """π_i of eq. (2): the action index (0 = ``end``, 1 + k = scout room k) for one agent.
+    """π_i of Eq. (2): the action index (0 = ``end``, 1 + k = scout room k) for one agent.
 
     ``model`` is the agent's (sub-)environment, ``location`` and ``belief`` its own, ``agent`` its index
     among the ``n_agents`` agents of the sub-environment.
@@ -66,7 +66,7 @@ class QPolicy:
         if check_model(model).n_rooms > self.pse_rooms:
             raise ValueError(
                 f"model.n_rooms={model.n_rooms}: a sub-environment may not exceed the PSE's "
-                f"{self.pse_rooms} rooms (eq. (5))"
+                f"{self.pse_rooms} rooms (Eq. (5))"
             )
         q = np.asarray(self.q_function(model.input_vector(location, belief, size=self.pse_rooms)))
         if q.shape != (self.pse_rooms + 1,) or not np.all(np.isfinite(q)):

@@ -38,7 +38,7 @@ Layers = list[tuple[np.ndarray, np.ndarray]]
 
 class QNetwork:
     """A ReLU multilayer perceptron with a linear output layer mapping an input to action values: the
-    q_i behind π_i of eq. (2), §II-B, and of eq. (7), §III-A (A-050).
+    q_i behind π_i of Eq. (2), §II-B, and of Eq. (7), §III-A (A-050).
 
     ``QNetwork(layers)`` takes a non-empty sequence of ``(W, b)`` pairs, ``W`` of shape
     ``(n_in, n_out)`` and ``b`` of shape ``(n_out,)``, chaining layer to layer; the arrays are copied

@@ -1,11 +1,11 @@
 """§III-A: the Policy Scope Environment, sub-environments and the Action-Space Reduced Policy.
 
-Eqs. (4)–(7). A policy trained in the PSE (Δ_S states, Δ_A actions, eq. (4)) is reused in a larger
-environment by cutting it into η sub-environments of Δ_S states (eq. (5)); in a sub-environment with fewer
-actions than the PSE, the policy only chooses among its first ``e`` outputs (ASRP, eqs. (6)–(7)).
+Eqs. (4)–(7). A policy trained in the PSE (Δ_S states, Δ_A actions, Eq. (4)) is reused in a larger
+environment by cutting it into η sub-environments of Δ_S states (Eq. (5)); in a sub-environment with fewer
+actions than the PSE, the policy only chooses among its first ``e`` outputs (ASRP, Eqs. (6)–(7)).
 
 Indices are 0-based: the paper's sub-environment w = 1 … η is ``w - 1`` here, and its action j = 1 … e
-is ``j - 1``. In the case study a "state" of eq. (5) is a room (A-013).
+is ``j - 1``. In the case study a "state" of Eq. (5) is a room (A-013).
 """
 
 from __future__ import annotations
@@ -35,7 +35,7 @@ def num_subenvironments(dim_s_env: int, delta_s: int) -> int:
 def partition_states(dim_s_env: int, delta_s: int) -> list[range]:
     """The sub-environments of §III-A as consecutive ranges of state indices.
 
-    §III-A with eq. (5): the states 0 … dim_s_env − 1 are cut, in order, into η blocks of ``delta_s``
+    §III-A with Eq. (5): the states 0 … dim_s_env − 1 are cut, in order, into η blocks of ``delta_s``
     states; only the last block may be smaller, with dim_s_env mod Δ_S states when that is not 0.
     """
     eta = num_subenvironments(dim_s_env, delta_s)

@@ -1,5 +1,7 @@
 """Writing the vector files: each file's header, its cases (:mod:`.cases`), canonical bytes.
 
+Each function's ``equation`` in a header is its place in the index of the paper (:mod:`refimpl.paper`).
+
 ``refimpl vectors generate DIR`` calls :func:`write_vectors`. The output depends only on the refimpl
 version and the cases, so regenerating gives identical bytes (a test checks the shipped files).
 """
@@ -11,12 +13,13 @@ from typing import Any
 
 from .. import __version__
 from .._validation import fail
+from ..paper import entry_of_vector
 from .cases import FILES, FLAGS, VectorFile
-from .vectors import SCHEMA_FILE, SCHEMA_NAME, VECTORS_DIR, dumps
+from .vectors import SCHEMA_FILE, SCHEMA_NAME, VECTORS_DIR, dumps, load_vectors
 
-__all__ = ["ATOL", "GENERATOR_VERSION", "PAPER", "RTOL", "build_files", "write_vectors"]
+__all__ = ["ATOL", "GENERATOR_VERSION", "PAPER", "RTOL", "build_files", "files_table", "write_vectors"]
 
-GENERATOR_VERSION = 1
+GENERATOR_VERSION = 2
 PAPER = "Extending Decision-Making Policies in Partially Observable Environments for Active Perception"
 RTOL, ATOL = 1e-9, 1e-12
 TOLERANCE_RULE = (
@@ -43,7 +46,7 @@ def _document(spec: VectorFile) -> dict[str, Any]:
         "notes": list(spec.notes),
         "verdicts": VERDICTS,
         "functions": {
-            name: {"equation": f.equation, "arguments": f.arguments, "returns": f.returns}
+            name: {"equation": entry_of_vector(name).place, "arguments": f.arguments, "returns": f.returns}
             for name, f in spec.functions.items()
         },
         "flags": {
@@ -76,3 +79,17 @@ def write_vectors(directory: str | Path) -> list[Path]:
         path.write_text(text, encoding="utf-8", newline="\n")
         paths.append(path)
     return paths
+
+
+def files_table(directory: str | Path | None = None) -> str:
+    """The table of docs/conformance.md: per vector file and function its place and its case counts."""
+    rows = ["| file | function | paper | cases |", "|---|---|---|---|"]
+    cases = load_vectors(directory)
+    for spec in FILES:
+        for index, function in enumerate(spec.functions):
+            verdicts = [case.verdict for case in cases if case.function == function]
+            parts = [f"{verdicts.count(v)} {v}" for v in ("valid", "acceptable", "invalid") if v in verdicts]
+            name = f"`{spec.name}.json`" if index == 0 else ""
+            place = entry_of_vector(function).place
+            rows.append(f"| {name} | `{function}` | {place} | {len(verdicts)} ({', '.join(parts)}) |")
+    return "\n".join(rows) + "\n"

@@ -76,9 +76,9 @@ def type_error(argument: str, fragment: str) -> Raises:
 
 @dataclass(frozen=True)
 class Function:
-    """A function the vectors call: its place in the paper, its arguments and what it returns."""
+    """A function the vectors call: its arguments and what it returns (its place in the paper is its
+    entry of :data:`refimpl.paper.INDEX`)."""
 
-    equation: str
     arguments: dict[str, str]
     returns: str
 

@@ -43,7 +43,7 @@ def _scenario_rows() -> tuple[Row, ...]:
 
 
 # fmt: off
-TABLE = {
+TABLE: dict[str, tuple[Row, ...]] = {
     "record_end": (
         Valid("by-index", "agent 3 ends: its row becomes 0", dict(D=D, ended=3)),
         Valid("by-mask", "agents 0 and 3 end together", dict(D=D, ended=[True, False, False, True, False])),
@@ -87,10 +87,9 @@ TABLE = {
 FILE = VectorFile(
     name="completion",
     title="§III-C: completing the active-perception mission",
-    notes=("Every mission_complete case names its reading of eq. (12) in 'reading' and as a flag (A-005).",),
+    notes=("Every mission_complete case names its reading of Eq. (12) in 'reading' and as a flag (A-005).",),
     functions={
         "record_end": Function(
-            "Eq. (11), §III-C",
             {
                 "D": "a distribution matrix (rows of 0/1, at most one 1 each)",
                 "ended": "an agent index or a boolean mask",
@@ -98,12 +97,11 @@ FILE = VectorFile(
             "D with the rows of the ended agents set to 0 (A-011)",
         ),
         "mission_complete": Function(
-            "Eq. (12), §III-C",
             {
                 "counts": "current N_w, integers >= 0",
                 "l": "an integer >= 1",
                 "reading": "'equation', 'example' or 'half' (A-005)",
-                "initial_counts": "N_w(0) of eq. (8), or null; required by 'example' and 'half'",
+                "initial_counts": "N_w(0) of Eq. (8), or null; required by 'example' and 'half'",
             },
             "true when the coordinated end fires",
         ),

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .base import Function, Valid, VectorFile, invalid
+from .base import Function, Row, Valid, VectorFile, invalid
 from .base import type_error as te
 from .base import value_error as ve
 
@@ -17,7 +17,7 @@ OWN, STOP, RULE = ("eq3-own-term",), ("eq3-own-term", "consensus-stop"), ("nb-ru
 NOTE = dict(beliefs=THREE, adjacency=COMPLETE, gain=0.05, tol=3e-5)
 
 # fmt: off
-TABLE = {
+TABLE: dict[str, tuple[Row, ...]] = {
     "consensus_step": (
         Valid("path-graph", "agents 0 - 1 - 2, weight 0.25 on each edge",
               dict(beliefs=THREE, alpha=[[0.0, 0.25, 0.25]] * 3, adjacency=PATH), OWN),
@@ -86,7 +86,6 @@ FILE = VectorFile(
     notes=("Message drops of average consensus need a random stream, so no vector covers them.",),
     functions={
         "consensus_step": Function(
-            "Eq. (3), §II-C",
             {
                 "beliefs": BELIEFS,
                 "alpha": "N x N weights >= 0, used on edges only; each row's used weights sum to <= 1",
@@ -95,7 +94,6 @@ FILE = VectorFile(
             "b_i + sum_j alpha_ij (b_j - b_i) for every agent, N rows (A-025)",
         ),
         "average_consensus": Function(
-            "Eq. (3) iterated, §II-C",
             {
                 "beliefs": BELIEFS,
                 "adjacency": ADJACENCY,
@@ -106,7 +104,6 @@ FILE = VectorFile(
             '{"beliefs": N rows, "iterations": steps applied, "converged": rule met} (A-027, A-028)',
         ),
         "novelty_biased_consensus": Function(
-            "§II-C, the NB rule of the case study",
             {
                 "beliefs": "N rows of the agents that observed, each a probability vector",
                 "components": "per agent the belief component it stands on, or -1",

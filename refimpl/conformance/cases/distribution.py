@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .base import Acceptable, Function, Valid, VectorFile, invalid
+from .base import Acceptable, Function, Row, Valid, VectorFile, invalid
 from .base import type_error as te
 from .base import value_error as ve
 
@@ -12,7 +12,7 @@ TOO_FEW = ve("r", "must be >= eta")
 ROBIN, EQUAL = ("round-robin",), ("r-equals-eta",)
 
 # fmt: off
-TABLE = {
+TABLE: dict[str, tuple[Row, ...]] = {
     "agent_counts": (
         Valid("6-agents-2-subenvironments", "the worked example of §III-C: 3 + 3", dict(r=6, eta=2)),
         Valid("18x5", "18L x 5A: 3 + 2", dict(r=5, eta=2)),
@@ -67,12 +67,9 @@ FILE = VectorFile(
         "D has one row per agent and one column per sub-environment (A-002).",
     ),
     functions={
-        "agent_counts": Function("Eq. (8), §III-B", TEAM, "N_w for w = 0 … eta - 1, integers"),
-        "distribution_matrix": Function(
-            "Eq. (9), §III-B", TEAM, "D: r rows of eta integers 0/1, exactly one 1 per row (A-002)"
-        ),
+        "agent_counts": Function(TEAM, "N_w for w = 0 … eta - 1, integers"),
+        "distribution_matrix": Function(TEAM, "D: r rows of eta integers 0/1, exactly one 1 per row (A-002)"),
         "counts_from_matrix": Function(
-            "Eq. (10), §III-B",
             {"D": "a matrix of 0/1 integers with at most one 1 per row (A-011)"},
             "N_w = the column sums of D, integers (A-003)",
         ),

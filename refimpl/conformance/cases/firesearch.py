@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .base import Acceptable, Function, Valid, VectorFile, initial_belief, invalid
+from .base import Acceptable, Function, Row, Valid, VectorFile, initial_belief, invalid
 from .base import value_error as ve
 
 __all__ = ["FILE", "TABLE"]
@@ -18,7 +18,7 @@ def _at(n_rooms: int, belief: list[float], location: int, agent: int, n_agents: 
 
 
 # fmt: off
-TABLE = {
+TABLE: dict[str, tuple[Row, ...]] = {
     "firesearch_belief_update": (
         Valid("scout-sees-video", "4 rooms, scout room 1 (action 2), video",
               dict(n_rooms=4, belief=B4, action=2, observation=0), MODEL),
@@ -111,16 +111,12 @@ FILE = VectorFile(
     ),
     functions={
         "firesearch_belief_update": Function(
-            "§II-A filter with the §IV model",
             {"n_rooms": ROOMS, "belief": BELIEF, "action": "0 … Δ", "observation": "0 … 3"},
             "the updated belief, Δ + 1 probabilities",
         ),
-        "firesearch_reward": Function(
-            "§IV, the reward of [1]", REWARD_ARGS, "R(b, a) for a = 0 … Δ (end first)"
-        ),
-        "firesearch_greedy_action": Function("§IV-A, BM", REWARD_ARGS, "argmax_a R(b, a), an action index"),
+        "firesearch_reward": Function(REWARD_ARGS, "R(b, a) for a = 0 … Δ (end first)"),
+        "firesearch_greedy_action": Function(REWARD_ARGS, "argmax_a R(b, a), an action index"),
         "firesearch_input_vector": Function(
-            "§III-A 2) with the policy input of [1]",
             {
                 "n_rooms": ROOMS,
                 "location": LOCATION,

@@ -16,9 +16,9 @@ FLAGS: dict[str, tuple[str, tuple[str, ...]]] = {
     ),
     "round-robin": ("0-based agent i goes to sub-environment i mod eta", ("A-010",)),
     "ended-rows": ("rows of D may be all zero (ended agents); ending again changes nothing", ("A-011",)),
-    "eq12-equation": ("eq. (12) as printed: complete once some N_w < l", ("A-005",)),
-    "eq12-example": ("eq. (12) as its worked example: complete once l agents of one w ended", ("A-005",)),
-    "eq12-half": ("eq. (12) as the companion code: complete once some N_w < N_w(0) / 2", ("A-005",)),
+    "eq12-equation": ("Eq. (12) as printed: complete once some N_w < l", ("A-005",)),
+    "eq12-example": ("Eq. (12) as its worked example: complete once l agents of one w ended", ("A-005",)),
+    "eq12-half": ("Eq. (12) as the companion code: complete once some N_w < N_w(0) / 2", ("A-005",)),
     "eq12-below-l": ("a sub-environment starting below l completes at once under 'equation'", ("A-006",)),
     "end-first": ("action 0 is end, 1 + k scouts room k, so ASRP's truncation keeps end", ("A-007",)),
     "padded-input": (
@@ -32,7 +32,7 @@ FLAGS: dict[str, tuple[str, tuple[str, ...]]] = {
     "e-equals-delta-a": ("ASRP accepts e = Δ_A (the plain argmax); rejecting it also conforms", ("A-012",)),
     "pomdp-layout": ("T[a][s][s'] = P(s' | s, a) and O[a][s'][o] = P(o | s', a)", ("A-020", "A-021")),
     "zero-evidence": ("an observation of probability 0 is rejected, not renormalised", ("A-023",)),
-    "eq3-own-term": ("eq. (3) with the own term b_i(k); neighbour weights sum to <= 1", ("A-025", "A-026")),
+    "eq3-own-term": ("Eq. (3) with the own term b_i(k); neighbour weights sum to <= 1", ("A-025", "A-026")),
     "consensus-stop": (
         "stop after the first step changing no component by more than tol",
         ("A-027", "A-028"),

@@ -10,7 +10,7 @@ import numpy as np
 
 from ...mission import run_mission
 from ..adapter import MISSION_CONFIG, mission_outcome, team_member
-from .base import Cases, Function, Valid, VectorFile, network
+from .base import Cases, Function, Row, Valid, VectorFile, network
 
 __all__ = ["FILE", "TABLE", "MissionRun"]
 
@@ -51,7 +51,7 @@ COMMON = {"l": 2, "reading": "equation"}
 READINGS = ("equation", "example", "half")
 
 # fmt: off
-TABLE = {
+TABLE: dict[str, tuple[Row, ...]] = {
     "replay_mission": (
         MissionRun("bm-4x2-nb", "4 rooms, 2 BM agents, one environment", BM, 0, (*BM_FLAGS, "consensus-nb"),
                    dict(n_rooms=4, n_agents=2, pse_rooms=4, consensus="nb", **COMMON)),
@@ -83,8 +83,8 @@ FILE = VectorFile(
     notes=(
         "Agent i sits in sub-environment i mod eta as its (i // eta)-th agent and uses "
         "team[(i // eta) mod len(team)] (A-060).",
-        "A step: eq. (12) on the counts after the previous step; every active agent acts; scouts move, "
-        "observe observations[t][i] and update their belief; ends are recorded (eq. (11)); the agents of a "
+        "A step: Eq. (12) on the counts after the previous step; every active agent acts; scouts move, "
+        "observe observations[t][i] and update their belief; ends are recorded (Eq. (11)); the agents of a "
         "sub-environment that observed agree (consensus); an agent that has taken max_steps steps retires "
         "(A-061, A-063, A-064).",
         "observations[t][i] is -1 where agent i did not observe at step t; in the trace -1 is 'no action'.",
@@ -93,14 +93,13 @@ FILE = VectorFile(
     ),
     functions={
         "replay_mission": Function(
-            "§III (eqs. (5)–(12)) over the §IV case study",
             {
                 "n_rooms": "rooms of the building",
                 "n_agents": "r",
                 "team": 'decision rules: {"rule": "greedy"} (BM) or {"rule": "qnetwork", "layers": [...]}',
                 "pse_rooms": "Δ_S",
-                "l": "l of eq. (12)",
-                "reading": "reading of eq. (12) (A-005)",
+                "l": "l of Eq. (12)",
+                "reading": "reading of Eq. (12) (A-005)",
                 "max_steps": "per-agent step cap (A-064)",
                 "consensus": "'nb', 'average' (gain 0.05, tol 3e-5) or 'none' (A-063)",
                 "fire_room": "the room on fire, 0 … n_rooms - 1",

@@ -8,7 +8,7 @@ import numpy as np
 
 from ...firesearch import FireSearch
 from ..adapter import network_from_json
-from .base import Function, Valid, VectorFile, initial_belief, invalid, network
+from .base import Function, Row, Valid, VectorFile, initial_belief, invalid, network
 from .base import value_error as ve
 
 __all__ = ["FILE", "TABLE"]
@@ -22,7 +22,7 @@ def _at(n_rooms: int, location: int, belief: list[float]) -> dict[str, Any]:
 
 
 # fmt: off
-TABLE = {
+TABLE: dict[str, tuple[Row, ...]] = {
     "qpolicy_action": (
         Valid("full-size", "3 rooms in a PSE of 3: the plain argmax of 4 outputs",
               _at(3, 3, initial_belief(3)), FLAGS),
@@ -31,7 +31,7 @@ TABLE = {
         Valid("reduced-in-room", "2 rooms, agent in room 1", _at(2, 1, [0.2, 0.3, 0.5]), FLAGS),
         Valid("single-room", "1 room: e = 2 (end and scout room 0)", _at(1, 1, initial_belief(1)), FLAGS),
         *invalid(
-            ("larger-than-pse", "a sub-environment never exceeds the PSE (eq. (5))",
+            ("larger-than-pse", "a sub-environment never exceeds the PSE (Eq. (5))",
              ve("n_rooms", "a sub-environment may not exceed the PSE's 3 rooms"),
              _at(4, 4, initial_belief(4))),
         ),
@@ -61,7 +61,6 @@ FILE = VectorFile(
     ),
     functions={
         "qpolicy_action": Function(
-            "Eqs. (6)–(7), §III-A",
             {
                 "layers": "a network with 2 (pse_rooms + 1) inputs and pse_rooms + 1 outputs",
                 "pse_rooms": "Δ_S, the PSE's rooms",

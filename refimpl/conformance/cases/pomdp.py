@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .base import Function, Valid, VectorFile, invalid
+from .base import Function, Row, Valid, VectorFile, invalid
 from .base import value_error as ve
 
 __all__ = ["FILE", "TABLE"]
@@ -19,7 +19,7 @@ RELATIVE = {
 PERFECT = {"T": [[[1.0, 0.0], [0.0, 1.0]]], "O": [[[1.0, 0.0], [0.0, 1.0]]]}
 
 # fmt: off
-TABLE = {
+TABLE: dict[str, tuple[Row, ...]] = {
     "belief_update": (
         Valid("listen-normalised",
               "listening from (0.5, 0.5) and hearing o = 0: the joint (0.425, 0.075) divided by its sum",
@@ -54,7 +54,6 @@ FILE = VectorFile(
     notes=("States, actions and observations are 0-based indices into T and O (A-020).",),
     functions={
         "belief_update": Function(
-            "§II-A (Bayes filter)",
             {
                 "belief": "b, a probability vector over the states",
                 "action": "a, an action index",

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .base import Function, Valid, VectorFile, invalid, network
+from .base import Function, Row, Valid, VectorFile, invalid, network
 from .base import value_error as ve
 
 __all__ = ["FILE", "TABLE"]
@@ -12,7 +12,7 @@ HIDDEN = network(2, (3, 4, 2))
 X = [0.5, -0.25, 1.0]
 
 # fmt: off
-TABLE = {
+TABLE: dict[str, tuple[Row, ...]] = {
     "qnetwork_forward": (
         Valid("linear", "one layer: q = x W + b", dict(layers=network(1, (3, 2)), x=X), MLP),
         Valid("one-hidden-relu", "ReLU clips the negative hidden units", dict(layers=HIDDEN, x=X), MLP),
@@ -40,7 +40,6 @@ FILE = VectorFile(
     notes=("Weights and biases are multiples of 1/8, so most products and sums here are exact in float64.",),
     functions={
         "qnetwork_forward": Function(
-            "Q(s) of §II-B, the network of the case study",
             {
                 "layers": 'list of {"W": n_in rows of n_out, "b": n_out}, input layer first',
                 "x": "one input of n_inputs reals, or a batch of such rows",

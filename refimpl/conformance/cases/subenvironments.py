@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .base import Acceptable, Function, Valid, VectorFile, invalid
+from .base import Acceptable, Function, Row, Valid, VectorFile, invalid
 from .base import type_error as te
 from .base import value_error as ve
 
@@ -12,7 +12,7 @@ ROOMS = ("rooms-as-states",)
 NOT_INT = "must be an integer"
 
 # fmt: off
-TABLE = {
+TABLE: dict[str, tuple[Row, ...]] = {
     "num_subenvironments": (
         Valid("25-rooms", "25L of §IV: ceil(25 / 10) = 3", dict(dim_s_env=25, delta_s=10), ROOMS),
         Valid("18-rooms", "18L of §IV: 10 + 8 rooms", dict(dim_s_env=18, delta_s=10), ROOMS),
@@ -48,7 +48,7 @@ TABLE = {
         Valid("negative-values", "the argmax of negative values", dict(q=[-1.5, -0.25, -4.0, 0.0], e=3)),
         Acceptable("tie", "outputs 1 and 2 tie: refimpl returns the lowest index", (2,),
                    dict(q=[0.2, 0.7, 0.7, 0.1, 0.9], e=4), ("argmax-lowest",)),
-        Acceptable("e-equals-delta-a", "e = len(q) = Δ_A: the unrestricted argmax; eq. (6) asks e < Δ_A",
+        Acceptable("e-equals-delta-a", "e = len(q) = Δ_A: the unrestricted argmax; Eq. (6) asks e < Δ_A",
                    (ve("e", ""),), dict(q=[0.1, 0.2, 0.6, 0.3], e=4), ("e-equals-delta-a",)),
         *invalid(
             ("e-zero", "e >= 1", ve("e", "must be >= 1"), dict(q=[0.1, 0.2], e=0)),
@@ -70,16 +70,12 @@ FILE = VectorFile(
     title="§III-A: sub-environments and the Action-Space Reduced Policy",
     notes=("States, sub-environments and actions are 0-based: paper index = index + 1 (A-010).",),
     functions={
-        "num_subenvironments": Function(
-            "Eq. (5), §III-A", SIZES, "eta = ceil(dim_s_env / delta_s), an integer"
-        ),
+        "num_subenvironments": Function(SIZES, "eta = ceil(dim_s_env / delta_s), an integer"),
         "partition_states": Function(
-            "§III-A 1) with Eq. (5)",
             SIZES,
             "eta lists of consecutive state indices 0 … dim_s_env - 1, delta_s each; the last may be shorter",
         ),
         "asrp_action": Function(
-            "Eqs. (6)–(7), §III-A",
             {
                 "q": "the policy's action values, a non-empty list of finite reals",
                 "e": "an integer, 1 <= e <= len(q)",
