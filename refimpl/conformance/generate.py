@@ -15,6 +15,7 @@ from .. import __version__
 from .._validation import fail
 from ..paper import entry_of_vector
 from .cases import FILES, FLAGS, VectorFile
+from .neutral import check_language_neutral
 from .vectors import SCHEMA_FILE, SCHEMA_NAME, VECTORS_DIR, dumps, load_vectors
 
 __all__ = ["ATOL", "GENERATOR_VERSION", "PAPER", "RTOL", "build_files", "files_table", "write_vectors"]
@@ -58,8 +59,11 @@ def _document(spec: VectorFile) -> dict[str, Any]:
 
 
 def build_files() -> dict[str, str]:
-    """The text of every vector file by file name (``<name>.json``), and of ``schema.json``."""
+    """The text of every vector file by file name (``<name>.json``), and of ``schema.json``; every file
+    is checked to mean the same in every language (:mod:`.neutral`)."""
     texts = {f"{spec.name}.json": dumps(_document(spec)) for spec in FILES}
+    for name, text in texts.items():
+        check_language_neutral(name, text)
     texts[SCHEMA_FILE] = (VECTORS_DIR / SCHEMA_FILE).read_text(encoding="utf-8")
     return texts
 

@@ -77,8 +77,8 @@ TABLE: dict[str, tuple[Row, ...]] = {
              dict(counts=[3, 3], l=0, reading="equation", initial_counts=None)),
             ("negative-count", "counts are >= 0", ve("counts", "entries must be >= 0"),
              dict(counts=[3, -1], l=2, reading="equation", initial_counts=None)),
-            ("float-counts", "counts are integers", te("counts", "must hold integers"),
-             dict(counts=[3.0, 1.0], l=2, reading="equation", initial_counts=None)),
+            ("float-counts", "counts are integers (3.5 is not)", te("counts", "must hold integers"),
+             dict(counts=[3.5, 1.0], l=2, reading="equation", initial_counts=None)),
         ),
     ),
 }

@@ -71,8 +71,9 @@ TABLE: dict[str, tuple[Row, ...]] = {
             ("component-out-of-range", "components lie in -1 … S - 1",
              ve("components", "entries must lie in [-1, S - 1]"),
              dict(beliefs=TWO, components=[0, 2], focus_weight=0.8)),
-            ("float-components", "components are integers", te("components", "must be an array of integers"),
-             dict(beliefs=TWO, components=[0.0, 1.0], focus_weight=0.8)),
+            ("float-components", "components are integers (0.5 is not)",
+             te("components", "must be an array of integers"),
+             dict(beliefs=TWO, components=[0.5, 1.0], focus_weight=0.8)),
         ),
     ),
 }
