@@ -455,7 +455,8 @@ def test_cli_conformance_reads_skip_and_xfail_files(tmp_path, capsys):
     args = _parse([*argv, "--skip", str(tmp_path / "skip.txt"), "--xfail", str(tmp_path / "xfail.txt")])
     assert args.handler(args) == 0
     out = capsys.readouterr().out
-    assert "skip 8: listed in the skip patterns" in out and " 0 fail" in out
+    missions = sum(case.function == "replay_mission" for case in CASES)
+    assert f"skip {missions}: listed in the skip patterns" in out and " 0 fail" in out
 
 
 def test_cli_conformance_uses_another_vector_directory(tmp_path, capsys):

@@ -140,10 +140,13 @@ class Adapter(Protocol):
         reading: str,
         max_steps: int,
         consensus: str,
+        message_loss: float,
         fire_room: int,
         observations: Sequence[Sequence[int]],
+        received: Sequence[Sequence[Sequence[bool]]] | None,
     ) -> Mapping[str, Any]:
-        """A whole mission (§III over §IV) with the realised observations given; its outcome and trace."""
+        """A whole mission (§III over §IV) with the realised observations (and, with message loss, the
+        realised deliveries) given; its outcome and trace."""
         ...
 
 
@@ -274,10 +277,15 @@ class ReferenceAdapter:
         reading: str,
         max_steps: int,
         consensus: str,
+        message_loss: float,
         fire_room: int,
         observations: Sequence[Sequence[int]],
+        received: Sequence[Sequence[Sequence[bool]]] | None,
     ) -> dict[str, Any]:
         members = [team_member(member, index) for index, member in enumerate(team)]
+        replay: tuple[Any, ...] = (fire_room, np.asarray(observations, dtype=np.int64).reshape(-1, n_agents))
+        if received is not None:
+            replay += (np.asarray(received, dtype=bool).reshape(-1, n_agents, n_agents),)
         mission = Mission(
             n_rooms,
             n_agents,
@@ -287,7 +295,8 @@ class ReferenceAdapter:
             reading=cast(Reading, reading),  # passed on as given: Mission checks both
             max_steps=max_steps,
             consensus=cast(Consensus, consensus),
-            replay=(fire_room, np.asarray(observations, dtype=np.int64).reshape(-1, n_agents)),
+            message_loss=message_loss,
+            replay=replay,
         )
         while not mission.done:
             mission.step()
@@ -295,10 +304,12 @@ class ReferenceAdapter:
 
 
 def mission_outcome(record: MissionRecord) -> dict[str, Any]:
-    """A record's outcome and trace: its JSON form without the inputs that configured the mission (the
-    vectors replay missions without message loss, so ``message_loss`` is an input too)."""
-    given = (*MISSION_CONFIG, "fire_room", "message_loss")
-    return {key: value for key, value in record.to_dict().items() if key not in given}
+    """A record's outcome and trace: its JSON form without the inputs of a mission case (its
+    configuration, ``message_loss``, the fire's room and, in the trace, the realised deliveries)."""
+    given = (*MISSION_CONFIG, "message_loss", "fire_room")
+    outcome = {key: value for key, value in record.to_dict().items() if key not in given}
+    outcome["trace"] = [{k: v for k, v in step.items() if k != "received"} for step in outcome["trace"]]
+    return outcome
 
 
 def load_adapter(spec: str) -> object:

@@ -16,6 +16,7 @@ from .._validation import fail
 from ..paper import entry_of_vector
 from .cases import FILES, FLAGS, VectorFile
 from .neutral import check_language_neutral
+from .ties import check_ties
 from .vectors import SCHEMA_FILE, SCHEMA_NAME, VECTORS_DIR, dumps, load_vectors
 
 __all__ = ["ATOL", "GENERATOR_VERSION", "PAPER", "RTOL", "build_files", "files_table", "write_vectors"]
@@ -60,9 +61,12 @@ def _document(spec: VectorFile) -> dict[str, Any]:
 
 def build_files() -> dict[str, str]:
     """The text of every vector file by file name (``<name>.json``), and of ``schema.json``; every file
-    is checked to mean the same in every language (:mod:`.neutral`)."""
-    texts = {f"{spec.name}.json": dumps(_document(spec)) for spec in FILES}
+    is checked to mean the same in every language (:mod:`.neutral`) and to flag every tie its outcomes
+    depend on (:mod:`.ties`)."""
+    documents = {f"{spec.name}.json": _document(spec) for spec in FILES}
+    texts = {name: dumps(document) for name, document in documents.items()}
     for name, text in texts.items():
+        check_ties(name, documents[name]["cases"])
         check_language_neutral(name, text)
     texts[SCHEMA_FILE] = (VECTORS_DIR / SCHEMA_FILE).read_text(encoding="utf-8")
     return texts

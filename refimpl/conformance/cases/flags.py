@@ -52,4 +52,8 @@ FLAGS: dict[str, tuple[str, tuple[str, ...]]] = {
     "consensus-nb": ("missions agree by the NB rule after each step", ("A-029", "A-063")),
     "consensus-average": ("missions agree by average consensus after each step", ("A-025", "A-027", "A-063")),
     "consensus-none": ("missions run without consensus", ("A-063",)),
+    "lost-messages": (
+        "a lost message leaves its receiver alone: each agent agrees with the beliefs it received",
+        ("A-028", "A-067"),
+    ),
 }
