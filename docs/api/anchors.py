@@ -1,7 +1,7 @@
 """MkDocs hook: anchors for the API reference's links (see ``docs/api/griffe_links.py``).
 
-docs/equations.md gets ``eq-N`` on the first table row of each equation N (rows start ``| (N)`` or
-``| (N)–(M)``) and docs/ambiguities.md gets ``a-NNN`` on the heading of each entry ``### A-NNN``, as
+docs/equations.md gets ``eq-N`` on the first table row of each equation N (rows start ``| Eq. (N)`` or
+``| Eqs. (N)–(M)``) and docs/ambiguities.md gets ``a-NNN`` on the heading of each entry ``### A-NNN``, as
 autorefs anchors, so the pages themselves stay plain Markdown.
 """
 
@@ -10,7 +10,7 @@ from __future__ import annotations
 import re
 from typing import Any
 
-ROW = re.compile(r"^\| (\(\d+\)(?:–\(\d+\))?)")
+ROW = re.compile(r"^\| (?:Eqs?\. )?(\(\d+\)(?:–\(\d+\))?)")
 ENTRY = re.compile(r"^#{2,4} A-(\d{3})\b")
 
 
