@@ -103,23 +103,13 @@ def test_eq12_rejects_the_vectors_invalid_input(case):
     assert_rejects(_coordinated, case)
 
 
-# Inputs the vectors do not hold (JSON cannot tell 2.0 from 2, nor hold a numpy array).
+# Inputs no vector can hold (JSON cannot tell 2.0 from 2, nor hold a numpy array).
 @pytest.mark.parametrize(
     ("kwargs", "exc", "match"),
     [
         ({"counts": [3, 2], "l": 2.0}, TypeError, r"l=2.0: must be an integer"),
         ({"counts": [3.0, 2.0], "l": 2}, TypeError, r"counts=.*integers"),
         ({"counts": np.array([], dtype=int), "l": 2}, ValueError, r"counts=.*non-empty"),
-        (
-            {"counts": [3, 2], "l": 2, "reading": "half"},
-            ValueError,
-            r"initial_counts=None: is required",
-        ),
-        (
-            {"counts": [3, 2], "l": 2, "reading": "example", "initial_counts": [3]},
-            ValueError,
-            r"initial_counts=.*shape of counts",
-        ),
     ],
 )
 def test_eq12_rejects_bad_input(kwargs, exc, match):
@@ -142,7 +132,6 @@ def test_eq11_rejects_the_vectors_invalid_ends(case):
 @pytest.mark.parametrize(
     ("ended", "exc", "match"),
     [
-        (-1, ValueError, r"ended=-1: must be >= 0"),
         (np.array([1, 0, 0, 0, 0]), TypeError, r"boolean mask"),
     ],
 )

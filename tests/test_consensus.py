@@ -381,7 +381,6 @@ def test_alpha_sum_just_above_tolerance_is_rejected() -> None:
 @pytest.mark.parametrize(
     ("kwargs", "error", "pattern"),
     [
-        ({"gain": 0.0}, ValueError, r"gain=0\.0: must be > 0"),
         ({"gain": -0.1}, ValueError, r"gain=-0\.1: must be > 0"),
         ({"gain": 1.0}, ValueError, r"gain=1\.0: gain \* max_degree must be < 1; max_degree=1"),
         ({"gain": "0.1"}, TypeError, r"gain='0\.1': must be an array of real numbers"),
@@ -433,8 +432,6 @@ def test_gain_limit_uses_the_largest_degree() -> None:
             r"components=\[0, 1, 1\]: must have shape \(N,\)=\(2,\), got \(3,\)",
         ),
         ({"components": [[0, 1]]}, ValueError, r"components=.*must have shape \(N,\)=\(2,\), got \(1, 2\)"),
-        ({"components": [-2, 0]}, ValueError, r"components=\[-2, 0\]: entries must lie in \[-1, S - 1\]"),
-        ({"components": [0, 1], "focus_weight": 0.0}, ValueError, r"focus_weight=0\.0: must lie in \(0, 1\)"),
         (
             {"components": [0, 1], "focus_weight": "0.8"},
             TypeError,

@@ -66,12 +66,11 @@ def test_distribution_rejects_the_vectors_invalid_teams(case):
     assert_rejects(distribution_matrix, case)
 
 
-# Inputs the vectors do not hold (JSON cannot tell 3.0 from 3).
+# Inputs no vector can hold (JSON cannot tell 3.0 from 3; a (2, 0) array has no JSON form).
 @pytest.mark.parametrize(
     ("r", "eta", "exc", "match"),
     [
         (3.0, 1, TypeError, r"r=3.0: must be an integer"),
-        (3, None, TypeError, r"eta=None: must be an integer"),
     ],
 )
 def test_distribution_rejects_bad_team(r, eta, exc, match):
@@ -89,9 +88,7 @@ def test_counts_reject_the_vectors_invalid_matrices(case):
 @pytest.mark.parametrize(
     ("D", "exc", "match"),
     [
-        ([[0.5, 0.5]], ValueError, r"entries must be 0 or 1"),
         (np.zeros((2, 0)), ValueError, r"at least one column"),
-        ([["a"]], TypeError, r"dtype"),
     ],
 )
 def test_counts_rejects_bad_matrix(D, exc, match):

@@ -84,13 +84,11 @@ def test_partition_rejects_the_vectors_invalid_sizes(case):
     assert_rejects(partition_states, case)
 
 
-# Inputs the vectors do not hold (JSON cannot tell 10.0 from 10).
+# Inputs no vector can hold (JSON cannot tell 10.0 from 10).
 @pytest.mark.parametrize(
     ("args", "exc", "match"),
     [
         ((10.0, 3), TypeError, r"dim_s_env=10.0: must be an integer"),
-        (("10", 3), TypeError, r"dim_s_env='10': must be an integer"),
-        ((-5, 3), ValueError, r"dim_s_env=-5"),
     ],
 )
 def test_partition_rejects_bad_sizes(args, exc, match):
@@ -105,14 +103,13 @@ def test_asrp_rejects_the_vectors_invalid_input(case):
     assert_rejects(asrp_action, case)
 
 
-# Inputs the vectors do not hold (an integral float e; JSON has no NaN or infinity).
+# Inputs no vector can hold (an integral float e; JSON has no NaN or infinity).
 @pytest.mark.parametrize(
     ("q", "e", "exc", "match"),
     [
         ([1.0, 2.0], 1.0, TypeError, r"e=1.0: must be an integer"),
         ([1.0, float("nan")], 1, ValueError, r"q=.*finite"),
         ([1.0, float("inf")], 1, ValueError, r"q=.*finite"),
-        (["a", "b"], 1, TypeError, r"q=.*real numbers"),
     ],
 )
 def test_asrp_rejects_bad_input(q, e, exc, match):

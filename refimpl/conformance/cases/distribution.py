@@ -25,6 +25,7 @@ TABLE: dict[str, tuple[Row, ...]] = {
             ("no-agents", "r >= 1", ve("r", "must be >= 1"), dict(r=0, eta=1)),
             ("eta-zero", "eta >= 1", ve("eta", "must be >= 1"), dict(r=3, eta=0)),
             ("float-r", "r is an integer", te("r", "must be an integer"), dict(r=2.5, eta=1)),
+            ("null-eta", "eta is an integer", te("eta", "must be an integer"), dict(r=3, eta=None)),
         ),
     ),
     "distribution_matrix": (
@@ -49,7 +50,11 @@ TABLE: dict[str, tuple[Row, ...]] = {
             ("entry-two", "entries are 0 or 1", ve("D", "entries must be 0 or 1"), dict(D=[[2, 0]])),
             ("one-dimensional", "D is a matrix", ve("D", "must be 2-D with at least one column"),
              dict(D=[1, 0, 1])),
+            ("fractional-entries", "entries are 0 or 1", ve("D", "entries must be 0 or 1"),
+             dict(D=[[0.5, 0.5]])),
             ("text", "D holds numbers", te("D", "must be a 2-D array of 0/1"), dict(D="1 0")),
+            ("text-entries", "D holds numbers, not strings", te("D", "must be a 2-D array of 0/1"),
+             dict(D=[["1", "0"]])),
         ),
     ),
 }

@@ -27,6 +27,9 @@ TABLE: dict[str, tuple[Row, ...]] = {
              dict(dim_s_env=2.5, delta_s=1)),
             ("bool-delta", "a boolean is no integer", te("delta_s", NOT_INT),
              dict(dim_s_env=10, delta_s=True)),
+            ("text-dim", "a string is no integer", te("dim_s_env", NOT_INT), dict(dim_s_env="10", delta_s=3)),
+            ("negative-dim", "dim(S_env) >= 1", ve("dim_s_env", "must be >= 1"),
+             dict(dim_s_env=-5, delta_s=3)),
         ),
     ),
     "partition_states": (
@@ -59,6 +62,8 @@ TABLE: dict[str, tuple[Row, ...]] = {
             ("q-text", "q holds numbers", te("q", "must be an array of real numbers"),
              dict(q="0.1, 0.2", e=1)),
             ("float-e", "e is an integer", te("e", NOT_INT), dict(q=[0.1, 0.2], e=1.5)),
+            ("q-text-entries", "q holds numbers, not strings", te("q", "must be an array of real numbers"),
+             dict(q=["a", "b"], e=1)),
         ),
     ),
 }
