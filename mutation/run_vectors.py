@@ -1,7 +1,7 @@
 """The conformance vectors, through refimpl's own adapter, as the only test suite of a mutation run.
 
 Exit 0 when every shipped case passes with strict messages, 1 at the first case that does not (printed).
-mutmut runs this once per mutant (see mutation/README.md).
+mutmut runs this once per mutant (``mutation/mutate.py``; docs/conformance.md, "Mutation score").
 """
 
 import sys
