@@ -10,6 +10,7 @@ __all__ = ["FILE", "TABLE"]
 MODEL, REWARDS, PADDED = ("fire-model",), ("reward-of-1",), ("padded-input",)
 SEARCH, SURE, B4 = [0.1, 0.4, 0.3, 0.1, 0.1], [0.05, 0.8, 0.1, 0.05], initial_belief(4)
 ENDED = [0.1, 0.6, 0.2, 0.1]
+THRESHOLD_TOP = 0.667 * 3 / 4  # with 0.25 below it, c is exactly the float64 0.667 K
 TIE = [0.1, 0.4, 0.4, 0.1]
 
 
@@ -32,6 +33,11 @@ TABLE: dict[str, tuple[Row, ...]] = {
             ("end-then-video", "nothing is sensed after end",
              ve("observation", "has probability 0 after action=0"),
              dict(n_rooms=3, belief=ENDED, action=0, observation=0), (*MODEL, "zero-evidence")),
+            ("end-then-thermal", "nothing is sensed after end",
+             ve("observation", "has probability 0 after action=0"),
+             dict(n_rooms=3, belief=ENDED, action=0, observation=1), (*MODEL, "zero-evidence")),
+            ("end-then-none", "after end only 'unknown' is observed", ve("observation", "has probability 0"),
+             dict(n_rooms=3, belief=ENDED, action=0, observation=2), (*MODEL, "zero-evidence")),
             ("action-beyond-rooms", "actions are 0 … Δ", ve("action", "must be <= 4"),
              dict(n_rooms=4, belief=B4, action=5, observation=0)),
             ("belief-wrong-length", "a belief has Δ + 1 entries",
@@ -48,6 +54,19 @@ TABLE: dict[str, tuple[Row, ...]] = {
               _at(4, B4, 4, 1, 2), REWARDS),
         Valid("u-leads-in-a-room", "agent 0 in room 1: tour from there, own room penalised",
               _at(4, B4, 1, 0, 2), REWARDS),
+        Valid("u-leads-ranked", "u leads over rooms of three ranks and one below: +20, +15, +10, -10",
+              _at(4, [0.5, 0.2, 0.15, 0.1, 0.05], 4, 0, 1), REWARDS),
+        Valid("u-ties-top-room", "u ties the top room: u leads (A-036)",
+              _at(3, [0.4, 0.4, 0.1, 0.1], 3, 0, 1), REWARDS),
+        Valid("search-below-rank-3", "search: ranks 200, 160, 120, and -100 for the rooms below rank 3",
+              _at(5, [0.1, 0.35, 0.25, 0.15, 0.1, 0.05], 5, 0, 1), REWARDS),
+        Valid("nearly-sure-below-rank-3", "c = 2.5: end +100, ranks 200, 160, 120, -100 below rank 3",
+              _at(5, [0.05, 0.5, 0.2, 0.1, 0.1, 0.05], 5, 0, 1), REWARDS),
+        Valid("confidence-at-threshold", "c is exactly 0.667 K in float64: not below it, so nearly sure",
+              _at(2, [0.75 - THRESHOLD_TOP, THRESHOLD_TOP, 0.25], 2, 0, 1),
+              (*REWARDS, "confidence-threshold")),
+        Valid("confidence-at-k", "c = 0.75 / 0.25 = 3 = K: sure", _at(2, [0.0, 0.75, 0.25], 2, 0, 1),
+              REWARDS),
         Valid("search", "c = 0.4 / 0.3 < 0.667 K: ranks 200, 160, 120; the agent stands in room 0",
               _at(4, SEARCH, 0, 0, 1), REWARDS),
         Valid("nearly-sure", "c = 0.6 / 0.25 = 2.4: end +100",

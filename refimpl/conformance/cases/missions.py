@@ -154,7 +154,11 @@ TABLE: dict[str, tuple[Row, ...]] = {
                    dict(n_rooms=7, n_agents=5, pse_rooms=4, consensus="nb", message_loss=0.5, **COMMON)),
         MissionRun("bm-7x5-lossy-average", "as bm-7x5-lossy-nb with average consensus", BM, 1,
                    (*BM_FLAGS, "consensus-average", "lost-messages"),
-                   dict(n_rooms=7, n_agents=5, pse_rooms=4, consensus="average", message_loss=0.5, **COMMON)),
+                   dict(n_rooms=7, n_agents=5, pse_rooms=4, consensus="average", message_loss=0.5,
+                        **COMMON)),
+        MissionRun("bm-7x5-one-step", "every agent retires after one step, still led by u: no claim",
+                   BM, 1, (*BM_FLAGS, "consensus-nb"),
+                   dict(n_rooms=7, n_agents=5, pse_rooms=4, consensus="nb", max_steps=1, **COMMON)),
         *(
             MissionRun(f"bm-7x7-l3-{reading}",
                        f"N(0) = (4, 3), l = 3, no consensus: the readings part ways ({reading})", BM, 2,
