@@ -134,7 +134,7 @@ def test_the_readings_give_different_missions():
 
 
 def test_missions_hold_their_realised_observations_as_inputs():
-    for case in (c for c in CASES if c.function == "replay_mission"):
+    for case in (c for c in CASES if c.function == "replay_mission" and c.verdict == "valid"):
         trace = case.expected["output"]["trace"]
         assert [step["observations"] for step in trace] == case.inputs["observations"]
         assert len(trace) == case.expected["output"]["iterations"]

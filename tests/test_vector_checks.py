@@ -17,7 +17,7 @@ from refimpl.subenvironments import asrp_action
 
 CASES = load_vectors()
 BY_ID = {case.id: case for case in CASES}
-MISSIONS = [case for case in CASES if case.function == "replay_mission"]
+MISSIONS = [case for case in CASES if case.function == "replay_mission" and case.verdict == "valid"]
 
 
 def _raw(case):

@@ -14,7 +14,8 @@ from ...firesearch import FireSearch
 from ...mission import run_mission
 from ...subenvironments import num_subenvironments, partition_states
 from ..adapter import MISSION_CONFIG, mission_outcome, network_from_json, team_member
-from .base import Cases, Function, Row, Valid, VectorFile, network
+from .base import Cases, Function, Row, Valid, VectorFile, invalid, network
+from .base import value_error as ve
 
 __all__ = ["FILE", "RULES", "TABLE", "MissionRun", "exercised"]
 
@@ -123,7 +124,7 @@ def _asrp_binds(
 
 
 def _check_coverage(cases: list[dict[str, Any]]) -> None:
-    covered = set().union(*(exercised(case) for case in cases))
+    covered = set().union(*(exercised(case) for case in cases if case["verdict"] == "valid"))
     missing = [rule for rule in RULES if rule not in covered]
     if missing:
         raise RuntimeError(f"missions.json: no mission case exercises {missing}")
@@ -134,6 +135,20 @@ NETS = [{"rule": "qnetwork", "layers": network(seed, (8, 6, 4))} for seed in (14
 LOOP = ("mission-loop", "fire-model", "eq12-equation")
 BM_FLAGS, NET_FLAGS = (*LOOP, "reward-of-1"), (*LOOP, "padded-input", "end-first", "mlp")
 COMMON = {"l": 2, "reading": "equation"}
+REPLAY = dict(
+    n_rooms=4,
+    n_agents=2,
+    pse_rooms=4,
+    l=2,
+    reading="equation",
+    max_steps=8,
+    consensus="nb",
+    message_loss=0.0,
+    team=BM,
+    fire_room=0,
+    observations=[[2, 2]],
+    received=None,
+)
 READINGS = ("equation", "example", "half")
 
 # fmt: off
@@ -159,6 +174,10 @@ TABLE: dict[str, tuple[Row, ...]] = {
         MissionRun("bm-7x5-one-step", "every agent retires after one step, still led by u: no claim",
                    BM, 1, (*BM_FLAGS, "consensus-nb"),
                    dict(n_rooms=7, n_agents=5, pse_rooms=4, consensus="nb", max_steps=1, **COMMON)),
+        MissionRun("bm-1x1", "the smallest mission: one room, one agent, l = 1, one step", BM, 0,
+                   (*BM_FLAGS, "consensus-nb"),
+                   dict(n_rooms=1, n_agents=1, pse_rooms=1, l=1, reading="equation", consensus="nb",
+                        max_steps=1)),
         *(
             MissionRun(f"bm-7x7-l3-{reading}",
                        f"N(0) = (4, 3), l = 3, no consensus: the readings part ways ({reading})", BM, 2,
@@ -172,6 +191,13 @@ TABLE: dict[str, tuple[Row, ...]] = {
         MissionRun("qnet-5x4-none", "as qnet-5x4-nb without consensus, another seed", NETS, 3,
                    (*NET_FLAGS, "consensus-none"),
                    dict(n_rooms=5, n_agents=4, pse_rooms=3, consensus="none", **COMMON)),
+        *invalid(
+            ("message-loss-one", "some messages must get through: message_loss < 1",
+             ve("message_loss", "must lie in [0, 1)"), dict(REPLAY, message_loss=1.0)),
+            ("fire-room-beyond", "the fire is in a room 0 … n_rooms - 1",
+             ve("fire_room", "must be < n_rooms = 4"),
+             dict(REPLAY, fire_room=4)),
+        ),
     ),
 }
 # fmt: on

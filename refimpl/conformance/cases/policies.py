@@ -30,6 +30,9 @@ TABLE: dict[str, tuple[Row, ...]] = {
               _at(2, 2, initial_belief(2)), FLAGS),
         Valid("reduced-in-room", "2 rooms, agent in room 1", _at(2, 1, [0.2, 0.3, 0.5]), FLAGS),
         Valid("single-room", "1 room: e = 2 (end and scout room 0)", _at(1, 1, initial_belief(1)), FLAGS),
+        Valid("single-room-pse", "a PSE of one room: 4 inputs, 2 outputs, the plain argmax",
+              dict(layers=network(16, (4, 3, 2)), pse_rooms=1, n_rooms=1, location=1,
+                   belief=initial_belief(1)), FLAGS),
         *invalid(
             ("larger-than-pse", "a sub-environment never exceeds the PSE (Eq. (5))",
              ve("n_rooms", "a sub-environment may not exceed the PSE's 3 rooms"),
