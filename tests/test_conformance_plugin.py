@@ -83,9 +83,8 @@ def test_skip_and_xfail_files_and_the_verdict_filter(pytester):
     outcomes = result.parseoutcomes()
     assert result.ret == 0 and "failed" not in outcomes
     assert outcomes["xfailed"] >= 1 and outcomes["xpassed"] >= 1
-    invalid = sum(case.verdict == "invalid" for case in CASES)
-    missions = sum(case.function == "replay_mission" for case in CASES)
-    assert outcomes["skipped"] == invalid + missions
+    skipped = sum(case.verdict == "invalid" or case.function == "replay_mission" for case in CASES)
+    assert outcomes["skipped"] == skipped
     result.stdout.fnmatch_lines(["*verdict invalid not selected (only valid, acceptable)*"])
 
 

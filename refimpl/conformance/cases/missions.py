@@ -15,6 +15,7 @@ from ...mission import run_mission
 from ...subenvironments import num_subenvironments, partition_states
 from ..adapter import MISSION_CONFIG, mission_outcome, network_from_json, team_member
 from .base import Cases, Function, Row, Valid, VectorFile, invalid, network
+from .base import type_error as te
 from .base import value_error as ve
 
 __all__ = ["FILE", "RULES", "TABLE", "MissionRun", "exercised"]
@@ -174,6 +175,9 @@ TABLE: dict[str, tuple[Row, ...]] = {
         MissionRun("bm-7x5-one-step", "every agent retires after one step, still led by u: no claim",
                    BM, 1, (*BM_FLAGS, "consensus-nb"),
                    dict(n_rooms=7, n_agents=5, pse_rooms=4, consensus="nb", max_steps=1, **COMMON)),
+        MissionRun("bm-4x12-average", "12 agents in one environment: the consensus gain drops below 0.05",
+                   BM, 0, (*BM_FLAGS, "consensus-average"),
+                   dict(n_rooms=4, n_agents=12, pse_rooms=4, consensus="average", max_steps=2, **COMMON)),
         MissionRun("bm-1x1", "the smallest mission: one room, one agent, l = 1, one step", BM, 0,
                    (*BM_FLAGS, "consensus-nb"),
                    dict(n_rooms=1, n_agents=1, pse_rooms=1, l=1, reading="equation", consensus="nb",
@@ -194,6 +198,12 @@ TABLE: dict[str, tuple[Row, ...]] = {
         *invalid(
             ("message-loss-one", "some messages must get through: message_loss < 1",
              ve("message_loss", "must lie in [0, 1)"), dict(REPLAY, message_loss=1.0)),
+            ("message-loss-bool", "message_loss is a number", te("message_loss", "must be a real number"),
+             dict(REPLAY, message_loss=True)),
+            ("observations-too-short", "the table holds a row for every step of the mission",
+             ve("observations", "has no row for step 1"), dict(REPLAY, observations=[])),
+            ("received-too-short", "with message loss the deliveries hold an entry for every step",
+             ve("received", "has no entry for step 1"), dict(REPLAY, message_loss=0.5, received=[])),
             ("fire-room-beyond", "the fire is in a room 0 … n_rooms - 1",
              ve("fire_room", "must be < n_rooms = 4"),
              dict(REPLAY, fire_room=4)),
