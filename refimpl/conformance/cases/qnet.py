@@ -24,6 +24,8 @@ TABLE: dict[str, tuple[Row, ...]] = {
         *invalid(
             ("input-too-short", "x has n_inputs entries", ve("x", "must have shape (3,) or (B, 3)"),
              dict(layers=HIDDEN, x=[0.5, 1.0])),
+            ("input-of-hidden-width", "x has n_inputs = 3 entries, not the 4 of the hidden layer",
+             ve("x", "must have shape (3,) or (B, 3)"), dict(layers=HIDDEN, x=[0.5, 1.0, 0.0, 0.25])),
             ("layers-do-not-chain", "layer 1 takes the 4 outputs of layer 0",
              ve("layers", "must have 4 rows to chain with layer 0"),
              dict(layers=[HIDDEN[0], {"W": [[1.0, 0.0]] * 3, "b": [0.0, 0.0]}], x=X)),
