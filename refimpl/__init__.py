@@ -9,8 +9,8 @@ The public API, by section of the paper:
 - §III-A, eqs. (4)–(7): :func:`num_subenvironments`, :func:`partition_states`, :func:`asrp_action`
 - §III-B, eqs. (8)–(10): :func:`agent_counts`, :func:`distribution_matrix`, :func:`counts_from_matrix`
 - §III-C, eqs. (11)–(12): :func:`record_end`, :func:`mission_complete`, :func:`coordinated_action`
-- §IV: :class:`FireSearch`, :class:`Mission`, :func:`run_mission`, :func:`replay_mission`,
-  :class:`QPolicy`, :class:`Greedy` (BM), :func:`evaluate`, :func:`wilson_interval`
+- §IV: :class:`FireSearch`, :class:`MissionOptions`, :class:`Mission`, :func:`run_mission`,
+  :func:`replay_mission`, :class:`QPolicy`, :class:`Greedy` (BM), :func:`evaluate`, :func:`wilson_interval`
 """
 
 from .baselines import Greedy
@@ -20,10 +20,12 @@ from .distribution import agent_counts, counts_from_matrix, distribution_matrix
 from .evaluation import Evaluation, evaluate, wilson_interval
 from .firesearch import FireSearch
 from .learning import TrainingConfig, train
-from .mission import Mission, MissionRecord, replay_mission, run_mission
+from .mission import Mission, replay_mission, run_mission
+from .options import MissionOptions
 from .policies import DecisionRule, PolicyError, QPolicy
 from .pomdp import POMDP, absolute_transition_pomdp, belief_update, is_absolute, predict
 from .qnet import Adam, QNetwork
+from .records import MissionRecord
 from .subenvironments import asrp_action, num_subenvironments, partition_states
 
 __version__ = "0.1.0"
@@ -36,6 +38,7 @@ __all__ = [
     "FireSearch",
     "Greedy",
     "Mission",
+    "MissionOptions",
     "MissionRecord",
     "PolicyError",
     "QNetwork",

@@ -11,7 +11,6 @@ products for the Q-network). ``tests/test_batch.py`` checks the identity on rand
 
 from __future__ import annotations
 
-import inspect
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -20,9 +19,7 @@ import numpy as np
 
 from ._validation import check_int, check_probability_vector, check_real_array, fail
 from .baselines import Greedy
-from .completion import Reading
 from .consensus import average_consensus
-from .distribution import agent_counts
 from .evaluation import Evaluation, mission_generators, summarise
 from .firesearch import (
     DETECTION,
@@ -45,20 +42,12 @@ from .firesearch import (
     FireSearch,
     K,
 )
-from .mission import (
-    NOT_ACTING,
-    Consensus,
-    Mission,
-    MissionRecord,
-    StepRecord,
-    check_rules,
-    decide,
-    team_rules,
-)
-from .policies import DecisionRule, PolicyError, QPolicy
+from .layout import Layout
+from .options import MissionOptions
+from .policies import DecisionRule, PolicyError, QPolicy, assign_team, decide
 from .pomdp import PROBABILITY_ATOL
 from .qnet import QNetwork
-from .subenvironments import partition_states
+from .records import NOT_ACTING, MissionRecord, StepRecord
 
 __all__ = [
     "batch_belief_update",
@@ -386,74 +375,38 @@ class _Group:
     filled: np.ndarray
 
 
-_TWIN_OPTIONS = ("pse_rooms", "l", "reading", "max_steps", "consensus", "keep_beliefs")
-_MISSION_OPTIONS = {
-    name: inspect.signature(Mission).parameters[name].default for name in _TWIN_OPTIONS
-}  # the reference loop's defaults of the options the twin implements
-
-
 @dataclass(frozen=True)
 class _Scenario:
-    """What every mission of a run shares: the checked options, the partition (eq. (5)), each agent's
-    sub-environment i mod η and index i // η within it (eqs. (8)–(9), A-010), and its decision rule
-    (A-060). D itself is not stored: an agent's row is its sub-environment plus an active flag (A-094)."""
+    """What every mission of a run shares: the checked options, the layout (eqs. (5), (8)-(9)) and each
+    agent's decision rule (A-060). D itself is not stored: an agent's row is its sub-environment plus an
+    active flag (A-094)."""
 
-    n_rooms: int
-    n_agents: int
-    pse_rooms: int
-    l: int
-    reading: Reading
-    max_steps: int
-    consensus: Consensus
-    keep_beliefs: bool
+    options: MissionOptions
+    layout: Layout
+    rules: tuple[DecisionRule, ...]
     starts: np.ndarray
     sizes: np.ndarray
-    subenv: np.ndarray
-    local: np.ndarray
-    initial_counts: np.ndarray
-    rules: tuple[DecisionRule, ...]
 
 
 def _scenario(n_rooms: Any, n_agents: Any, team: Any, options: dict[str, Any]) -> _Scenario:
     """Check the arguments as :class:`refimpl.mission.Mission` does and lay out the scenario."""
-    unknown = sorted(set(options) - set(_MISSION_OPTIONS))
-    if unknown:
-        rule = f"is not an option of run_missions (it takes {', '.join(_TWIN_OPTIONS)})"
-        fail(unknown[0], options[unknown[0]], rule, TypeError)
-    chosen = _MISSION_OPTIONS | options
-    n_rooms, n_agents, pse_rooms, l, max_steps = check_rules(
-        n_rooms, n_agents, *(chosen[name] for name in ("pse_rooms", "l", "reading", "max_steps", "consensus"))
-    )
-    blocks = partition_states(n_rooms, pse_rooms)  # eq. (5)
-    initial_counts = agent_counts(n_agents, len(blocks))  # eq. (8); also checks r >= η
-    agents = np.arange(n_agents)
-    members = team_rules(team, pse_rooms)
-    local = agents // len(blocks)
-    return _Scenario(
-        n_rooms,
-        n_agents,
-        pse_rooms,
-        l,
-        chosen["reading"],
-        max_steps,
-        chosen["consensus"],
-        bool(chosen["keep_beliefs"]),
-        np.array([block.start for block in blocks]),
-        np.array([len(block) for block in blocks]),
-        agents % len(blocks),
-        local,
-        initial_counts,
-        tuple(members[j % len(members)] for j in local.tolist()),
-    )
+    n_rooms, n_agents = Layout.check_sizes(n_rooms, n_agents)
+    chosen = MissionOptions.of(options.pop("options", None), **options)
+    if chosen.message_loss != 0.0:
+        rule = "must be 0 in the twin: message loss runs in the reference loop (refimpl.mission.run_mission)"
+        fail("message_loss", chosen.message_loss, rule)
+    layout = Layout.of(n_rooms, n_agents, chosen.pse_rooms)
+    rules = assign_team(team, chosen.pse_rooms, layout.local.tolist())
+    return _Scenario(chosen, layout, rules, layout.starts, layout.sizes)
 
 
 def _groups(scenario: _Scenario) -> list[_Group]:
     """One group per sub-environment size (at most two: Δ_S and the remainder of eq. (5))."""
     groups = []
     for size in np.unique(scenario.sizes):
-        agents = np.flatnonzero(scenario.sizes[scenario.subenv] == size)
+        agents = np.flatnonzero(scenario.sizes[scenario.layout.subenv] == size)
         subenvs = np.flatnonzero(scenario.sizes == size)
-        of_agent = np.searchsorted(subenvs, scenario.subenv[agents])  # index into subenvs
+        of_agent = np.searchsorted(subenvs, scenario.layout.subenv[agents])  # index into subenvs
         order = np.argsort(of_agent, kind="stable")  # positions grouped by sub-environment, agent order
         counts = np.bincount(of_agent, minlength=len(subenvs))
         width = int(counts.max())
@@ -478,10 +431,10 @@ class _Missions:
         fire_subenv = np.searchsorted(starts, self.fires, side="right") - 1
         self.true_states = np.zeros((len(rngs), len(starts)), dtype=np.int64)
         self.true_states[np.arange(len(rngs)), fire_subenv] = 1 + self.fires - starts[fire_subenv]
-        shape = (len(rngs), scenario.n_agents)
+        shape = (len(rngs), scenario.layout.n_agents)
         self.active = np.ones(shape, dtype=bool)
         self.steps_taken = np.zeros(shape, dtype=np.int64)
-        self.locations = np.tile(scenario.sizes[scenario.subenv], (len(rngs), 1))  # home h = Δ of each
+        self.locations = np.tile(scenario.sizes[scenario.layout.subenv], (len(rngs), 1))  # home h = Δ of each
         self.beliefs = [np.tile(g.model.initial_belief(), (len(rngs), len(g.agents), 1)) for g in self.groups]
         self.t = np.zeros(len(rngs), dtype=np.int64)
         self.traces: list[list[StepRecord]] = [[] for _ in rngs]
@@ -500,7 +453,7 @@ class _Missions:
         self.active &= actions != END  # eq. (11)
         self._agree(scouting)
         self.steps_taken[acted] += 1
-        self.active &= self.steps_taken < self.scenario.max_steps  # the step cap (A-064)
+        self.active &= self.steps_taken < self.scenario.options.max_steps  # the step cap (A-064)
         self.t[running] += 1
         self._record(np.flatnonzero(running), actions, observations)
 
@@ -508,13 +461,13 @@ class _Missions:
         """Eq. (12) per mission on the counts N_w of the active agents (A-005, A-061)."""
         scenario = self.scenario
         eta = len(scenario.starts)
-        cells = (np.arange(len(self.active))[:, None] * eta + scenario.subenv)[self.active]
+        cells = (np.arange(len(self.active))[:, None] * eta + scenario.layout.subenv)[self.active]
         counts = np.bincount(cells, minlength=len(self.active) * eta).reshape(-1, eta)  # eq. (10)
-        initial = scenario.initial_counts
-        if scenario.reading == "equation":
-            return np.any(counts < scenario.l, axis=1)
-        if scenario.reading == "example":
-            return np.any(initial - counts >= scenario.l, axis=1)
+        initial = scenario.layout.initial_counts
+        if scenario.options.reading == "equation":
+            return np.any(counts < scenario.options.l, axis=1)
+        if scenario.options.reading == "example":
+            return np.any(initial - counts >= scenario.options.l, axis=1)
         return np.any(2 * counts < initial, axis=1)
 
     def _decide(self, deciding: np.ndarray, actions: np.ndarray) -> None:
@@ -548,8 +501,8 @@ class _Missions:
         scenario, model = self.scenario, group.model
         beliefs = self.beliefs[g][missions, positions]
         locations = self.locations[missions, agents]
-        local = scenario.local[agents]
-        n_local = scenario.initial_counts[scenario.subenv[agents]]
+        local = scenario.layout.local[agents]
+        n_local = scenario.layout.initial_counts[scenario.layout.subenv[agents]]
         if type(rule) is Greedy:
             return np.argmax(_reward(model.n_rooms, beliefs, locations, local, n_local), axis=1), []
         network = _network(rule, model)
@@ -583,7 +536,7 @@ class _Missions:
         missions, k = np.nonzero(scouting[:, group.agents])
         agents = group.agents[k]
         chosen = actions[missions, agents]
-        states = self.true_states[missions, self.scenario.subenv[agents]]
+        states = self.true_states[missions, self.scenario.layout.subenv[agents]]
         u = self.uniforms[missions, self.t[missions], agents]
         observed = _sample_observations(states, chosen, u)
         observations[missions, agents] = observed
@@ -595,7 +548,7 @@ class _Missions:
 
     def _agree(self, observed: np.ndarray) -> None:
         """Consensus of each sub-environment's observing agents (§II-C, A-063), all missions at once."""
-        if self.scenario.consensus == "none":
+        if self.scenario.options.consensus == "none":
             return
         for g, group in enumerate(self.groups):
             members = observed[:, group.agents][:, group.slots] & group.filled  # (M, W, width)
@@ -604,7 +557,7 @@ class _Missions:
                 continue
             slots, taking_part = group.slots[k], members[missions, k]
             stacks = self.beliefs[g][missions[:, None], slots]
-            if self.scenario.consensus == "nb":
+            if self.scenario.options.consensus == "nb":
                 components = 1 + self.locations[missions[:, None], group.agents[slots]]
                 common = _novelty_biased(stacks, components, taking_part, _FOCUS_WEIGHT)
                 row, column = np.nonzero(taking_part)
@@ -617,7 +570,7 @@ class _Missions:
                     self.beliefs[g][missions[p], chosen] = average_consensus(stacked, adjacency).beliefs
 
     def _record(self, missions: np.ndarray, actions: np.ndarray, observations: np.ndarray) -> None:
-        beliefs = self._agent_beliefs(missions) if self.scenario.keep_beliefs else None
+        beliefs = self._agent_beliefs(missions) if self.scenario.options.keep_beliefs else None
         rows = zip(actions[missions].tolist(), observations[missions].tolist(), strict=True)
         for p, (m, (acted, observed)) in enumerate(zip(missions.tolist(), rows, strict=True)):
             held = None if beliefs is None else beliefs[p]
@@ -648,24 +601,12 @@ class _Missions:
             best = int(np.argmax(confidence[m]))
             claimant = best if confidence[m, best] > 0.0 else None
             claimed = (
-                None if claimant is None else int(scenario.starts[scenario.subenv[best]] + rooms[m, best])
+                None
+                if claimant is None
+                else int(scenario.starts[scenario.layout.subenv[best]] + rooms[m, best])
             )
-            out.append(
-                MissionRecord(
-                    n_rooms=scenario.n_rooms,
-                    n_agents=scenario.n_agents,
-                    pse_rooms=scenario.pse_rooms,
-                    l=scenario.l,
-                    reading=scenario.reading,
-                    max_steps=scenario.max_steps,
-                    consensus=scenario.consensus,
-                    fire_room=fire,
-                    claimed_room=claimed,
-                    claimant=claimant,
-                    iterations=int(self.t[m]),
-                    trace=tuple(self.traces[m]),
-                )
-            )
+            trace = self.traces[m]
+            out.append(MissionRecord.of(scenario.layout, scenario.options, fire, (claimant, claimed), trace))
         return out
 
 
@@ -676,9 +617,9 @@ def _draw(scenario: _Scenario, rngs: Sequence[np.random.Generator]) -> tuple[np.
     for k, rng in enumerate(rngs):
         if not isinstance(rng, np.random.Generator):
             fail(f"rngs[{k}]", rng, "must be a numpy.random.Generator", TypeError)
-        fires.append(int(rng.integers(scenario.n_rooms)))
-        uniforms.append(rng.random((scenario.max_steps, scenario.n_agents)))
-    empty = np.zeros((0, scenario.max_steps, scenario.n_agents))
+        fires.append(int(rng.integers(scenario.layout.n_rooms)))
+        uniforms.append(rng.random((scenario.options.max_steps, scenario.layout.n_agents)))
+    empty = np.zeros((0, scenario.options.max_steps, scenario.layout.n_agents))
     return np.array(fires, dtype=np.int64), np.array(uniforms) if uniforms else empty
 
 

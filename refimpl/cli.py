@@ -17,7 +17,6 @@ from types import SimpleNamespace
 from typing import Any, NoReturn
 
 from .baselines import Greedy
-from .completion import READINGS
 from .conformance.commands import register as register_conformance
 from .evaluation import Evaluation, evaluate
 from .experiments import (
@@ -31,7 +30,7 @@ from .experiments import (
     train_scenarios,
     write_figures,
 )
-from .mission import CONSENSUS_RULES
+from .options import CHOICES, MissionOptions
 from .policies import QPolicy
 from .policy_store import SHIPPED, load_policies, save_policies, scenario_label
 
@@ -55,11 +54,29 @@ def _formatter(prog: str) -> argparse.HelpFormatter:
     return argparse.RawDescriptionHelpFormatter(prog, max_help_position=32)
 
 
+_READING_HELP = {"reading": "eq. (12) reading (A-005)", "consensus": "consensus rule (A-063)"}
+_MISSION_OPTIONS = ("l", "max_steps", *CHOICES)  # the options the commands set; the others keep defaults
+
+
 def _mission_options(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--l", type=int, default=2, help="eq. (12): agents that must end (default 2)")
-    parser.add_argument("--reading", choices=READINGS, default="equation", help="eq. (12) reading (A-005)")
-    parser.add_argument("--consensus", choices=CONSENSUS_RULES, default="nb", help="consensus rule (A-063)")
-    parser.add_argument("--max-steps", type=int, default=30, help="per-agent step cap (A-064)")
+    defaults = MissionOptions()
+    parser.add_argument(
+        "--l", type=int, default=defaults.l, help=f"eq. (12): agents that must end (default {defaults.l})"
+    )
+    for name, allowed in CHOICES.items():
+        parser.add_argument(
+            f"--{name.replace('_', '-')}",
+            choices=allowed,
+            default=getattr(defaults, name),
+            help=_READING_HELP.get(name, f"reading of {name}"),
+        )
+    parser.add_argument(
+        "--max-steps", type=int, default=defaults.max_steps, help="per-agent step cap (A-064)"
+    )
+
+
+def _chosen_options(args: argparse.Namespace) -> dict[str, Any]:
+    return {name: getattr(args, name) for name in _MISSION_OPTIONS}
 
 
 POLICIES = ("bm", "extended", "dedicated")
@@ -109,10 +126,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
         missions=args.missions,
         seed=args.seed,
         pse_rooms=pse_rooms,
-        l=args.l,
-        reading=args.reading,
-        consensus=args.consensus,
-        max_steps=args.max_steps,
+        **_chosen_options(args),
     )
     _print_evaluation(f"{args.rooms}L x {args.agents}A, {args.policy}", result, args.json)
     return 0
@@ -153,7 +167,10 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         def advance(label: str) -> None:
             bar.update(1)
 
-        rows = table_one(policies, missions=args.missions, seed=args.eval_seed, progress=advance)
+        engine = "reference" if args.reference else "fast"
+        rows = table_one(
+            policies, missions=args.missions, seed=args.eval_seed, engine=engine, progress=advance
+        )
     seconds = time.perf_counter() - started
     if args.json:
         print(
@@ -166,7 +183,8 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
             )
         )
     else:
-        print(f"Table I — {args.missions} missions per row, l = 2, evaluation seed {args.eval_seed}")
+        l = MissionOptions().l
+        print(f"Table I — {args.missions} missions per row, l = {l}, evaluation seed {args.eval_seed}")
         print(format_table(rows))
         print(f"({seconds:.1f} s)")
     try:
@@ -229,6 +247,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     reproduce_parser.add_argument("--missions", type=int, default=100, help="missions per row (default 100)")
     reproduce_parser.add_argument("--eval-seed", type=int, default=EVALUATION_SEED, help="evaluation seed")
+    reproduce_parser.add_argument(
+        "--reference",
+        action="store_true",
+        help="evaluate with the plain reference loop instead of its vectorised twin (same table, slower)",
+    )
     _training_options(reproduce_parser)
     reproduce_parser.add_argument("--json", action="store_true", help="print the table as JSON")
     reproduce_parser.set_defaults(handler=_cmd_reproduce)

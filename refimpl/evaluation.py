@@ -14,7 +14,8 @@ from typing import Any
 import numpy as np
 
 from ._validation import check_int, fail
-from .mission import MissionRecord, run_mission
+from .mission import run_mission
+from .records import MissionRecord
 
 __all__ = ["Evaluation", "evaluate", "mission_generators", "summarise", "wilson_interval"]
 

@@ -12,13 +12,14 @@ from collections.abc import Callable, Sequence
 from concurrent.futures import Executor
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 
+from ._validation import fail
 from .baselines import Greedy
 from .batch import evaluate_many
-from .evaluation import Evaluation
+from .evaluation import Evaluation, evaluate
 from .learning import TrainingConfig, TrainingResult, train
 from .policies import QPolicy
 from .policy_store import StoredPolicy, scenario_label
@@ -114,20 +115,27 @@ def table_one(
     *,
     missions: int = 100,
     seed: int = EVALUATION_SEED,
-    l: int = 2,
     scenarios: Sequence[tuple[int, int]] = SCENARIOS,
+    engine: Literal["fast", "reference"] = "fast",
     progress: Callable[[str], None] | None = None,
     **options: Any,
 ) -> list[TableRow]:
-    """Evaluate every row of Table I, §IV-A (same seed, so every team of a building faces the same fires)."""
+    """Evaluate every row of Table I, §IV-A (same seed, so every team of a building faces the same fires).
+
+    ``engine="fast"`` runs the vectorised twin, ``"reference"`` the plain loop of :mod:`refimpl.mission`;
+    both give the same rows (A-090). ``options`` are mission options (:class:`refimpl.options.MissionOptions`,
+    Table I uses the defaults: l = 2).
+    """
+    engines = {"fast": evaluate_many, "reference": evaluate}
+    if engine not in engines:
+        fail("engine", engine, f"must be one of {tuple(engines)}")
+    run = engines[engine]
     rows = []
     for rooms, agents in scenarios:
         for name, team, pse_rooms in _rows_for(rooms, agents, policies):
             if progress is not None:
                 progress(f"{rooms}L x {agents}A, {name}")
-            result = evaluate_many(  # the vectorised twin: the same Evaluation as evaluate(), faster
-                rooms, agents, team, missions=missions, seed=seed, pse_rooms=pse_rooms, l=l, **options
-            )
+            result = run(rooms, agents, team, missions=missions, seed=seed, pse_rooms=pse_rooms, **options)
             rows.append(TableRow(rooms, agents, name, result, PAPER_TABLE_I[(rooms, agents, name)]))
     return rows
 

@@ -24,9 +24,11 @@ from typing import Any, ClassVar
 import numpy as np
 
 from ._validation import check_int, fail
-from .completion import Reading
 from .firesearch import END, FireSearch
-from .mission import Consensus, Mission, MissionRecord
+from .layout import Layout
+from .mission import Mission
+from .options import MissionOptions
+from .records import MissionRecord
 
 try:
     from gymnasium import spaces
@@ -44,9 +46,10 @@ class FireSearchParallelEnv(ParallelEnv):
     """The extended fire-search mission as a PettingZoo parallel environment (§III, §IV; A-110 … A-114).
 
     Arguments as for :class:`refimpl.mission.Mission`: a building of ``n_rooms`` rooms, ``n_agents``
-    agents, a PSE of ``pse_rooms`` rooms, eq. (12) with ``l`` and ``reading`` (A-005), the per-agent step
-    cap ``max_steps`` (A-064) and the ``consensus`` rule (A-063). ``reset(seed=s)`` starts the mission that
-    ``run_mission(..., rng=numpy.random.default_rng(s))`` would run (A-114).
+    agents, and the mission options of :class:`refimpl.options.MissionOptions` as keywords or one
+    ``options`` object (a PSE of ``pse_rooms`` rooms, eq. (12) with ``l`` and ``reading`` (A-005), the
+    per-agent step cap ``max_steps`` (A-064), the ``consensus`` rule (A-063), …). ``reset(seed=s)``
+    starts the mission that ``run_mission(..., rng=numpy.random.default_rng(s))`` would run (A-114).
     """
 
     metadata: ClassVar[dict[str, Any]] = {"name": "refimpl_firesearch_v0", "render_modes": []}
@@ -56,33 +59,24 @@ class FireSearchParallelEnv(ParallelEnv):
         n_rooms: int = 10,
         n_agents: int = 3,
         *,
-        pse_rooms: int = 10,
-        l: int = 2,
-        reading: Reading = "equation",
-        max_steps: int = 30,
-        consensus: Consensus = "nb",
+        options: MissionOptions | None = None,
+        **keywords: Any,
     ) -> None:
-        n_agents = check_int("n_agents", n_agents, minimum=1)
-        self._options: dict[str, Any] = dict(
-            pse_rooms=pse_rooms, l=l, reading=reading, max_steps=max_steps, consensus=consensus
-        )
-        self._shape = (n_rooms, n_agents)
-        # A mission without randomness (an empty replay): it validates the arguments and holds the layout.
-        layout = self._new_mission(replay=(0, np.zeros((0, n_agents), dtype=np.int64)))
-        self.possible_agents = [f"agent_{i}" for i in range(n_agents)]
+        n_rooms, n_agents = Layout.check_sizes(n_rooms, n_agents)
+        self._options = MissionOptions.of(options, **keywords)
+        self._layout = Layout.of(n_rooms, n_agents, self._options.pse_rooms)
+        self.possible_agents = [f"agent_{i}" for i in range(self._layout.n_agents)]
         self.agents: list[str] = []
-        size = 2 * (layout.pse_rooms + 1)
+        size = 2 * (self._options.pse_rooms + 1)
         self.observation_spaces = {
             name: spaces.Box(0.0, 1.0, shape=(size,), dtype=np.float64) for name in self.possible_agents
         }
         self.action_spaces = {
-            name: spaces.Discrete(layout.e(i)) for i, name in enumerate(self.possible_agents)
+            name: spaces.Discrete(self._layout.model_of(i).n_actions)
+            for i, name in enumerate(self.possible_agents)
         }
         self._mission: Mission | None = None
         self._rng: np.random.Generator | None = None
-
-    def _new_mission(self, **source: Any) -> Mission:
-        return Mission(*self._shape, None, **self._options, **source)  # the caller chooses every action
 
     # -- spaces -------------------------------------------------------------------------------------
     def _check_agent(self, agent: Any) -> str:
@@ -115,7 +109,8 @@ class FireSearchParallelEnv(ParallelEnv):
             self._rng = np.random.default_rng()
         if options is not None and not isinstance(options, Mapping):
             fail("options", options, "must be None or a mapping", TypeError)
-        self._mission = self._new_mission(rng=self._rng)
+        layout = self._layout  # the caller chooses every action (no team)
+        self._mission = Mission(layout.n_rooms, layout.n_agents, None, options=self._options, rng=self._rng)
         self.agents = list(self.possible_agents)
         observations = {name: self._observe(i) for i, name in enumerate(self.agents)}
         return observations, {name: self._info(i) for i, name in enumerate(self.agents)}
@@ -170,20 +165,15 @@ class FireSearchParallelEnv(ParallelEnv):
             chosen[i] = action
         return chosen
 
-    def _agent_model(self, i: int) -> FireSearch:
-        return self._mission.models[self._mission.subenv[i]]
-
     def _reward_vector(self, i: int) -> np.ndarray:
-        mission = self._mission
-        n_local = int(mission.initial_counts[mission.subenv[i]])
-        return self._agent_model(i).reward(
-            mission.beliefs[i], mission.locations[i], int(mission.local[i]), n_local
-        )
+        mission, layout = self._mission, self._layout
+        model: FireSearch = layout.model_of(i)
+        return model.reward(mission.beliefs[i], mission.locations[i], int(layout.local[i]), layout.n_local(i))
 
     def _observe(self, i: int) -> np.ndarray:
         mission = self._mission
-        return self._agent_model(i).input_vector(
-            mission.locations[i], mission.beliefs[i], size=mission.pse_rooms
+        return self._layout.model_of(i).input_vector(
+            mission.locations[i], mission.beliefs[i], size=self._options.pse_rooms
         )
 
     def _info(self, i: int) -> dict[str, Any]:
@@ -191,5 +181,5 @@ class FireSearchParallelEnv(ParallelEnv):
         return {
             "belief": np.array(mission.beliefs[i]),
             "location": int(mission.locations[i]),
-            "subenvironment": int(mission.subenv[i]),
+            "subenvironment": int(self._layout.subenv[i]),
         }

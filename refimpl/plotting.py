@@ -1,6 +1,6 @@
 """One picture of one mission: where the agents went and what they believed, step by step.
 
-:func:`plot_mission` draws a :class:`refimpl.mission.MissionRecord` in two panels that share the room axis:
+:func:`plot_mission` draws a :class:`refimpl.records.MissionRecord` in two panels that share the room axis:
 
 - left, the agents' paths: the room each agent stands in after every global step (home before the first
   step), ``x`` where an agent executed ``end``, the sub-environments' borders (eq. (5)) and the fire;
@@ -19,10 +19,9 @@ from typing import Any
 import numpy as np
 
 from ._validation import fail
-from .distribution import distribution_matrix
-from .firesearch import END, FireSearch
-from .mission import NOT_ACTING, MissionRecord
-from .subenvironments import partition_states
+from .firesearch import END
+from .layout import Layout
+from .records import NOT_ACTING, MissionRecord
 
 __all__ = ["agent_paths", "belief_history", "plot_mission"]
 
@@ -31,14 +30,13 @@ HOME = -1  # the path value of an agent still at home h
 
 def _check_record(record: Any) -> MissionRecord:
     if not isinstance(record, MissionRecord):
-        fail("record", record, "must be a refimpl.mission.MissionRecord", TypeError)
+        fail("record", record, "must be a refimpl.records.MissionRecord", TypeError)
     return record
 
 
-def _layout(record: MissionRecord) -> tuple[list[range], np.ndarray]:
-    """The sub-environments (eq. (5)) and each agent's sub-environment i mod η (eqs. (8)–(9), A-010)."""
-    blocks = partition_states(record.n_rooms, record.pse_rooms)
-    return blocks, distribution_matrix(record.n_agents, len(blocks)).argmax(axis=1)
+def _layout(record: MissionRecord) -> Layout:
+    """The mission's sub-environments (eq. (5)) and each agent's sub-environment (eqs. (8)–(9))."""
+    return Layout.of(record.n_rooms, record.n_agents, record.options.pse_rooms)
 
 
 def agent_paths(record: MissionRecord) -> np.ndarray:
@@ -49,14 +47,14 @@ def agent_paths(record: MissionRecord) -> np.ndarray:
     ``end`` on, an agent's entries are NaN (it has left the mission).
     """
     record = _check_record(record)
-    blocks, subenv = _layout(record)
+    layout = _layout(record)
     paths = np.full((record.iterations + 1, record.n_agents), np.nan)
     paths[0] = HOME
     for t, step in enumerate(record.trace, start=1):
         for i, action in enumerate(step.actions):
             if action in (NOT_ACTING, END):
                 continue
-            paths[t, i] = blocks[subenv[i]].start + action - 1
+            paths[t, i] = layout.blocks[layout.subenv[i]].start + action - 1
     return paths
 
 
@@ -70,11 +68,11 @@ def belief_history(record: MissionRecord) -> np.ndarray:
     record = _check_record(record)
     if any(step.beliefs is None for step in record.trace):
         fail("record", record, "has no beliefs in its trace: run the mission with keep_beliefs=True")
-    blocks, subenv = _layout(record)
+    layout = _layout(record)
     history = np.empty((record.n_rooms, record.iterations + 1))
-    for w, block in enumerate(blocks):
-        members = np.flatnonzero(subenv == w)
-        history[block, 0] = FireSearch(len(block)).initial_belief()[1:]
+    for w, block in enumerate(layout.blocks):
+        members = np.flatnonzero(layout.subenv == w)
+        history[block, 0] = layout.models[w].initial_belief()[1:]
         for t, step in enumerate(record.trace, start=1):
             history[block, t] = np.mean([step.beliefs[i][1:] for i in members], axis=0)
     return history
@@ -116,8 +114,7 @@ def plot_mission(record: MissionRecord, path: str | os.PathLike[str] | None = No
 
 
 def _draw_context(axes: Any, record: MissionRecord) -> None:
-    blocks, _ = _layout(record)
-    for block in blocks[1:]:
+    for block in _layout(record).blocks[1:]:
         axes.axhline(block.start - 0.5, color="grey", linewidth=0.8)
     axes.axhline(record.fire_room, color="red", linestyle="--", linewidth=1.0, label="fire")
 

@@ -7,9 +7,9 @@ greedy baseline :class:`refimpl.baselines.Greedy` (§IV-A). The mission loop onl
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -17,7 +17,15 @@ from ._validation import check_int, fail
 from .firesearch import FireSearch
 from .subenvironments import asrp_action
 
-__all__ = ["DecisionRule", "PolicyError", "QPolicy", "as_decision_rule", "check_model"]
+__all__ = [
+    "DecisionRule",
+    "PolicyError",
+    "QPolicy",
+    "as_decision_rule",
+    "assign_team",
+    "check_model",
+    "decide",
+]
 
 
 def check_model(model: object) -> FireSearch:
@@ -36,7 +44,8 @@ class DecisionRule(Protocol):
     """π_i of eq. (2): the action index (0 = ``end``, 1 + k = scout room k) for one agent.
 
     ``model`` is the agent's (sub-)environment, ``location`` and ``belief`` its own, ``agent`` its index
-    among the ``n_agents`` agents of the sub-environment.
+    among the ``n_agents`` agents of the sub-environment. A rule trained for a PSE may say so with an
+    attribute ``pse_rooms`` (Δ_S, as :class:`QPolicy` does); a mission then refuses another Δ_S (A-120).
     """
 
     def act(self, model: FireSearch, location: int, belief: np.ndarray, agent: int, n_agents: int) -> int: ...
@@ -82,3 +91,49 @@ def as_decision_rule(policy: object, pse_rooms: int) -> DecisionRule:
     if callable(policy):
         return QPolicy(policy, pse_rooms)
     raise TypeError(f"policy={policy!r}: must be a DecisionRule or a callable returning action values")
+
+
+def assign_team(team: Any, pse_rooms: int, local: Sequence[int]) -> tuple[DecisionRule, ...]:
+    """Each agent's decision rule: the j-th agent of every sub-environment (``local`` = j) uses
+    ``team[j % len(team)]`` (A-060); plain callables become :class:`QPolicy` of ``pse_rooms`` rooms.
+
+    Δ_S has one owner, the mission's ``pse_rooms``: a member that declares another ``pse_rooms`` is a
+    ValueError naming both (A-120).
+    """
+    if isinstance(team, (str, bytes)) or not isinstance(team, Sequence) or len(team) == 0:
+        fail("team", team, "must be a non-empty sequence of decision rules or callables", TypeError)
+    rules = [as_decision_rule(member, pse_rooms) for member in team]
+    for k, rule in enumerate(rules):
+        declared = getattr(rule, "pse_rooms", pse_rooms)
+        if declared != pse_rooms:
+            fail(
+                f"team[{k}].pse_rooms",
+                declared,
+                f"must equal the mission's pse_rooms = {pse_rooms}: the policy was made for a PSE of "
+                f"{declared} rooms, the building is cut into sub-environments of {pse_rooms} (A-120)",
+            )
+    return tuple(rules[j % len(rules)] for j in local)
+
+
+def decide(
+    rule: DecisionRule,
+    model: FireSearch,
+    location: int,
+    belief: np.ndarray,
+    local: int,
+    n_local: int,
+    *,
+    agent: int,
+    step: int,
+) -> int:
+    """π_i of eq. (2) (with ASRP inside QPolicy) for agent ``agent`` at global step ``step``; a policy
+    that raises or returns an invalid action fails the mission with a PolicyError naming both."""
+    try:
+        action = rule.act(model, location, belief, local, n_local)
+    except Exception as exc:
+        raise PolicyError(f"agent {agent} at step {step}: its policy failed: {exc}") from exc
+    if isinstance(action, bool) or not isinstance(action, (int, np.integer)):
+        raise PolicyError(f"agent {agent} at step {step}: action {action!r} is not an integer")
+    if not 0 <= action < model.n_actions:
+        raise PolicyError(f"agent {agent} at step {step}: action {action} outside 0..{model.n_actions - 1}")
+    return int(action)

@@ -22,7 +22,8 @@ from refimpl.completion import READINGS
 from refimpl.consensus import novelty_biased_consensus
 from refimpl.evaluation import evaluate, mission_generators
 from refimpl.firesearch import END, UNKNOWN, FireSearch
-from refimpl.mission import CONSENSUS_RULES, run_mission
+from refimpl.mission import run_mission
+from refimpl.options import CONSENSUS_RULES
 from refimpl.policies import PolicyError, QPolicy
 from refimpl.policy_store import load_policies
 from refimpl.qnet import QNetwork
@@ -432,9 +433,9 @@ def test_run_missions_rejects_a_scenario_as_the_reference_does(n_rooms, n_agents
 
 
 def test_run_missions_rejects_an_unknown_option():
-    with pytest.raises(TypeError, match=r"speed=2: is not an option of run_missions \(it takes pse_rooms, "):
+    with pytest.raises(TypeError, match=r"speed=2: is not a mission option \(they are pse_rooms, "):
         run_missions(10, 3, [Greedy()], [], speed=2)
-    with pytest.raises(TypeError, match=r"message_loss=0.5: is not an option of run_missions"):
+    with pytest.raises(ValueError, match=r"message_loss=0.5: must be 0 in the twin"):
         run_missions(10, 3, [Greedy()], [], message_loss=0.5)  # a Mission option the twin does not run
 
 

@@ -11,8 +11,10 @@ from hypothesis.stateful import RuleBasedStateMachine, initialize, invariant, pr
 from refimpl.baselines import Greedy
 from refimpl.completion import READINGS
 from refimpl.firesearch import END
-from refimpl.mission import CONSENSUS_RULES, NOT_ACTING, Mission, replay_mission, run_mission
+from refimpl.mission import Mission, replay_mission, run_mission
+from refimpl.options import CONSENSUS_RULES
 from refimpl.policies import PolicyError, QPolicy
+from refimpl.records import NOT_ACTING
 
 
 def random_q_function(pse_rooms, seed):
@@ -59,7 +61,7 @@ class MissionMachine(RuleBasedStateMachine):
         self.mission = Mission(
             n_rooms, eta + extra_agents, self.team, rng=np.random.default_rng(seed), **self.options
         )
-        self.ended = np.zeros(self.mission.n_agents, dtype=bool)
+        self.ended = np.zeros(self.mission.layout.n_agents, dtype=bool)
         self.seed = seed
 
     @precondition(lambda self: not self.mission.done)
@@ -73,15 +75,15 @@ class MissionMachine(RuleBasedStateMachine):
             assert actions[i] < m.e(i), "an action index reached e (eq. (7))"
         self.ended |= actions == END
         assert np.all(~m.active[self.ended])
-        assert np.all(m.steps_taken <= m.max_steps)
+        assert np.all(m.steps_taken <= m.options.max_steps)
 
     @invariant()
     def agents_sit_in_one_subenvironment(self):
         m = self.mission
         assert np.all(m.D.sum(axis=1) <= 1)
         active = np.flatnonzero(m.active)
-        assert np.all(m.D[active, m.subenv[active]] == 1)
-        per_subenv = np.bincount(m.subenv[active], minlength=len(m.blocks))
+        assert np.all(m.D[active, m.layout.subenv[active]] == 1)
+        per_subenv = np.bincount(m.layout.subenv[active], minlength=len(m.layout.blocks))
         assert np.array_equal(m.counts, per_subenv)  # eq. (10) of the current D
 
     @invariant()
@@ -93,7 +95,7 @@ class MissionMachine(RuleBasedStateMachine):
     @rule()
     def replay(self):
         record = self.mission.record()
-        assert record.iterations <= record.max_steps
+        assert record.iterations <= record.options.max_steps
         assert replay_mission(record, self.team) == record
         again = run_mission(
             record.n_rooms, record.n_agents, self.team, rng=np.random.default_rng(self.seed), **self.options
@@ -115,16 +117,16 @@ def test_same_seed_same_record_bytes(rooms, agents):
 
 def test_single_environment_is_eta_one():
     m = Mission(7, 3, [Greedy()], rng=np.random.default_rng(0), pse_rooms=10)
-    assert len(m.blocks) == 1 and m.D.shape == (3, 1)
-    assert [model.n_rooms for model in m.models] == [7]
+    assert len(m.layout.blocks) == 1 and m.D.shape == (3, 1)
+    assert [model.n_rooms for model in m.layout.models] == [7]
 
 
 def test_extended_building_layout():
     m = Mission(25, 8, team_of("q", 10, 0), rng=np.random.default_rng(0))
-    assert [len(b) for b in m.blocks] == [10, 10, 5]
+    assert [len(b) for b in m.layout.blocks] == [10, 10, 5]
     assert m.counts.tolist() == [3, 3, 2]
     assert [m.e(i) for i in range(8)] == [11, 11, 6, 11, 11, 6, 11, 11]
-    assert m.local.tolist() == [0, 0, 0, 1, 1, 1, 2, 2]
+    assert m.layout.local.tolist() == [0, 0, 0, 1, 1, 1, 2, 2]
 
 
 def test_coordinated_end_in_18x5():
@@ -166,11 +168,21 @@ def test_a_nan_policy_fails_loudly():
         run_mission(10, 3, [lambda x: np.full(11, np.nan)], rng=np.random.default_rng(0))
 
 
-def test_a_policy_larger_than_the_building_is_rejected():
-    with pytest.raises(PolicyError, match=r"agent 0 at step 1.*may not exceed the PSE"):
-        run_mission(
-            12, 3, [QPolicy(random_q_function(10, 0), 10)], rng=np.random.default_rng(0), pse_rooms=12
-        )
+@pytest.mark.parametrize("mission_pse", [5, 12, 25])
+def test_a_policy_of_another_pse_is_refused_at_construction(mission_pse):
+    """Δ_S has one owner (A-120): a 10-room policy never drives sub-environments of another size."""
+    team = [QPolicy(random_q_function(10, 0), 10)] * 3
+    rule = rf"team\[0\].pse_rooms=10: must equal the mission's pse_rooms = {mission_pse}: .*\(A-120\)"
+    with pytest.raises(ValueError, match=rule):
+        Mission(25, 8, team, rng=np.random.default_rng(0), pse_rooms=mission_pse)
+    with pytest.raises(ValueError, match=rule):
+        run_mission(25, 8, team, rng=np.random.default_rng(0), pse_rooms=mission_pse)
+
+
+def test_rules_without_a_pse_take_the_missions():
+    """BM and plain callables carry no Δ_S of their own: the mission's applies (A-120)."""
+    m = Mission(25, 8, [Greedy(), random_q_function(5, 0)], rng=np.random.default_rng(0), pse_rooms=5)
+    assert m.rules[5].pse_rooms == 5 and m.layout.eta == 5  # agent 5: the second of sub-environment 0
 
 
 @given(seed=st.integers(0, 2**32 - 1))

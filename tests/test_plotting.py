@@ -94,7 +94,7 @@ def test_plot_mission_writes_the_file(figure_module, tmp_path, suffix, magic):
 
 @pytest.mark.parametrize("function", [plot_mission, agent_paths, belief_history])
 def test_a_record_is_required(function):
-    with pytest.raises(TypeError, match=r"record=\{'n_rooms': 3\}: must be a refimpl.mission.MissionRecord"):
+    with pytest.raises(TypeError, match=r"record=\{'n_rooms': 3\}: must be a refimpl.records.MissionRecord"):
         function({"n_rooms": 3})
 
 

@@ -19,9 +19,11 @@ from .. import completion, consensus, distribution, pomdp, subenvironments
 from .._validation import fail
 from ..baselines import Greedy
 from ..firesearch import FireSearch
-from ..mission import Mission, MissionRecord
+from ..mission import Mission
+from ..options import MissionOptions
 from ..policies import QPolicy
 from ..qnet import QNetwork
+from ..records import MissionRecord
 
 __all__ = [
     "MISSION_CONFIG",
@@ -38,8 +40,9 @@ Matrix = Sequence[Sequence[float]]
 Layers = Sequence[Mapping[str, Any]]
 """A Q-network as JSON: ``[{"W": n_in × n_out, "b": n_out}, ...]``, input layer first (A-050, A-056)."""
 
-MISSION_CONFIG = ("n_rooms", "n_agents", "pse_rooms", "l", "reading", "max_steps", "consensus")
-"""The inputs of a mission case that configure :class:`refimpl.mission.Mission`."""
+MISSION_CONFIG = ("n_rooms", "n_agents", *MissionOptions.vector_fields())
+"""The inputs of a mission case that configure :class:`refimpl.mission.Mission`: the building, the team
+size and the options the vectors state (:meth:`refimpl.options.MissionOptions.vector_fields`)."""
 
 
 class Adapter(Protocol):
@@ -266,26 +269,13 @@ class ReferenceAdapter:
         n_rooms: int,
         n_agents: int,
         team: Sequence[Mapping[str, Any]],
-        pse_rooms: int,
-        l: int,
-        reading: str,
-        max_steps: int,
-        consensus: str,
         fire_room: int,
         observations: Sequence[Sequence[int]],
+        **options: Any,
     ) -> dict[str, Any]:
         members = [team_member(member, index) for index, member in enumerate(team)]
-        mission = Mission(
-            n_rooms,
-            n_agents,
-            members,
-            pse_rooms=pse_rooms,
-            l=l,
-            reading=reading,
-            max_steps=max_steps,
-            consensus=consensus,
-            replay=(fire_room, np.asarray(observations, dtype=np.int64).reshape(-1, n_agents)),
-        )
+        replay = (fire_room, np.asarray(observations, dtype=np.int64).reshape(-1, n_agents))
+        mission = Mission(n_rooms, n_agents, members, replay=replay, **options)
         while not mission.done:
             mission.step()
         return mission_outcome(mission.record())
@@ -294,7 +284,7 @@ class ReferenceAdapter:
 def mission_outcome(record: MissionRecord) -> dict[str, Any]:
     """A record's outcome and trace: its JSON form without the inputs that configured the mission (the
     vectors replay missions without message loss, so ``message_loss`` is an input too)."""
-    given = (*MISSION_CONFIG, "fire_room", "message_loss")
+    given = ("n_rooms", "n_agents", *MissionOptions.names(), "fire_room")
     return {key: value for key, value in record.to_dict().items() if key not in given}
 
 

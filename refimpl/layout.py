@@ -1,0 +1,102 @@
+"""The layout of a mission, §III-A/B: the sub-environments and where every agent works.
+
+One value, computed here once and used by the reference loop, its twin, the PettingZoo environment and
+the plots: the blocks of eq. (5), the sub-environment models, D of eq. (9), N_w(0) of eq. (8) and each
+agent's sub-environment and index within it (A-010: 0-based).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ._validation import check_int
+from .distribution import counts_from_matrix, distribution_matrix
+from .firesearch import FireSearch
+from .subenvironments import partition_states
+
+__all__ = ["Layout"]
+
+
+def _frozen(array: np.ndarray) -> np.ndarray:
+    array.flags.writeable = False
+    return array
+
+
+@dataclass(frozen=True, eq=False)
+class Layout:
+    """The sub-environments of a building of ``n_rooms`` rooms cut into PSEs of ``pse_rooms`` rooms, and
+    the ``n_agents`` agents distributed over them.
+
+    - ``blocks[w]``: the building's rooms of sub-environment w (eq. (5), §III-A), ``models[w]`` its model;
+    - ``D``: the initial distribution matrix (eq. (9), §III-B), agent i in sub-environment i mod η;
+    - ``initial_counts``: N_w(0) (eq. (8), equal to eq. (10) of D);
+    - ``subenv[i]`` = i mod η and ``local[i]`` = i // η, agent i's index within its sub-environment.
+
+    The arrays are read-only. Build it with :meth:`of`, which checks the sizes (r >= η, A-004).
+    """
+
+    n_rooms: int
+    n_agents: int
+    pse_rooms: int
+    blocks: tuple[range, ...]
+    models: tuple[FireSearch, ...]
+    D: np.ndarray
+    initial_counts: np.ndarray
+    subenv: np.ndarray
+    local: np.ndarray
+
+    @staticmethod
+    def check_sizes(n_rooms: Any, n_agents: Any) -> tuple[int, int]:
+        """The building's rooms and the team's agents, each an int >= 1 (checked before the options)."""
+        return check_int("n_rooms", n_rooms, minimum=1), check_int("n_agents", n_agents, minimum=1)
+
+    @classmethod
+    def of(cls, n_rooms: int, n_agents: int, pse_rooms: int) -> Layout:
+        """The layout of eqs. (5), (8) and (9) for these sizes (each an int >= 1, and r >= η)."""
+        n_rooms, n_agents = cls.check_sizes(n_rooms, n_agents)
+        pse_rooms = check_int("pse_rooms", pse_rooms, minimum=1)
+        blocks = tuple(partition_states(n_rooms, pse_rooms))  # eq. (5)
+        eta = len(blocks)
+        D = distribution_matrix(n_agents, eta)  # eqs. (8)-(9)
+        return cls(
+            n_rooms=n_rooms,
+            n_agents=n_agents,
+            pse_rooms=pse_rooms,
+            blocks=blocks,
+            models=tuple(FireSearch(len(block)) for block in blocks),
+            D=_frozen(D),
+            initial_counts=_frozen(counts_from_matrix(D)),
+            subenv=_frozen(np.argmax(D, axis=1)),  # i mod eta
+            local=_frozen(np.arange(n_agents) // eta),
+        )
+
+    @property
+    def eta(self) -> int:
+        """η, the number of sub-environments (eq. (5))."""
+        return len(self.blocks)
+
+    @property
+    def starts(self) -> np.ndarray:
+        """The first building room of every sub-environment."""
+        return np.array([block.start for block in self.blocks])
+
+    @property
+    def sizes(self) -> np.ndarray:
+        """The number of rooms of every sub-environment."""
+        return np.array([len(block) for block in self.blocks])
+
+    def model_of(self, agent: int) -> FireSearch:
+        """The model of agent ``agent``'s sub-environment."""
+        return self.models[self.subenv[agent]]
+
+    def n_local(self, agent: int) -> int:
+        """N_w(0) of agent ``agent``'s sub-environment: the agents it shares it with, itself included."""
+        return int(self.initial_counts[self.subenv[agent]])
+
+    def true_states(self, fire_room: int) -> list[int]:
+        """The state of every sub-environment for a fire in building room ``fire_room``: 1 + its room
+        there, or 0 (``u``, no fire in it)."""
+        return [1 + fire_room - block.start if fire_room in block else 0 for block in self.blocks]

@@ -1,0 +1,100 @@
+"""The options of a mission (§III over §IV): one frozen, checked value with the defaults.
+
+Every entry point of a mission — :class:`refimpl.mission.Mission`, :func:`refimpl.mission.run_mission`,
+:func:`refimpl.evaluation.evaluate`, the twins of :mod:`refimpl.fast`, the PettingZoo environment and the
+command line — takes these options as keywords (or as one ``options=`` object) and builds a
+:class:`MissionOptions`, which checks them once.
+
+A *reading* is an option whose allowed values are the readings of an open passage of the paper; they
+are listed in :data:`CHOICES`, so a study can enumerate them. Adding one is one field below plus its
+entry in :data:`CHOICES`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass, field, fields, replace
+from typing import Any, Literal
+
+import numpy as np
+
+from ._validation import check_int, fail
+from .completion import READINGS, Reading
+
+__all__ = ["CHOICES", "CONSENSUS_RULES", "Consensus", "MissionOptions"]
+
+Consensus = Literal["nb", "average", "none"]
+CONSENSUS_RULES: tuple[Consensus, ...] = ("nb", "average", "none")
+
+CHOICES: Mapping[str, tuple[str, ...]] = {
+    "reading": READINGS,  # eq. (12), §III-C (A-005)
+    "consensus": CONSENSUS_RULES,  # §II-C inside a sub-environment (A-063)
+}
+"""The readings among the options: option name → its allowed values, the default first."""
+
+_NOT_IN_VECTORS = {"in_vectors": False}  # the vectors' missions run without it (see vector_fields)
+
+
+@dataclass(frozen=True)
+class MissionOptions:
+    """How a mission is run, apart from the building (``n_rooms``) and the team (``n_agents``).
+
+    ``pse_rooms`` is Δ_S, the PSE's number of rooms (eq. (4), §III-A); ``l`` and ``reading`` select
+    eq. (12) (A-005); ``max_steps`` caps each agent's steps (A-064); ``consensus`` is the rule inside a
+    sub-environment (A-063); ``message_loss`` p ∈ [0, 1) drops each directed consensus message with
+    probability p (A-067); ``keep_beliefs`` keeps every agent's belief in the trace.
+    """
+
+    pse_rooms: int = 10
+    l: int = 2
+    reading: Reading = "equation"
+    max_steps: int = 30
+    consensus: Consensus = "nb"
+    message_loss: float = field(default=0.0, metadata=_NOT_IN_VECTORS)
+    keep_beliefs: bool = field(default=True, metadata=_NOT_IN_VECTORS)
+
+    def __post_init__(self) -> None:
+        for name in ("pse_rooms", "l", "max_steps"):
+            object.__setattr__(self, name, check_int(name, getattr(self, name), minimum=1))
+        for name, allowed in CHOICES.items():
+            if getattr(self, name) not in allowed:
+                fail(name, getattr(self, name), f"must be one of {allowed}")
+        loss = self.message_loss
+        if isinstance(loss, bool) or not isinstance(loss, (int, float)):
+            fail("message_loss", loss, "must be a real number in [0, 1)", TypeError)
+        if not 0.0 <= loss < 1.0:
+            fail("message_loss", loss, "must lie in [0, 1): some messages must get through")
+        object.__setattr__(self, "message_loss", float(loss))
+        if not isinstance(self.keep_beliefs, (bool, np.bool_)):
+            fail("keep_beliefs", self.keep_beliefs, "must be True or False", TypeError)
+        object.__setattr__(self, "keep_beliefs", bool(self.keep_beliefs))
+
+    @classmethod
+    def of(cls, options: MissionOptions | None = None, /, **keywords: Any) -> MissionOptions:
+        """The options given as an object, as keywords, or as an object with some keywords replaced.
+
+        An unknown keyword is a TypeError naming it and the options there are.
+        """
+        if options is not None and not isinstance(options, MissionOptions):
+            fail("options", options, "must be a refimpl.options.MissionOptions or None", TypeError)
+        names = cls.names()
+        for name, value in keywords.items():
+            if name not in names:
+                fail(name, value, f"is not a mission option (they are {', '.join(names)})", TypeError)
+        base = cls() if options is None else options
+        return replace(base, **keywords) if keywords else base
+
+    @classmethod
+    def names(cls) -> tuple[str, ...]:
+        """The option names, in field order."""
+        return tuple(f.name for f in fields(cls))
+
+    @classmethod
+    def vector_fields(cls) -> tuple[str, ...]:
+        """The options a mission of the conformance vectors states as inputs (``missions.json``); the
+        vectors replay missions without message loss and always keep the beliefs."""
+        return tuple(f.name for f in fields(cls) if f.metadata.get("in_vectors", True))
+
+    def as_dict(self) -> dict[str, Any]:
+        """The options as a dict, in field order."""
+        return asdict(self)
