@@ -10,18 +10,15 @@ import cProfile
 import pstats
 import sys
 
-from test_bench_mission import _table
-
-from refimpl.batch import evaluate_many
-from refimpl.evaluation import evaluate
+from refimpl.experiments import table_one
 from refimpl.policy_store import load_policies
 
 
 def main(loop: str, top: int) -> None:
-    policies = {label: stored.networks for label, stored in load_policies().items()}
-    evaluate_row = evaluate_many if loop == "twin" else evaluate
+    policies = load_policies()
+    engine = {"twin": "fast", "reference": "reference"}[loop]
     profile = cProfile.Profile()
-    profile.runcall(_table, evaluate_row, policies, 100)
+    profile.runcall(table_one, policies, missions=100, engine=engine)
     pstats.Stats(profile).strip_dirs().sort_stats("tottime").print_stats(top)
 
 

@@ -13,8 +13,8 @@ import pytest
 from scaling import SIZES, SMOKE_LIMIT, agents_for
 
 from refimpl.baselines import Greedy
-from refimpl.batch import run_missions
 from refimpl.distribution import agent_counts
+from refimpl.fast import run_mission_batched
 from refimpl.firesearch import FireSearch
 from refimpl.policies import QPolicy
 from refimpl.subenvironments import partition_states
@@ -66,7 +66,9 @@ def test_step_extended_twin(benchmark, smoke, pse_networks, n_rooms):
     benchmark.extra_info.update(n_rooms=n_rooms, agents=r, per="step of all agents")
 
     def one_step():
-        return run_missions(n_rooms, r, team, [np.random.default_rng(0)], max_steps=1, keep_beliefs=False)
+        return run_mission_batched(
+            n_rooms, r, team, [np.random.default_rng(0)], max_steps=1, keep_beliefs=False
+        )
 
     (record,) = benchmark.pedantic(one_step, rounds=3 if smoke else 7, warmup_rounds=0 if smoke else 1)
     assert record.iterations == 1

@@ -10,9 +10,9 @@ import pytest
 from scaling import SMOKE_LIMIT, agents_for
 
 from refimpl.baselines import Greedy
-from refimpl.batch import evaluate_many, run_missions
 from refimpl.evaluation import evaluate
 from refimpl.experiments import PSE, SCENARIOS
+from refimpl.fast import evaluate_batched, run_mission_batched
 from refimpl.mission import run_mission
 from refimpl.policies import QPolicy
 from refimpl.policy_store import scenario_label
@@ -40,7 +40,7 @@ def _table(evaluate_row, policies, missions: int) -> list:
 def test_table_one_twin(benchmark, smoke, policies):
     missions = 2 if smoke else 100
     benchmark.extra_info.update(rows=11, missions_per_row=missions)
-    result = benchmark.pedantic(_table, (evaluate_many, policies, missions), rounds=3 if smoke else 7)
+    result = benchmark.pedantic(_table, (evaluate_batched, policies, missions), rounds=3 if smoke else 7)
     assert len(result) == 11
 
 
@@ -49,7 +49,7 @@ def test_table_one_reference(benchmark, smoke, policies):
     missions = 2 if smoke else 100
     benchmark.extra_info.update(rows=11, missions_per_row=missions)
     result = benchmark.pedantic(_table, (evaluate, policies, missions), rounds=1 if smoke else 3)
-    assert result == _table(evaluate_many, policies, missions)
+    assert result == _table(evaluate_batched, policies, missions)
 
 
 @pytest.mark.parametrize("loop", ["twin", "reference"])
@@ -63,7 +63,7 @@ def test_peak_memory_100k_rooms(benchmark, smoke, pse_networks, loop):
         tracemalloc.start()
         try:
             if loop == "twin":
-                run_missions(n_rooms, r, team, [np.random.default_rng(0)], keep_beliefs=False)
+                run_mission_batched(n_rooms, r, team, [np.random.default_rng(0)], keep_beliefs=False)
             else:
                 run_mission(n_rooms, r, team, rng=np.random.default_rng(0), keep_beliefs=False)
             return tracemalloc.get_traced_memory()[1]

@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from refimpl.batch import batch_belief_update, batch_novelty_biased
 from refimpl.consensus import average_consensus, novelty_biased_consensus
+from refimpl.fast import belief_update_batched, novelty_biased_consensus_batched
 from refimpl.firesearch import DETECTION, END, END_OBSERVATION, NO_FIRE, U_SPREAD, U_STAY, FireSearch
 
 STATES = (10, 100, 1_000)
@@ -34,7 +34,7 @@ def test_belief_update_batched_1024(benchmark):
     beliefs = np.tile(_updated(model), (1024, 1))
     actions, observations = np.full(1024, SCOUT), np.full(1024, OBSERVATION)
     benchmark.extra_info.update(n_states=1000, rows=1024)
-    benchmark(batch_belief_update, model, beliefs, actions, observations)
+    benchmark(belief_update_batched, model, beliefs, actions, observations)
 
 
 def _pomdp_py_model(model: FireSearch):
@@ -116,7 +116,7 @@ def test_consensus_novelty_biased_batched_1024(benchmark):
     components = np.tile(np.arange(1, 4), (1024, 1))
     members = np.ones((1024, 3), dtype=bool)
     benchmark.extra_info.update(n_agents=3, n_states=11, rows=1024)
-    benchmark(batch_novelty_biased, beliefs, components, members)
+    benchmark(novelty_biased_consensus_batched, beliefs, components, members)
 
 
 def test_consensus_average(benchmark):

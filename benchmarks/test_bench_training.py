@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import pytest
 
-from refimpl.batch_learning import train_batched
+from refimpl.fast.learning import train_batched
 from refimpl.learning import TrainingConfig, train
 
 

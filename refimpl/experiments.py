@@ -18,8 +18,8 @@ import numpy as np
 
 from ._validation import fail
 from .baselines import Greedy
-from .batch import evaluate_many
 from .evaluation import Evaluation, evaluate
+from .fast import evaluate_batched
 from .learning import TrainingConfig, TrainingResult, train
 from .policies import QPolicy
 from .policy_store import StoredPolicy, scenario_label
@@ -126,7 +126,7 @@ def table_one(
     both give the same rows (A-090). ``options`` are mission options (:class:`refimpl.options.MissionOptions`,
     Table I uses the defaults: l = 2).
     """
-    engines = {"fast": evaluate_many, "reference": evaluate}
+    engines = {"fast": evaluate_batched, "reference": evaluate}
     if engine not in engines:
         fail("engine", engine, f"must be one of {tuple(engines)}")
     run = engines[engine]

@@ -112,20 +112,6 @@ class QNetwork:
 
     __call__ = forward
 
-    def forward_rows(self, x: np.ndarray) -> np.ndarray:
-        """:meth:`forward` of every row of a (B, n_inputs) float64 batch, bitwise equal to B single
-        forwards: a stack of (1, n) rows makes numpy use the single forward's vector-matrix kernel per row
-        (a plain batch forward uses matrix-matrix kernels, whose sums may round differently)."""
-        h = x[:, None, :]
-        for W, b in self._hidden:
-            h = np.matmul(h, W)
-            h += b
-            np.maximum(h, 0.0, out=h)
-        W, b = self._output
-        q = np.matmul(h, W)
-        q += b
-        return q[:, 0, :]
-
     def _forward_unchecked(self, x: np.ndarray) -> np.ndarray:
         """:meth:`forward` without validation, for float64 input of the right shape."""
         h = x

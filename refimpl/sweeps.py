@@ -15,8 +15,8 @@ from dataclasses import dataclass, field
 from typing import Any, TypeVar
 
 from ._validation import check_int, fail
-from .batch import evaluate_many
 from .evaluation import Evaluation
+from .fast import evaluate_batched
 
 __all__ = ["EvaluationTask", "evaluate_sweep", "run_evaluation", "sweep"]
 
@@ -87,7 +87,7 @@ def run_evaluation(task: EvaluationTask) -> Evaluation:
     """Evaluate one task with the vectorised twin; equal to ``evaluate(...)`` with the same arguments."""
     if not isinstance(task, EvaluationTask):
         fail("task", task, "must be an EvaluationTask", TypeError)
-    return evaluate_many(
+    return evaluate_batched(
         task.n_rooms, task.n_agents, list(task.team), missions=task.missions, seed=task.seed, **task.options
     )
 

@@ -41,11 +41,11 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import array_shapes, arrays
 
 from refimpl import (
-    batch,
     completion,
     consensus,
     distribution,
     evaluation,
+    fast,
     learning,
     plotting,
     pomdp,
@@ -285,21 +285,21 @@ CASES = {
         escapes=WITH_POLICY,
         max_size=4,
     ),
-    "batch_belief_update": Case(
-        batch.batch_belief_update,
+    "belief_update_batched": Case(
+        fast.belief_update_batched,
         lambda: {"model": MODEL, "beliefs": np.stack([B3, B3]), "actions": [0, 2], "observations": [3, 1]},
     ),
-    "batch_sample_observations": Case(
-        batch.batch_sample_observations,
+    "sample_observation_batched": Case(
+        fast.sample_observation_batched,
         lambda: {"model": MODEL, "true_states": [0, 2], "actions": [1, 2], "uniforms": [0.1, 0.95]},
     ),
-    "batch_input_vectors": Case(
-        batch.batch_input_vectors,
+    "input_vector_batched": Case(
+        fast.input_vector_batched,
         lambda: {"model": MODEL, "locations": [0, 3], "beliefs": np.stack([B3, B3]), "size": 5},
         {"size"},
     ),
-    "batch_reward": Case(
-        batch.batch_reward,
+    "reward_batched": Case(
+        fast.reward_batched,
         lambda: {
             "model": MODEL,
             "beliefs": np.stack([B3, B3]),
@@ -308,8 +308,8 @@ CASES = {
             "n_agents": 2,
         },
     ),
-    "batch_greedy": Case(
-        batch.batch_greedy,
+    "greedy_action_batched": Case(
+        fast.greedy_action_batched,
         lambda: {
             "model": MODEL,
             "beliefs": np.stack([B3, B3]),
@@ -318,8 +318,8 @@ CASES = {
             "n_agents": 1,
         },
     ),
-    "batch_novelty_biased": Case(
-        batch.batch_novelty_biased,
+    "novelty_biased_consensus_batched": Case(
+        fast.novelty_biased_consensus_batched,
         lambda: {
             "beliefs": np.stack([beliefs2(), beliefs2()]),
             "components": [[0, 1], [-1, 1]],
@@ -543,7 +543,7 @@ def test_agent_counts_rejects_counts_beyond_int64():
         distribution.agent_counts(2**63, 1)
 
 
-@pytest.mark.parametrize("function", [batch.batch_reward, batch.batch_greedy])
+@pytest.mark.parametrize("function", [fast.reward_batched, fast.greedy_action_batched])
 def test_batch_team_arguments_beyond_int64(function):
     with pytest.raises(ValueError, match=r"agents?=\d+: must be <= 9223372036854775807"):
         function(MODEL, np.stack([B3, B3]), [0, 3], 2**63, 2**64)
@@ -560,7 +560,7 @@ def test_the_batched_filter_is_the_reference_filter():
         beliefs = rng.dirichlet(np.ones(n_rooms + 1), size=300)
         actions = rng.integers(0, n_rooms + 1, size=300)
         observations = np.where(actions == END, UNKNOWN, rng.integers(0, 4, size=300))
-        twin = batch.batch_belief_update(model, beliefs, actions, observations)
+        twin = fast.belief_update_batched(model, beliefs, actions, observations)
         reference = [model.belief_update(*row) for row in zip(beliefs, actions, observations, strict=True)]
         assert np.array_equal(twin, np.array(reference))
 
@@ -573,14 +573,14 @@ def million_updates(n_rooms, choose):
     fire = rng.integers(0, n_rooms + 1, size=1000)
     for t in range(1000):
         actions, observations = choose(t, rng, model, fire)
-        beliefs = batch.batch_belief_update(model, beliefs, actions, observations)
+        beliefs = fast.belief_update_batched(model, beliefs, actions, observations)
     return beliefs
 
 
 def sampled(t, rng, model, fire):
     """Random actions (``end`` included) and observations drawn from the sensor model."""
     actions = rng.integers(0, model.n_actions, size=fire.size)
-    return actions, batch.batch_sample_observations(model, fire, actions, rng.random(fire.size))
+    return actions, fast.sample_observation_batched(model, fire, actions, rng.random(fire.size))
 
 
 def adversarial(t, rng, model, fire):

@@ -569,12 +569,3 @@ def test_load_argument_errors(tmp_path):
         tiny_net().save(None)
     with pytest.raises(TypeError, match=r"data='abc': must be bytes"):
         QNetwork.from_bytes("abc")
-
-
-@given(seed=st.integers(0, 2**32 - 1), rows=st.integers(1, 40))
-def test_forward_rows_is_bitwise_the_single_forward(seed, rows):
-    rng = np.random.default_rng(seed)
-    network = QNetwork.init(22, 11, (64, 64), rng=rng)
-    x = rng.random((rows, 22))
-    stacked = np.stack([network.forward(row) for row in x])
-    assert network.forward_rows(x).tobytes() == stacked.tobytes()

@@ -1,4 +1,4 @@
-"""Tests of refimpl.batch: every batched function is bitwise equal to its reference row by row."""
+"""Tests of refimpl.fast: every batched function is bitwise equal to its reference row by row."""
 
 from __future__ import annotations
 
@@ -8,19 +8,20 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from refimpl.baselines import Greedy
-from refimpl.batch import (
-    batch_belief_update,
-    batch_greedy,
-    batch_input_vectors,
-    batch_novelty_biased,
-    batch_reward,
-    batch_sample_observations,
-    evaluate_many,
-    run_missions,
-)
 from refimpl.completion import READINGS
 from refimpl.consensus import novelty_biased_consensus
 from refimpl.evaluation import evaluate, mission_generators
+from refimpl.fast import (
+    belief_update_batched,
+    evaluate_batched,
+    greedy_action_batched,
+    input_vector_batched,
+    novelty_biased_consensus_batched,
+    reward_batched,
+    run_mission_batched,
+    sample_observation_batched,
+)
+from refimpl.fast.kernels import forward_rows
 from refimpl.firesearch import END, UNKNOWN, FireSearch
 from refimpl.mission import run_mission
 from refimpl.options import CONSENSUS_RULES
@@ -70,7 +71,7 @@ def test_belief_update_is_bitwise_the_reference(data):
     observations = np.array(
         [UNKNOWN if a == END else data.draw(st.integers(0, UNKNOWN)) for a in actions], dtype=np.int64
     )
-    batched = batch_belief_update(model, beliefs, actions, observations)
+    batched = belief_update_batched(model, beliefs, actions, observations)
     for i in range(len(beliefs)):
         expected = model.belief_update(beliefs[i], int(actions[i]), int(observations[i]))
         assert batched[i].tobytes() == expected.tobytes()
@@ -80,7 +81,7 @@ def test_belief_update_names_the_impossible_row():
     model = FireSearch(3)
     beliefs = np.tile(model.initial_belief(), (3, 1))
     with pytest.raises(ValueError, match=r"observations\[2\]=0: has probability 0 after actions\[2\]=0"):
-        batch_belief_update(model, beliefs, np.array([1, 2, 0]), np.array([0, 1, 0]))
+        belief_update_batched(model, beliefs, np.array([1, 2, 0]), np.array([0, 1, 0]))
 
 
 @pytest.mark.parametrize(
@@ -101,12 +102,12 @@ def test_belief_update_names_the_impossible_row():
 )
 def test_belief_update_rejects(beliefs, actions, observations, error, pattern):
     with pytest.raises(error, match=pattern):
-        batch_belief_update(FireSearch(3), beliefs, np.array(actions), np.array(observations))
+        belief_update_batched(FireSearch(3), beliefs, np.array(actions), np.array(observations))
 
 
 def test_model_must_be_firesearch():
     with pytest.raises(TypeError, match=r"model=3: must be a refimpl.firesearch.FireSearch"):
-        batch_belief_update(3, [[0.5, 0.5]], np.array([1]), np.array([0]))
+        belief_update_batched(3, [[0.5, 0.5]], np.array([1]), np.array([0]))
 
 
 # --- observations and inputs ------------------------------------------------------------------------------
@@ -121,7 +122,7 @@ def test_sample_observations_match_the_reference(data):
     actions = np.array(data.draw(st.lists(st.integers(0, model.n_rooms), min_size=n, max_size=n)))
     edges = st.sampled_from([0.0, 0.045, 0.09, 0.45, 0.9, 0.99, np.nextafter(1.0, 0.0)])
     u = np.array(data.draw(st.lists(st.floats(0.0, 1.0, exclude_max=True) | edges, min_size=n, max_size=n)))
-    drawn = batch_sample_observations(model, states, actions, u)
+    drawn = sample_observation_batched(model, states, actions, u)
     expected = [
         model.sample_observation(int(s), int(a), float(x)) for s, a, x in zip(states, actions, u, strict=True)
     ]
@@ -140,7 +141,7 @@ def test_sample_observations_match_the_reference(data):
 )
 def test_sample_observations_reject(states, actions, uniforms, pattern):
     with pytest.raises(ValueError, match=pattern):
-        batch_sample_observations(FireSearch(3), np.array(states), np.array(actions), uniforms)
+        sample_observation_batched(FireSearch(3), np.array(states), np.array(actions), uniforms)
 
 
 @FAST
@@ -152,7 +153,7 @@ def test_input_vectors_match_the_reference(data):
         data.draw(st.lists(st.integers(0, model.home), min_size=len(beliefs), max_size=len(beliefs)))
     )
     size = model.n_rooms + data.draw(st.integers(0, 3))
-    vectors = batch_input_vectors(model, locations, beliefs, size)
+    vectors = input_vector_batched(model, locations, beliefs, size)
     for i in range(len(beliefs)):
         assert vectors[i].tobytes() == model.input_vector(int(locations[i]), beliefs[i], size).tobytes()
 
@@ -160,9 +161,9 @@ def test_input_vectors_match_the_reference(data):
 def test_input_vectors_reject_a_small_size():
     model = FireSearch(3)
     with pytest.raises(ValueError, match=r"size=2: must be >= 3"):
-        batch_input_vectors(model, np.array([3]), [model.initial_belief()], 2)
+        input_vector_batched(model, np.array([3]), [model.initial_belief()], 2)
     with pytest.raises(ValueError, match=r"locations\[0\]=4: must lie in 0 … 3"):
-        batch_input_vectors(model, np.array([4]), [model.initial_belief()], 3)
+        input_vector_batched(model, np.array([4]), [model.initial_belief()], 3)
 
 
 # --- reward and BM ----------------------------------------------------------------------------------------
@@ -177,8 +178,8 @@ def test_reward_and_greedy_are_bitwise_the_reference(data):
     locations = np.array(data.draw(st.lists(st.integers(0, model.home), min_size=n, max_size=n)))
     team = np.array(data.draw(st.lists(st.integers(1, 7), min_size=n, max_size=n)))
     agents = np.array([data.draw(st.integers(0, t - 1)) for t in team])
-    rewards = batch_reward(model, beliefs, locations, agents, team)
-    greedy = batch_greedy(model, beliefs, locations, agents, team)
+    rewards = reward_batched(model, beliefs, locations, agents, team)
+    greedy = greedy_action_batched(model, beliefs, locations, agents, team)
     for i in range(n):
         args = (beliefs[i], int(locations[i]), int(agents[i]), int(team[i]))
         assert rewards[i].tobytes() == model.reward(*args).tobytes()
@@ -188,7 +189,7 @@ def test_reward_and_greedy_are_bitwise_the_reference(data):
 def test_reward_takes_scalar_team_arguments():
     model = FireSearch(5)
     beliefs = np.tile(model.initial_belief(), (2, 1))
-    rewards = batch_reward(model, beliefs, np.array([5, 2]), 1, 3)
+    rewards = reward_batched(model, beliefs, np.array([5, 2]), 1, 3)
     assert rewards[1].tobytes() == model.reward(beliefs[1], 2, 1, 3).tobytes()
 
 
@@ -205,7 +206,7 @@ def test_reward_takes_scalar_team_arguments():
 def test_reward_rejects_team_arguments(agent, n_agents, error, pattern):
     model = FireSearch(3)
     with pytest.raises(error, match=pattern):
-        batch_reward(model, [model.initial_belief()], np.array([3]), agent, n_agents)
+        reward_batched(model, [model.initial_belief()], np.array([3]), agent, n_agents)
 
 
 # --- novelty-biased consensus ------------------------------------------------------------------------------
@@ -236,7 +237,7 @@ def test_novelty_biased_is_bitwise_the_reference_on_members(data):
         )
     )
     weight = data.draw(st.sampled_from([0.8, 0.5, 0.3]))
-    common = batch_novelty_biased(beliefs, components, members, focus_weight=weight)
+    common = novelty_biased_consensus_batched(beliefs, components, members, focus_weight=weight)
     for r in range(rows):
         chosen = np.flatnonzero(members[r])
         if chosen.size == 0:
@@ -255,7 +256,7 @@ def test_novelty_biased_many_members():
     beliefs /= beliefs.sum(axis=2, keepdims=True)
     components = rng.integers(-1, 6, size=(2, 16))
     members = np.ones((2, 16), dtype=bool)
-    common = batch_novelty_biased(beliefs, components, members)
+    common = novelty_biased_consensus_batched(beliefs, components, members)
     for r in range(2):
         assert common[r].tobytes() == novelty_biased_consensus(beliefs[r], components[r]).tobytes()
 
@@ -280,14 +281,18 @@ def test_novelty_biased_many_members():
 def test_novelty_biased_rejects(components, members, weight, error, pattern):
     beliefs = np.full((1, 2, 3), 1 / 3)
     with pytest.raises(error, match=pattern):
-        batch_novelty_biased(beliefs, np.array(components), np.array(members), focus_weight=weight)
+        novelty_biased_consensus_batched(
+            beliefs, np.array(components), np.array(members), focus_weight=weight
+        )
 
 
 def test_novelty_biased_rejects_bad_beliefs():
     with pytest.raises(ValueError, match=r"beliefs\[0, 1\]=.*must sum to 1"):
-        batch_novelty_biased(np.array([[[0.5, 0.5], [0.5, 0.6]]]), np.array([[0, 1]]), np.ones((1, 2), bool))
+        novelty_biased_consensus_batched(
+            np.array([[[0.5, 0.5], [0.5, 0.6]]]), np.array([[0, 1]]), np.ones((1, 2), bool)
+        )
     with pytest.raises(ValueError, match=r"beliefs=.*must hold at least one agent per row"):
-        batch_novelty_biased(np.zeros((1, 0, 2)), np.zeros((1, 0), int), np.zeros((1, 0), bool))
+        novelty_biased_consensus_batched(np.zeros((1, 0, 2)), np.zeros((1, 0), int), np.zeros((1, 0), bool))
 
 
 # --- the mission twin ---------------------------------------------------------------------------------------
@@ -340,51 +345,53 @@ def scenarios(draw):
 
 @settings(max_examples=40, deadline=None)
 @given(scenarios(), st.integers(0, 2**32 - 1), st.integers(1, 5))
-def test_run_missions_records_equal_the_reference_loop(scenario, seed, count):
+def test_run_mission_batched_records_equal_the_reference_loop(scenario, seed, count):
     n_rooms, n_agents, team, options = scenario
     expected = [
         run_mission(n_rooms, n_agents, team, rng=g, **options) for g in mission_generators(seed, count)
     ]
-    assert run_missions(n_rooms, n_agents, team, mission_generators(seed, count), **options) == expected
+    assert (
+        run_mission_batched(n_rooms, n_agents, team, mission_generators(seed, count), **options) == expected
+    )
 
 
-def test_run_missions_equal_on_table_one_scenarios():
+def test_run_mission_batched_equal_on_table_one_scenarios():
     net = _scouting_network(10, 3, (16, 16))
     for n_rooms, n_agents in [(10, 3), (18, 5), (20, 6), (25, 8)]:
         for team, pse in [([net], 10), ([Greedy()], n_rooms)]:
             rngs = mission_generators(11, 8)
-            twin = run_missions(n_rooms, n_agents, team, rngs, pse_rooms=pse)
+            twin = run_mission_batched(n_rooms, n_agents, team, rngs, pse_rooms=pse)
             expected = [
                 run_mission(n_rooms, n_agents, team, rng=g, pse_rooms=pse) for g in mission_generators(11, 8)
             ]
             assert twin == expected
 
 
-def test_evaluate_many_equals_evaluate():
+def test_evaluate_batched_equals_evaluate():
     team = [_scouting_network(10, 5)]
-    assert evaluate_many(18, 5, team, missions=12, seed=4) == evaluate(18, 5, team, missions=12, seed=4)
+    assert evaluate_batched(18, 5, team, missions=12, seed=4) == evaluate(18, 5, team, missions=12, seed=4)
 
 
-def test_run_missions_of_no_generators():
-    assert run_missions(10, 3, [Greedy()], []) == []
+def test_run_mission_batched_of_no_generators():
+    assert run_mission_batched(10, 3, [Greedy()], []) == []
 
 
-def test_run_missions_reports_the_policy_error_of_the_reference():
+def test_run_mission_batched_reports_the_policy_error_of_the_reference():
     wrong_shape = _scouting_network(10, 1)  # 22 inputs, but the PSE below has 3 rooms
     with pytest.raises(PolicyError) as reference:
         run_mission(7, 9, [Greedy(), wrong_shape], rng=mission_generators(2, 1)[0], pse_rooms=3)
     with pytest.raises(PolicyError, match=r"^mission 0: agent 3 at step 1: its policy failed: x=") as twin:
-        run_missions(7, 9, [Greedy(), wrong_shape], mission_generators(2, 2), pse_rooms=3)
+        run_mission_batched(7, 9, [Greedy(), wrong_shape], mission_generators(2, 2), pse_rooms=3)
     assert str(twin.value) == f"mission 0: {reference.value}"
 
 
-def test_run_missions_reports_an_invalid_action():
+def test_run_mission_batched_reports_an_invalid_action():
     class Outside:
         def act(self, model, location, belief, agent, n_agents):
             return model.n_actions
 
     with pytest.raises(PolicyError, match=r"^mission 0: agent 0 at step 1: action 4 outside 0..3$"):
-        run_missions(3, 2, [Outside()], mission_generators(0, 2))
+        run_mission_batched(3, 2, [Outside()], mission_generators(0, 2))
 
 
 @pytest.mark.parametrize(
@@ -392,20 +399,20 @@ def test_run_missions_reports_an_invalid_action():
     [
         ([np.random.default_rng(0), 3], {}, r"rngs\[1\]=3: must be a numpy.random.Generator"),
         ("seed", {}, r"rngs='seed': must be a sequence of numpy.random.Generator"),
-        ([], {"rng": np.random.default_rng(0)}, r"rng=Generator.*: is not an option of run_missions"),
-        ([], {"replay": (0, [])}, r"replay=\(0, \[\]\): is not an option of run_missions"),
+        ([], {"rng": np.random.default_rng(0)}, r"rng=Generator.*: is not an option of run_mission_batched"),
+        ([], {"replay": (0, [])}, r"replay=\(0, \[\]\): is not an option of run_mission_batched"),
     ],
 )
-def test_run_missions_rejects(rngs, options, pattern):
+def test_run_mission_batched_rejects(rngs, options, pattern):
     with pytest.raises(TypeError, match=pattern):
-        run_missions(10, 3, [Greedy()], rngs, **options)
+        run_mission_batched(10, 3, [Greedy()], rngs, **options)
 
 
-def test_run_missions_checks_the_scenario_like_the_reference():
+def test_run_mission_batched_checks_the_scenario_like_the_reference():
     with pytest.raises(ValueError, match=r"n_agents=0: must be >= 1"):
-        run_missions(10, 0, [Greedy()], [])
+        run_mission_batched(10, 0, [Greedy()], [])
     with pytest.raises(ValueError, match=r"consensus='vote': must be one of"):
-        run_missions(10, 3, [Greedy()], [], consensus="vote")
+        run_mission_batched(10, 3, [Greedy()], [], consensus="vote")
 
 
 @pytest.mark.parametrize(
@@ -424,25 +431,34 @@ def test_run_missions_checks_the_scenario_like_the_reference():
         (10, 3, [3], {}),
     ],
 )
-def test_run_missions_rejects_a_scenario_as_the_reference_does(n_rooms, n_agents, team, options):
+def test_run_mission_batched_rejects_a_scenario_as_the_reference_does(n_rooms, n_agents, team, options):
     with pytest.raises((TypeError, ValueError)) as reference:
         run_mission(n_rooms, n_agents, team, rng=np.random.default_rng(0), **options)
     with pytest.raises(type(reference.value)) as twin:
-        run_missions(n_rooms, n_agents, team, [np.random.default_rng(0)], **options)
+        run_mission_batched(n_rooms, n_agents, team, [np.random.default_rng(0)], **options)
     assert str(twin.value) == str(reference.value)
 
 
-def test_run_missions_rejects_an_unknown_option():
+def test_run_mission_batched_rejects_an_unknown_option():
     with pytest.raises(TypeError, match=r"speed=2: is not a mission option \(they are pse_rooms, "):
-        run_missions(10, 3, [Greedy()], [], speed=2)
+        run_mission_batched(10, 3, [Greedy()], [], speed=2)
     with pytest.raises(ValueError, match=r"message_loss=0.5: must be 0 in the twin"):
-        run_missions(10, 3, [Greedy()], [], message_loss=0.5)  # a Mission option the twin does not run
+        run_mission_batched(10, 3, [Greedy()], [], message_loss=0.5)  # a Mission option the twin does not run
 
 
-def test_run_missions_equal_with_the_shipped_weights():
+def test_run_mission_batched_equal_with_the_shipped_weights():
     """The trained 10L×3A team extended to 25 rooms × 8 agents, and the dedicated 25L×8A team."""
     policies = load_policies()
     for label, pse in [("10Lx3A", 10), ("25Lx8A", 25)]:
         team = [QPolicy(network, pse) for network in policies[label].networks]
         expected = [run_mission(25, 8, team, rng=g, pse_rooms=pse) for g in mission_generators(3, 10)]
-        assert run_missions(25, 8, team, mission_generators(3, 10), pse_rooms=pse) == expected
+        assert run_mission_batched(25, 8, team, mission_generators(3, 10), pse_rooms=pse) == expected
+
+
+@given(seed=st.integers(0, 2**32 - 1), rows=st.integers(1, 40))
+def test_forward_rows_is_bitwise_the_single_forward(seed, rows):
+    rng = np.random.default_rng(seed)
+    network = QNetwork.init(22, 11, (64, 64), rng=rng)
+    x = rng.random((rows, 22))
+    stacked = np.stack([network.forward(row) for row in x])
+    assert forward_rows(network, x).tobytes() == stacked.tobytes()

@@ -2,7 +2,7 @@
 
 import pytest
 
-from refimpl.batch_learning import train_batched
+from refimpl.fast.learning import train_batched
 from refimpl.learning import TrainingConfig, train
 
 

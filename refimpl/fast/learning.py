@@ -5,9 +5,9 @@ are independent given the networks and ε; each has its own generator (A-083). T
 of episodes in lockstep — one batched Q forward, reward, Bayes filter and NB consensus per agent per step
 over the whole group — and hands the transitions to the replay memories in the reference's order (episode
 by episode, step by step, agent by agent). Every batched operation is bitwise equal to the reference's
-(:mod:`refimpl.batch`, A-090), so the trained networks are byte-identical to :func:`learning.train`'s;
-``tests/test_batch_learning.py`` checks it. The inputs are built here and valid by construction, so the
-unchecked kernels of :mod:`refimpl.batch` are called directly.
+(:mod:`refimpl.fast.kernels`, A-090), so the trained networks are byte-identical to :func:`learning.train`'s;
+``tests/test_fast_learning.py`` checks it. The inputs are built here and valid by construction, so the
+unchecked kernels of :mod:`refimpl.fast.kernels` are called directly.
 """
 
 from __future__ import annotations
@@ -16,10 +16,15 @@ from collections.abc import Callable
 
 import numpy as np
 
-from .batch import _belief_update, _input_vectors, _novelty_biased, _reward, _sample_observations
-from .firesearch import END, FireSearch
-from .learning import Learners, TrainingConfig, TrainingResult
-from .qnet import QNetwork
+from ..firesearch import END, FireSearch
+from ..learning import Learners, TrainingConfig, TrainingResult
+from ..qnet import QNetwork
+from .kernels import belief_update_rows as _belief_update
+from .kernels import forward_rows
+from .kernels import input_vector_rows as _input_vectors
+from .kernels import novelty_biased_rows as _novelty_biased
+from .kernels import reward_rows as _reward
+from .kernels import sample_observation_rows as _sample_observations
 
 __all__ = ["train_batched"]
 
@@ -54,7 +59,7 @@ def _play_group(group: _Group, networks: tuple[QNetwork, ...], epsilon: float, m
         acting = group.active[running]  # (R, m): who acts in this step
         position = np.cumsum(acting, axis=0) - 1  # row of (r, j) among agent j's acting rows
         inputs = [group.inputs(running[acting[:, j]], j) for j in range(n_agents)]
-        q = [networks[j].forward_rows(inputs[j]) for j in range(n_agents)]
+        q = [forward_rows(networks[j], inputs[j]) for j in range(n_agents)]
 
         actions = np.full(acting.shape, END, dtype=np.int64)
         for r, e in enumerate(running):  # each episode's own draws, in the reference's order

@@ -1,0 +1,223 @@
+"""The unchecked kernels of the fast twin (package-internal: callers check their inputs first).
+
+Each kernel computes, for B independent rows, exactly what one reference function computes for one row,
+bitwise (A-090): every batched expression performs the same floating-point operations in the same order
+as the reference does per row. Where numpy's own reductions would sum in another order, the batch is laid
+out so that numpy calls the reference's kernel. These layouts are the bitwise contract's whole cost, and
+they all live here:
+
+- row sums over contiguous rows (the 1-D reference's pairwise sum): :func:`belief_update_rows`,
+  :func:`novelty_biased_rows`;
+- a stride-2 scratch for the NB rule's weighted columns, so that BLAS takes the same non-unit-stride dot
+  product as the reference's ``weights @ b[:, c]`` (:func:`novelty_biased_rows`);
+- the Q-network on a (B, 1, n) stack, so that numpy uses the single forward's vector-matrix kernel per row
+  rather than a matrix-matrix kernel (:func:`forward_rows`).
+
+A numpy or BLAS upgrade could change which kernel runs and so break the equality without a bug in this
+code; ``tests/test_fast.py`` checks it on random inputs.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..firesearch import (
+    DETECTION,
+    END,
+    END_OBSERVATION,
+    LOW_CONFIDENCE,
+    NEARLY_SURE,
+    NO_FIRE,
+    OWN_ROOM_PENALTY,
+    RANK_TOLERANCE,
+    SEARCH,
+    SURE,
+    TOUR_MISS,
+    TOUR_SCORES,
+    TOUR_WEIGHT,
+    U_LEADS,
+    U_SPREAD,
+    U_STAY,
+    K,
+)
+from ..qnet import QNetwork
+
+__all__ = [
+    "CUMULATIVE",
+    "LIKELIHOODS",
+    "belief_update_rows",
+    "confidence_rows",
+    "forward_rows",
+    "input_vector_rows",
+    "novelty_biased_rows",
+    "reward_rows",
+    "sample_observation_rows",
+]
+
+# Observation distributions as rows: 0 = the scouted room holds the fire, 1 = it does not, 2 = after end.
+LIKELIHOODS = np.array([DETECTION, NO_FIRE, END_OBSERVATION])
+CUMULATIVE = np.cumsum(LIKELIHOODS, axis=1)  # the same cumsum the reference takes per draw
+# Reward cases in the order U_LEADS, SEARCH, NEARLY_SURE, SURE: end value and value by rank 0 (other), 1 … K.
+_CASES = (U_LEADS, SEARCH, NEARLY_SURE, SURE)
+_END_VALUES = np.array([case.end for case in _CASES])
+_RANK_VALUES = np.array([[case.other, *case.ranks, *[case.other] * (K - len(case.ranks))] for case in _CASES])
+
+
+# --- the model -----------------------------------------------------------------------------------------
+
+
+def belief_update_rows(
+    n_rooms: int, b: np.ndarray, actions: np.ndarray, observations: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Unchecked batch Bayes filter; returns the new beliefs and the normalisers (0 = impossible).
+
+    Per entry the products are the reference's ``likelihood * prior`` (one multiplication each, so
+    the order of the factors does not matter); no (B, S) likelihood array is built.
+    """
+    scouts, ends = np.flatnonzero(actions != END), np.flatnonzero(actions == END)
+    joint = b + (U_SPREAD / n_rooms) * b[:, :1]  # the prediction for scouts …
+    joint[scouts, 0] = U_STAY * b[scouts, 0]
+    joint[ends] = b[ends]  # … while `end` keeps the belief
+    looked_at = joint[scouts, actions[scouts]]
+    background = LIKELIHOODS[2, observations]
+    background[scouts] = LIKELIHOODS[1, observations[scouts]]
+    joint *= background[:, None]
+    joint[scouts, actions[scouts]] = LIKELIHOODS[0, observations[scouts]] * looked_at
+    totals = joint.sum(axis=1)  # contiguous rows: the same pairwise sum as the 1-D reference
+    with np.errstate(invalid="ignore", divide="ignore"):
+        joint /= totals[:, None]
+    return joint, totals
+
+
+def sample_observation_rows(states: np.ndarray, actions: np.ndarray, u: np.ndarray) -> np.ndarray:
+    kind = np.where(actions == END, 2, np.where(states == actions, 0, 1))
+    return (CUMULATIVE[kind] <= u[:, None]).sum(axis=1).astype(np.int64)
+
+
+def input_vector_rows(n_rooms: int, locations: np.ndarray, b: np.ndarray, size: int) -> np.ndarray:
+    vectors = np.zeros((len(b), 2 * (size + 1)))
+    vectors[np.arange(len(b)), np.where(locations < n_rooms, locations, size)] = 1.0
+    vectors[:, size + 1 : size + 1 + b.shape[1]] = b
+    return vectors
+
+
+def reward_rows(
+    n_rooms: int, b: np.ndarray, locations: np.ndarray, agents: np.ndarray, team: np.ndarray
+) -> np.ndarray:
+    case = _reward_case(b)
+    rewards = np.empty(b.shape)
+    rewards[:, 0] = _END_VALUES[case]
+    rewards[:, 1:] = _RANK_VALUES[case[:, None], _room_ranks(b[:, 1:])]
+    rows = np.flatnonzero(locations < n_rooms)
+    rewards[rows, 1 + locations[rows]] += OWN_ROOM_PENALTY
+    leading = np.flatnonzero(case == 0)
+    tour = _tour_rows(n_rooms, locations[leading], agents[leading], team[leading])
+    rewards[leading, 1:] += np.where(tour > 0, TOUR_WEIGHT * tour, TOUR_MISS)
+    return rewards
+
+
+def _reward_case(b: np.ndarray) -> np.ndarray:
+    """Index into ``_CASES`` per row: u leads (A-036), else by c = top / second (A-035, A-037)."""
+    u_leads = b[:, 0] >= b[:, 1:].max(axis=1)
+    top_two = -np.partition(-b, 1, axis=1)[:, :2]  # largest, second largest
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(top_two[:, 1] == 0.0, np.inf, top_two[:, 0] / top_two[:, 1])
+    by_ratio = np.where(ratio < LOW_CONFIDENCE, 1, np.where(ratio < K, 2, 3))
+    return np.where(u_leads, 0, by_ratio)
+
+
+def _room_ranks(rooms: np.ndarray) -> np.ndarray:
+    """Dense ranks 1 … K with the tolerance rule of A-034, 0 below rank K.
+
+    A rank holds every remaining room within 1e-4 of the largest remaining value: the same
+    differences ``first − value`` the reference compares after sorting.
+    """
+    ranks = np.zeros(rooms.shape, dtype=np.int64)
+    remaining = np.ones(rooms.shape, dtype=bool)
+    for rank in range(1, K + 1):
+        first = np.where(remaining, rooms, -np.inf).max(axis=1, keepdims=True)
+        joins = remaining & (first - rooms <= RANK_TOLERANCE)
+        ranks[joins] = rank
+        remaining &= ~joins
+    return ranks
+
+
+def _tour_rows(n_rooms: int, locations: np.ndarray, agents: np.ndarray, team: np.ndarray) -> np.ndarray:
+    """:meth:`FireSearch.tour_row` for each row (A-039); higher scores overwrite coinciding lower ones."""
+    rows = np.arange(len(locations))
+    step = np.where(agents % 2 == 0, 1, -1)
+    at_home = locations == n_rooms
+    start = np.where(at_home, (agents * n_rooms) // team, locations)
+    first = np.where(at_home, 0, 1)
+    tour = np.zeros((len(locations), n_rooms), dtype=np.int64)
+    for offset in reversed(range(len(TOUR_SCORES))):
+        tour[rows, (start + step * (first + offset)) % n_rooms] = TOUR_SCORES[offset]
+    away = np.flatnonzero(~at_home)
+    tour[away, locations[away]] = 0
+    return tour
+
+
+# --- consensus and the claim ---------------------------------------------------------------------------
+
+
+def novelty_biased_rows(b: np.ndarray, on: np.ndarray, members: np.ndarray, w: float) -> np.ndarray:
+    """Unchecked NB rule; rows are grouped by their number of members m, so each group is an (m, S)
+    stack per row, laid out as the reference's ``np.stack`` of the members."""
+    common = b[:, 0].copy()
+    sizes = members.sum(axis=1)
+    for m in np.unique(sizes[sizes >= 2]):
+        rows = np.flatnonzero(sizes == m)
+        picked = np.nonzero(members[rows])[1].reshape(len(rows), m)  # member columns, agent order
+        stacks = b[rows[:, None], picked]  # (R, m, S), C-contiguous like np.stack
+        common[rows] = _nb_common(stacks, on[rows[:, None], picked], w)
+    single = np.flatnonzero(sizes == 1)
+    common[single] = b[single, np.argmax(members[single], axis=1)]
+    return common
+
+
+def _nb_common(stacks: np.ndarray, on: np.ndarray, w: float) -> np.ndarray:
+    """NB common beliefs of R stacks of m ≥ 2 agents each, (R, m, S) → (R, S)."""
+    n_rows, m, n_states = stacks.shape
+    common = np.ascontiguousarray(stacks.transpose(0, 2, 1)).mean(axis=2)  # = b[:, c].mean() per column
+    counts = np.zeros((n_rows, n_states), dtype=np.int64)
+    placed = on >= 0
+    np.add.at(counts, (np.nonzero(placed)[0], on[placed]), 1)
+    row, c = np.nonzero((counts >= 1) & (counts < m))
+    if row.size:
+        n_c = counts[row, c][:, None]
+        standing = on[row] == c[:, None]
+        weights = np.where(standing, w / n_c, (1.0 - w) / (m - n_c))  # (P, m), as the reference builds them
+        # The reference takes ``weights @ b[:, c]``: a dot product with a strided column. Copying the
+        # columns into a stride-2 scratch keeps BLAS on that same (non-unit-stride) kernel.
+        columns = np.zeros((row.size, m, 2))
+        columns[:, :, 0] = stacks[row, :, c]
+        common[row, c] = np.matmul(weights[:, None, :], columns[:, :, :1])[:, 0, 0]
+    return common / common.sum(axis=1, keepdims=True)
+
+
+def confidence_rows(b: np.ndarray) -> np.ndarray:
+    """:meth:`FireSearch.confidence` over the last axis: top / second, +inf if the second is 0, 0 when
+    ``u`` leads (A-043)."""
+    u_leads = b[..., 0] >= b[..., 1:].max(axis=-1)
+    top_two = -np.partition(-b, 1, axis=-1)[..., :2]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(top_two[..., 1] == 0.0, np.inf, top_two[..., 0] / top_two[..., 1])
+    return np.where(u_leads, 0.0, ratio)
+
+
+# --- the Q-network -------------------------------------------------------------------------------------
+
+
+def forward_rows(network: QNetwork, x: np.ndarray) -> np.ndarray:
+    """:meth:`QNetwork.forward` of every row of a (B, n_inputs) float64 batch, bitwise equal to B single
+    forwards: a stack of (1, n) rows makes numpy use the single forward's vector-matrix kernel per row
+    (a plain batch forward uses matrix-matrix kernels, whose sums may round differently)."""
+    *hidden, (W_out, b_out) = network.layers
+    h = x[:, None, :]
+    for W, b in hidden:
+        h = np.matmul(h, W)
+        h += b
+        np.maximum(h, 0.0, out=h)
+    q = np.matmul(h, W_out)
+    q += b_out
+    return q[:, 0, :]

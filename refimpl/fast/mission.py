@@ -1,0 +1,400 @@
+"""The mission loop of §III over §IV for many missions at once: the twin of :mod:`refimpl.mission`.
+
+:func:`run_mission_batched` returns, mission by mission, the records of :func:`refimpl.mission.run_mission`
+(A-090): the twin keeps the loop's order of operations and draws each mission's randomness from its own
+generator as the loop does. Which decision rules it can evaluate in a batch is said once, in
+:data:`BATCHED`; every other rule is asked agent by agent, as the loop asks it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .._validation import fail
+from ..baselines import Greedy
+from ..consensus import average_consensus
+from ..evaluation import Evaluation, mission_generators, summarise
+from ..firesearch import END, FireSearch
+from ..layout import Layout
+from ..options import MissionOptions
+from ..policies import DecisionRule, PolicyError, QPolicy, assign_team, decide
+from ..qnet import QNetwork
+from ..records import NOT_ACTING, MissionRecord, StepRecord
+from .kernels import (
+    belief_update_rows,
+    confidence_rows,
+    forward_rows,
+    input_vector_rows,
+    novelty_biased_rows,
+    reward_rows,
+    sample_observation_rows,
+)
+
+__all__ = ["BATCHED", "evaluate_batched", "run_mission_batched"]
+
+FOCUS_WEIGHT = 0.8  # the default of novelty_biased_consensus, which the reference loop uses
+
+Rows = tuple[np.ndarray, np.ndarray]  # the chosen actions, and the rows to ask the rule itself
+BatchedRule = Callable[[Any, FireSearch, np.ndarray, np.ndarray, np.ndarray, np.ndarray], Rows | None]
+
+
+# --- the decision rules the twin batches ----------------------------------------------------------------
+
+
+def _greedy_rows(
+    rule: Greedy,
+    model: FireSearch,
+    beliefs: np.ndarray,
+    locations: np.ndarray,
+    local: np.ndarray,
+    n_local: np.ndarray,
+) -> Rows:
+    """BM (§IV-A) per row: the argmax of the reward, ties to the lowest index (A-041)."""
+    rewards = reward_rows(model.n_rooms, beliefs, locations, local, n_local)
+    return np.argmax(rewards, axis=1), np.zeros(0, dtype=np.int64)
+
+
+def _qpolicy_rows(
+    rule: QPolicy,
+    model: FireSearch,
+    beliefs: np.ndarray,
+    locations: np.ndarray,
+    local: np.ndarray,
+    n_local: np.ndarray,
+) -> Rows | None:
+    """A QNetwork-backed QPolicy per row: the PSE input (A-008), the Q forward and ASRP (eq. (7)). Rows
+    with a non-finite action value are left to the policy, which reports them; None when the policy's
+    q_function is not a plain QNetwork forward."""
+    network = _network(rule)
+    if network is None:
+        return None
+    q = forward_rows(network, input_vector_rows(model.n_rooms, locations, beliefs, rule.pse_rooms))
+    return np.argmax(q[:, : model.n_actions], axis=1), np.flatnonzero(~np.all(np.isfinite(q), axis=1))
+
+
+def _network(rule: QPolicy) -> QNetwork | None:
+    """The QNetwork behind a QPolicy, when the batch can evaluate it exactly as the policy would."""
+    q = rule.q_function  # the network itself or its bound forward; subclasses may compute otherwise
+    network = q if type(q) is QNetwork else getattr(q, "__self__", None)
+    if type(network) is not QNetwork or (q is not network and q.__func__ is not QNetwork.forward):
+        return None
+    size = rule.pse_rooms + 1
+    return network if network.layer_sizes[0] == 2 * size and network.n_outputs == size else None
+
+
+BATCHED: dict[type, BatchedRule] = {Greedy: _greedy_rows, QPolicy: _qpolicy_rows}
+"""The decision rules the twin evaluates in a batch, by exact type: a subclass may act otherwise, so it is
+asked agent by agent like any other rule."""
+
+
+# --- the scenario -------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class _Group:
+    """The agents whose sub-environments have one size: their model and layouts (fixed per scenario).
+
+    ``agents`` are global agent indices (ascending); ``slots[k]`` lists, in agent order, the positions
+    (within ``agents``) of sub-environment ``subenvs[k]``'s agents, padded where ``filled`` is False.
+    """
+
+    model: FireSearch
+    agents: np.ndarray
+    subenvs: np.ndarray
+    slots: np.ndarray
+    filled: np.ndarray
+
+
+@dataclass(frozen=True)
+class _Scenario:
+    """What every mission of a run shares: the checked options, the layout (eqs. (5), (8)-(9)) and each
+    agent's decision rule (A-060). D itself is not stored: an agent's row is its sub-environment plus an
+    active flag (A-094)."""
+
+    options: MissionOptions
+    layout: Layout
+    rules: tuple[DecisionRule, ...]
+
+
+def _scenario(n_rooms: Any, n_agents: Any, team: Any, options: dict[str, Any]) -> _Scenario:
+    """Check the arguments as :class:`refimpl.mission.Mission` does and lay out the scenario."""
+    n_rooms, n_agents = Layout.check_sizes(n_rooms, n_agents)
+    chosen = MissionOptions.of(options.pop("options", None), **options)
+    if chosen.message_loss != 0.0:
+        rule = "must be 0 in the twin: message loss runs in the reference loop (refimpl.mission.run_mission)"
+        fail("message_loss", chosen.message_loss, rule)
+    layout = Layout.of(n_rooms, n_agents, chosen.pse_rooms)
+    rules = assign_team(team, chosen.pse_rooms, layout.local.tolist())
+    return _Scenario(chosen, layout, rules)
+
+
+def _groups(scenario: _Scenario) -> list[_Group]:
+    """One group per sub-environment size (at most two: Δ_S and the remainder of eq. (5))."""
+    layout, groups = scenario.layout, []
+    sizes = layout.sizes
+    for size in np.unique(sizes):
+        agents = np.flatnonzero(sizes[layout.subenv] == size)
+        subenvs = np.flatnonzero(sizes == size)
+        of_agent = np.searchsorted(subenvs, layout.subenv[agents])  # index into subenvs
+        order = np.argsort(of_agent, kind="stable")  # positions grouped by sub-environment, agent order
+        counts = np.bincount(of_agent, minlength=len(subenvs))
+        width = int(counts.max())
+        rank = np.arange(len(agents)) - np.repeat(np.cumsum(counts) - counts, counts)
+        slots = np.zeros((len(subenvs), width), dtype=np.int64)
+        filled = np.zeros((len(subenvs), width), dtype=bool)
+        slots[of_agent[order], rank], filled[of_agent[order], rank] = order, True
+        groups.append(_Group(layout.models[subenvs[0]], agents, subenvs, slots, filled))
+    return groups
+
+
+# --- many missions, one step at a time ----------------------------------------------------------------
+
+
+class _Missions:
+    """The state of M missions of one scenario, advanced one global step at a time (the twin of
+    :class:`refimpl.mission.Mission`, same order of operations: decide, observe and update, record the
+    ends, agree, cap)."""
+
+    def __init__(self, scenario: _Scenario, rngs: Sequence[np.random.Generator]) -> None:
+        self.scenario, self.groups = scenario, _groups(scenario)
+        self.order = np.argsort(np.concatenate([g.agents for g in self.groups])).tolist()
+        self.fires, self.uniforms = _draw(scenario, rngs)
+        starts = scenario.layout.starts
+        fire_subenv = np.searchsorted(starts, self.fires, side="right") - 1
+        self.true_states = np.zeros((len(rngs), len(starts)), dtype=np.int64)
+        self.true_states[np.arange(len(rngs)), fire_subenv] = 1 + self.fires - starts[fire_subenv]
+        shape = (len(rngs), scenario.layout.n_agents)
+        self.active = np.ones(shape, dtype=bool)
+        self.steps_taken = np.zeros(shape, dtype=np.int64)
+        layout = scenario.layout
+        self.locations = np.tile(layout.sizes[layout.subenv], (len(rngs), 1))  # home h = Δ of each
+        self.beliefs = [np.tile(g.model.initial_belief(), (len(rngs), len(g.agents), 1)) for g in self.groups]
+        self.t = np.zeros(len(rngs), dtype=np.int64)
+        self.traces: list[list[StepRecord]] = [[] for _ in rngs]
+
+    # -- one step ------------------------------------------------------------------------------------------
+    def step(self, given: np.ndarray | None = None) -> None:
+        """One global step of every running mission. ``given`` (M, r), the twin of
+        ``Mission.step(actions)``, holds caller-chosen actions that take the rules' place; eq. (12)
+        overrides them as it does the rules'."""
+        running = self.active.any(axis=1)
+        actions = np.where(self.active, END, NOT_ACTING)
+        deciding = self.active & ~self._complete()[:, None]
+        if given is None:
+            self._decide(deciding, actions)
+        else:
+            actions[deciding] = given[deciding]
+        observations = np.full(actions.shape, NOT_ACTING, dtype=np.int64)
+        scouting = self.active & (actions != END)
+        for g, group in enumerate(self.groups):
+            self._observe_and_update(g, group, scouting, actions, observations)
+        acted = self.active.copy()
+        self.active &= actions != END  # eq. (11)
+        self._agree(scouting)
+        self.steps_taken[acted] += 1
+        self.active &= self.steps_taken < self.scenario.options.max_steps  # the step cap (A-064)
+        self.t[running] += 1
+        self._record(np.flatnonzero(running), actions, observations)
+
+    def _complete(self) -> np.ndarray:
+        """Eq. (12) per mission on the counts N_w of the active agents (A-005, A-061)."""
+        scenario = self.scenario
+        eta = scenario.layout.eta
+        cells = (np.arange(len(self.active))[:, None] * eta + scenario.layout.subenv)[self.active]
+        counts = np.bincount(cells, minlength=len(self.active) * eta).reshape(-1, eta)  # eq. (10)
+        initial = scenario.layout.initial_counts
+        if scenario.options.reading == "equation":
+            return np.any(counts < scenario.options.l, axis=1)
+        if scenario.options.reading == "example":
+            return np.any(initial - counts >= scenario.options.l, axis=1)
+        return np.any(2 * counts < initial, axis=1)
+
+    def _decide(self, deciding: np.ndarray, actions: np.ndarray) -> None:
+        """π_i of eq. (2) for every deciding agent, batched per (group, team member); the earliest
+        failing (mission, agent) raises as the reference loop would."""
+        failures: list[tuple[int, int, PolicyError]] = []
+        for g, group in enumerate(self.groups):
+            rules = self.scenario.rules
+            for rule_agents in _by_rule(group.agents, rules):
+                positions = np.searchsorted(group.agents, rule_agents)
+                missions, k = np.nonzero(deciding[:, rule_agents])
+                if missions.size == 0:
+                    continue
+                agents = rule_agents[k]
+                chosen, failed = self._act(rules[agents[0]], group, g, missions, positions[k], agents)
+                actions[missions, agents] = chosen
+                failures.extend(failed)
+        if failures:
+            m, _, error = min(failures, key=lambda f: (f[0], f[1]))
+            raise PolicyError(f"mission {m}: {error}") from error
+
+    def _act(
+        self,
+        rule: DecisionRule,
+        group: _Group,
+        g: int,
+        missions: np.ndarray,
+        positions: np.ndarray,
+        agents: np.ndarray,
+    ) -> tuple[np.ndarray, list[tuple[int, int, PolicyError]]]:
+        layout, model = self.scenario.layout, group.model
+        beliefs = self.beliefs[g][missions, positions]
+        locations = self.locations[missions, agents]
+        local = layout.local[agents]
+        n_local = layout.initial_counts[layout.subenv[agents]]
+        batched = BATCHED.get(type(rule))
+        rows = None if batched is None else batched(rule, model, beliefs, locations, local, n_local)
+        chosen, suspect = (
+            (np.zeros(len(agents), dtype=np.int64), np.arange(len(agents))) if rows is None else rows
+        )
+        failures = []
+        for row in suspect:  # rules without a batched form, and rows the batch cannot vouch for
+            try:
+                chosen[row] = decide(
+                    rule,
+                    model,
+                    int(locations[row]),
+                    beliefs[row],
+                    int(local[row]),
+                    int(n_local[row]),
+                    agent=int(agents[row]),
+                    step=int(self.t[missions[row]]) + 1,
+                )
+            except PolicyError as error:
+                failures.append((int(missions[row]), int(agents[row]), error))
+        return chosen, failures
+
+    def _observe_and_update(
+        self, g: int, group: _Group, scouting: np.ndarray, actions: np.ndarray, observations: np.ndarray
+    ) -> None:
+        missions, k = np.nonzero(scouting[:, group.agents])
+        agents = group.agents[k]
+        chosen = actions[missions, agents]
+        states = self.true_states[missions, self.scenario.layout.subenv[agents]]
+        u = self.uniforms[missions, self.t[missions], agents]
+        observed = sample_observation_rows(states, chosen, u)
+        observations[missions, agents] = observed
+        self.locations[missions, agents] = chosen - 1
+        # Sampled observations always have positive probability (every scout likelihood is > 0).
+        self.beliefs[g][missions, k], _ = belief_update_rows(
+            group.model.n_rooms, self.beliefs[g][missions, k], chosen, observed
+        )
+
+    def _agree(self, observed: np.ndarray) -> None:
+        """Consensus of each sub-environment's observing agents (§II-C, A-063), all missions at once."""
+        if self.scenario.options.consensus == "none":
+            return
+        for g, group in enumerate(self.groups):
+            members = observed[:, group.agents][:, group.slots] & group.filled  # (M, W, width)
+            missions, k = np.nonzero(members.sum(axis=2) >= 2)
+            if missions.size == 0:
+                continue
+            slots, taking_part = group.slots[k], members[missions, k]
+            stacks = self.beliefs[g][missions[:, None], slots]
+            if self.scenario.options.consensus == "nb":
+                components = 1 + self.locations[missions[:, None], group.agents[slots]]
+                common = novelty_biased_rows(stacks, components, taking_part, FOCUS_WEIGHT)
+                row, column = np.nonzero(taking_part)
+                self.beliefs[g][missions[row], slots[row, column]] = common[row]
+            else:
+                for p in range(len(missions)):
+                    chosen = slots[p, taking_part[p]]
+                    stacked = self.beliefs[g][missions[p], chosen]
+                    adjacency = ~np.eye(len(chosen), dtype=bool)
+                    self.beliefs[g][missions[p], chosen] = average_consensus(stacked, adjacency).beliefs
+
+    def _record(self, missions: np.ndarray, actions: np.ndarray, observations: np.ndarray) -> None:
+        beliefs = self._agent_beliefs(missions) if self.scenario.options.keep_beliefs else None
+        rows = zip(actions[missions].tolist(), observations[missions].tolist(), strict=True)
+        for p, (m, (acted, observed)) in enumerate(zip(missions.tolist(), rows, strict=True)):
+            held = None if beliefs is None else beliefs[p]
+            self.traces[m].append(StepRecord(tuple(acted), tuple(observed), held))
+
+    def _agent_beliefs(self, missions: np.ndarray) -> list[tuple[tuple[float, ...], ...]]:
+        """Every agent's belief as tuples, in agent order, for each given mission (one ``tolist`` per
+        group; the groups' rows are put in agent order by ``self.order``)."""
+        per_group = [self.beliefs[g][missions].tolist() for g in range(len(self.groups))]
+        out = []
+        for p in range(len(missions)):
+            rows = [row for group_rows in per_group for row in group_rows[p]]
+            out.append(tuple(tuple(rows[k]) for k in self.order))
+        return out
+
+    # -- outcome -------------------------------------------------------------------------------------------
+    def records(self) -> list[MissionRecord]:
+        """Each finished mission's record; the claim as in the reference (A-062)."""
+        confidence = np.zeros(self.active.shape)
+        rooms = np.zeros(self.active.shape, dtype=np.int64)
+        for g, group in enumerate(self.groups):
+            beliefs = self.beliefs[g]
+            confidence[:, group.agents] = confidence_rows(beliefs)
+            rooms[:, group.agents] = np.argmax(beliefs[:, :, 1:], axis=2)
+        scenario = self.scenario
+        out = []
+        for m, fire in enumerate(self.fires.tolist()):
+            best = int(np.argmax(confidence[m]))
+            claimant = best if confidence[m, best] > 0.0 else None
+            claimed = (
+                None
+                if claimant is None
+                else int(scenario.layout.starts[scenario.layout.subenv[best]] + rooms[m, best])
+            )
+            trace = self.traces[m]
+            out.append(MissionRecord.of(scenario.layout, scenario.options, fire, (claimant, claimed), trace))
+        return out
+
+
+def _draw(scenario: _Scenario, rngs: Sequence[np.random.Generator]) -> tuple[np.ndarray, np.ndarray]:
+    """Per mission, exactly the reference's draws: the fire's room (A-065), then the (max_steps, r)
+    uniforms."""
+    fires, uniforms = [], []
+    for k, rng in enumerate(rngs):
+        if not isinstance(rng, np.random.Generator):
+            fail(f"rngs[{k}]", rng, "must be a numpy.random.Generator", TypeError)
+        fires.append(int(rng.integers(scenario.layout.n_rooms)))
+        uniforms.append(rng.random((scenario.options.max_steps, scenario.layout.n_agents)))
+    empty = np.zeros((0, scenario.options.max_steps, scenario.layout.n_agents))
+    return np.array(fires, dtype=np.int64), np.array(uniforms) if uniforms else empty
+
+
+def _by_rule(agents: np.ndarray, rules: Sequence[DecisionRule]) -> list[np.ndarray]:
+    """The given agents split by the decision-rule object they use, in order of first use."""
+    keys = [id(rules[i]) for i in agents.tolist()]
+    return [agents[[k == key for k in keys]] for key in dict.fromkeys(keys)]
+
+
+def run_mission_batched(
+    n_rooms: int, n_agents: int, team: Sequence[Any], rngs: Sequence[np.random.Generator], **options: Any
+) -> list[MissionRecord]:
+    """The vectorised twin of :func:`refimpl.mission.run_mission`: one mission per generator, all at once.
+
+    ``options`` as for :class:`refimpl.mission.Mission` (not ``rng``/``replay``). Record k equals
+    ``run_mission(n_rooms, n_agents, team, rng=rngs[k], **options)`` (A-090): each mission draws from
+    its generator as the reference does. The rules in :data:`BATCHED` are evaluated in a batch; other
+    rules are asked agent by agent. A failing policy raises ``PolicyError`` for the earliest step,
+    lowest mission and agent (A-092).
+    """
+    for name in ("rng", "replay"):
+        if name in options:
+            rule = "is not an option of run_mission_batched (pass one generator per mission in rngs)"
+            fail(name, options[name], rule, TypeError)
+    if isinstance(rngs, (str, bytes)) or not isinstance(rngs, Sequence):
+        fail("rngs", rngs, "must be a sequence of numpy.random.Generator", TypeError)
+    missions = _Missions(_scenario(n_rooms, n_agents, team, options), rngs)
+    while missions.active.any():
+        missions.step()
+    return missions.records()
+
+
+def evaluate_batched(
+    n_rooms: int, n_agents: int, team: Sequence[Any], *, missions: int = 100, seed: int = 0, **options: Any
+) -> Evaluation:
+    """:func:`refimpl.evaluation.evaluate` run by :func:`run_mission_batched`: the same generators, records
+    and summary."""
+    return summarise(
+        run_mission_batched(n_rooms, n_agents, team, mission_generators(seed, missions), **options)
+    )
