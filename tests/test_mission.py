@@ -10,11 +10,13 @@ from hypothesis.stateful import RuleBasedStateMachine, initialize, invariant, pr
 
 from refimpl.baselines import Greedy
 from refimpl.completion import READINGS
+from refimpl.fast.mission import _Missions, _scenario
 from refimpl.firesearch import END
 from refimpl.mission import Mission, replay_mission, run_mission
-from refimpl.options import CONSENSUS_RULES
+from refimpl.options import CONSENSUS_RULES, MissionOptions
 from refimpl.policies import PolicyError, QPolicy
 from refimpl.records import NOT_ACTING
+from refimpl.subenvironments import num_subenvironments
 
 
 def random_q_function(pse_rooms, seed):
@@ -30,7 +32,10 @@ def team_of(kind, pse_rooms, seed):
 
 
 class MissionMachine(RuleBasedStateMachine):
-    """Drives Mission.step() and checks the invariants of §III after every step."""
+    """Drives Mission.step(), by the team or with caller-chosen actions, and checks the invariants of §III
+    after every step. The model is the twin (refimpl.fast.mission), stepped in lockstep: every StepRecord
+    and the agents' state must equal it (A-090). The twin runs no message loss, so with loss only the
+    invariants and the replay are checked."""
 
     @initialize(
         pse_rooms=st.integers(1, 10),
@@ -41,16 +46,16 @@ class MissionMachine(RuleBasedStateMachine):
         l=st.integers(1, 3),
         consensus=st.sampled_from(CONSENSUS_RULES),
         max_steps=st.integers(1, 12),
-        message_loss=st.sampled_from([0.0, 0.4]),
+        message_loss=st.sampled_from([0.0, 0.0, 0.4]),
         seed=st.integers(0, 2**32 - 1),
     )
     def start(
         self, pse_rooms, extra_rooms, extra_agents, kind, reading, l, consensus, max_steps, message_loss, seed
     ):
         n_rooms = pse_rooms + extra_rooms
-        eta = -(-n_rooms // pse_rooms)
+        n_agents = num_subenvironments(n_rooms, pse_rooms) + extra_agents
         self.team = team_of(kind, pse_rooms, seed)
-        self.options = dict(
+        self.options = MissionOptions(
             pse_rooms=pse_rooms,
             l=l,
             reading=reading,
@@ -59,16 +64,17 @@ class MissionMachine(RuleBasedStateMachine):
             message_loss=message_loss,
         )
         self.mission = Mission(
-            n_rooms, eta + extra_agents, self.team, rng=np.random.default_rng(seed), **self.options
+            n_rooms, n_agents, self.team, rng=np.random.default_rng(seed), options=self.options
         )
-        self.ended = np.zeros(self.mission.layout.n_agents, dtype=bool)
-        self.seed = seed
+        self.twin = None
+        if message_loss == 0.0:
+            scenario = _scenario(n_rooms, n_agents, self.team, {"options": self.options})
+            self.twin = _Missions(scenario, [np.random.default_rng(seed)])
+        self.ended = np.zeros(n_agents, dtype=bool)
+        self.seed, self.caller_chose = seed, False
 
-    @precondition(lambda self: not self.mission.done)
-    @rule()
-    def step(self):
+    def _check(self, record):
         m = self.mission
-        record = m.step()
         actions = np.array(record.actions)
         assert np.all(actions[self.ended] == NOT_ACTING), "an agent acted after it ended"
         for i in np.flatnonzero(actions != NOT_ACTING):
@@ -76,6 +82,35 @@ class MissionMachine(RuleBasedStateMachine):
         self.ended |= actions == END
         assert np.all(~m.active[self.ended])
         assert np.all(m.steps_taken <= m.options.max_steps)
+        if self.twin is not None:  # the model, in lockstep
+            assert self.twin.traces[0][-1] == record
+            assert np.array_equal(self.twin.active[0], m.active)
+            assert np.array_equal(self.twin.steps_taken[0], m.steps_taken)
+            assert self.twin.locations[0].tolist() == m.locations
+
+    @precondition(lambda self: not self.mission.done)
+    @rule()
+    def step(self):
+        record = self.mission.step()
+        if self.twin is not None:
+            self.twin.step()
+        self._check(record)
+
+    @precondition(lambda self: not self.mission.done)
+    @rule(data=st.data())
+    def step_with_chosen_actions(self, data):
+        """The RL-environment path: the caller chooses every active agent's action (eq. (12) still
+        overrides them)."""
+        m = self.mission
+        active = np.flatnonzero(m.active).tolist()
+        chosen = {i: data.draw(st.integers(0, m.e(i) - 1), label=f"action of agent {i}") for i in active}
+        record = m.step(chosen)
+        self.caller_chose = True
+        if self.twin is not None:
+            given = np.zeros((1, m.layout.n_agents), dtype=np.int64)
+            given[0, active] = [chosen[i] for i in active]
+            self.twin.step(given)
+        self._check(record)
 
     @invariant()
     def agents_sit_in_one_subenvironment(self):
@@ -83,7 +118,7 @@ class MissionMachine(RuleBasedStateMachine):
         assert np.all(m.D.sum(axis=1) <= 1)
         active = np.flatnonzero(m.active)
         assert np.all(m.D[active, m.layout.subenv[active]] == 1)
-        per_subenv = np.bincount(m.layout.subenv[active], minlength=len(m.layout.blocks))
+        per_subenv = np.bincount(m.layout.subenv[active], minlength=m.layout.eta)
         assert np.array_equal(m.counts, per_subenv)  # eq. (10) of the current D
 
     @invariant()
@@ -96,11 +131,18 @@ class MissionMachine(RuleBasedStateMachine):
     def replay(self):
         record = self.mission.record()
         assert record.iterations <= record.options.max_steps
-        assert replay_mission(record, self.team) == record
-        again = run_mission(
-            record.n_rooms, record.n_agents, self.team, rng=np.random.default_rng(self.seed), **self.options
-        )
-        assert again == record
+        if self.twin is not None:
+            assert self.twin.records() == [record]
+        if not self.caller_chose:  # the team chose every action: the record replays and reruns exactly
+            assert replay_mission(record, self.team) == record
+            again = run_mission(
+                record.n_rooms,
+                record.n_agents,
+                self.team,
+                rng=np.random.default_rng(self.seed),
+                options=record.options,
+            )
+            assert again == record
 
 
 TestMissionMachine = MissionMachine.TestCase
