@@ -22,7 +22,7 @@ it exactly without any generator.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -151,7 +151,7 @@ class Mission:
             self.counts, options.l, reading=options.reading, initial_counts=layout.initial_counts
         )  # eq. (12), on the D communicated at the end of the previous step
         executed = np.full(layout.n_agents, NOT_ACTING, dtype=np.int64)
-        for i in active:
+        for i in active.tolist():
             if complete:
                 executed[i] = END
             else:
@@ -191,7 +191,7 @@ class Mission:
     def _decide(self, i: int) -> int:
         layout = self.layout
         return decide(
-            self.rules[i],
+            cast(tuple[DecisionRule, ...], self.rules)[i],  # step() asks for actions when there is no team
             layout.model_of(i),
             self.locations[i],
             self.beliefs[i],
@@ -207,7 +207,7 @@ class Mission:
                 fail("replay observations", self._replayed.shape, f"has no row for step {self.t + 1}")
             return int(self._replayed[self.t, i])
         w = self.layout.subenv[i]
-        u = self._uniforms[self.t, i]
+        u = cast(np.ndarray, self._uniforms)[self.t, i]  # drawn whenever nothing is replayed
         return self.layout.models[w].sample_observation(self.true_states[w], action, u)
 
     def _delivered(self) -> np.ndarray | None:
@@ -229,6 +229,7 @@ class Mission:
                 continue
             stacked = np.stack([self.beliefs[i] for i in members])
             heard = np.ones((members.size, members.size), dtype=bool)
+            agreed: list[np.ndarray] | np.ndarray
             if received is not None:
                 heard = received[np.ix_(members, members)] | np.eye(members.size, dtype=bool)
             if self.options.consensus == "nb":

@@ -43,8 +43,6 @@ from ..firesearch import (
 from ..qnet import QNetwork
 
 __all__ = [
-    "CUMULATIVE",
-    "LIKELIHOODS",
     "belief_update_rows",
     "confidence_rows",
     "forward_rows",
@@ -55,8 +53,8 @@ __all__ = [
 ]
 
 # Observation distributions as rows: 0 = the scouted room holds the fire, 1 = it does not, 2 = after end.
-LIKELIHOODS = np.array([DETECTION, NO_FIRE, END_OBSERVATION])
-CUMULATIVE = np.cumsum(LIKELIHOODS, axis=1)  # the same cumsum the reference takes per draw
+_LIKELIHOODS = np.array([DETECTION, NO_FIRE, END_OBSERVATION])
+_CUMULATIVE = np.cumsum(_LIKELIHOODS, axis=1)  # the same cumsum the reference takes per draw
 # Reward cases in the order U_LEADS, SEARCH, NEARLY_SURE, SURE: end value and value by rank 0 (other), 1 … K.
 _CASES = (U_LEADS, SEARCH, NEARLY_SURE, SURE)
 _END_VALUES = np.array([case.end for case in _CASES])
@@ -79,10 +77,10 @@ def belief_update_rows(
     joint[scouts, 0] = U_STAY * b[scouts, 0]
     joint[ends] = b[ends]  # … while `end` keeps the belief
     looked_at = joint[scouts, actions[scouts]]
-    background = LIKELIHOODS[2, observations]
-    background[scouts] = LIKELIHOODS[1, observations[scouts]]
+    background = _LIKELIHOODS[2, observations]
+    background[scouts] = _LIKELIHOODS[1, observations[scouts]]
     joint *= background[:, None]
-    joint[scouts, actions[scouts]] = LIKELIHOODS[0, observations[scouts]] * looked_at
+    joint[scouts, actions[scouts]] = _LIKELIHOODS[0, observations[scouts]] * looked_at
     totals = joint.sum(axis=1)  # contiguous rows: the same pairwise sum as the 1-D reference
     with np.errstate(invalid="ignore", divide="ignore"):
         joint /= totals[:, None]
@@ -91,7 +89,7 @@ def belief_update_rows(
 
 def sample_observation_rows(states: np.ndarray, actions: np.ndarray, u: np.ndarray) -> np.ndarray:
     kind = np.where(actions == END, 2, np.where(states == actions, 0, 1))
-    return (CUMULATIVE[kind] <= u[:, None]).sum(axis=1).astype(np.int64)
+    return (_CUMULATIVE[kind] <= u[:, None]).sum(axis=1).astype(np.int64)
 
 
 def input_vector_rows(n_rooms: int, locations: np.ndarray, b: np.ndarray, size: int) -> np.ndarray:
@@ -143,7 +141,8 @@ def _room_ranks(rooms: np.ndarray) -> np.ndarray:
 
 
 def _tour_rows(n_rooms: int, locations: np.ndarray, agents: np.ndarray, team: np.ndarray) -> np.ndarray:
-    """:meth:`FireSearch.tour_row` for each row (A-039); higher scores overwrite coinciding lower ones."""
+    """:meth:`refimpl.firesearch.FireSearch.tour_row` for each row (A-039); higher scores overwrite
+    coinciding lower ones."""
     rows = np.arange(len(locations))
     step = np.where(agents % 2 == 0, 1, -1)
     at_home = locations == n_rooms
@@ -196,8 +195,8 @@ def _nb_common(stacks: np.ndarray, on: np.ndarray, w: float) -> np.ndarray:
 
 
 def confidence_rows(b: np.ndarray) -> np.ndarray:
-    """:meth:`FireSearch.confidence` over the last axis: top / second, +inf if the second is 0, 0 when
-    ``u`` leads (A-043)."""
+    """:meth:`refimpl.firesearch.FireSearch.confidence` over the last axis: top / second, +inf if the
+    second is 0, 0 when ``u`` leads (A-043)."""
     u_leads = b[..., 0] >= b[..., 1:].max(axis=-1)
     top_two = -np.partition(-b, 1, axis=-1)[..., :2]
     with np.errstate(divide="ignore", invalid="ignore"):

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -80,7 +80,7 @@ def _network(rule: QPolicy) -> QNetwork | None:
     """The QNetwork behind a QPolicy, when the batch can evaluate it exactly as the policy would."""
     q = rule.q_function  # the network itself or its bound forward; subclasses may compute otherwise
     network = q if type(q) is QNetwork else getattr(q, "__self__", None)
-    if type(network) is not QNetwork or (q is not network and q.__func__ is not QNetwork.forward):
+    if type(network) is not QNetwork or (q is not network and cast(Any, q).__func__ is not QNetwork.forward):
         return None
     size = rule.pse_rooms + 1
     return network if network.layer_sizes[0] == 2 * size and network.n_outputs == size else None
