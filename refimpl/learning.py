@@ -42,6 +42,7 @@ __all__ = [
     "ReplayMemory",
     "TrainingConfig",
     "TrainingResult",
+    "memory_capacity",
     "q_target",
     "train",
 ]
@@ -341,7 +342,7 @@ class Learners:
             model,
             networks,
             [Adam(lr=config.learning_rate) for _ in networks],
-            [ReplayMemory(_capacity(config), n_inputs) for _ in networks],
+            [ReplayMemory(memory_capacity(config), n_inputs) for _ in networks],
             episode_seeds,
             np.random.default_rng(replay_seed),
             config.epsilon_start,
@@ -377,7 +378,8 @@ class Learners:
         return TrainingResult(self.config, self.seed, self.networks, np.array(self.rewards), self.transitions)
 
 
-def _capacity(config: TrainingConfig) -> int | None:
+def memory_capacity(config: TrainingConfig) -> int | None:
+    """The replay memory's capacity for ``config``: unbounded (None) for the companion's full history."""
     return None if config.replay == "history" else config.memory_size
 
 

@@ -21,7 +21,8 @@ from collections.abc import Callable
 import numpy as np
 
 from ..firesearch import END
-from ..learning import Learners, TrainingConfig, TrainingResult, _capacity
+from ..learning import Learners, TrainingConfig, TrainingResult
+from ..learning import memory_capacity as _capacity
 from ..qnet import Adam, QNetwork
 from .kernels import belief_update_rows as _belief_update
 from .kernels import input_vector_rows as _input_vectors
