@@ -276,10 +276,10 @@ INDEX: tuple[Entry, ...] = (
         "§III over §IV and §II-B, batched",
         (),
         "the vectorised twins, bitwise equal to the reference",
-        ("refimpl.batch.run_missions", "refimpl.batch_learning.train_batched"),
+        ("refimpl.fast.mission.run_mission_batched", "refimpl.fast.learning.train_batched"),
         (
-            "test_batch.py::test_run_missions_records_equal_the_reference_loop",
-            "test_batch_learning.py::test_twin_equals_reference",
+            "test_fast.py::test_run_mission_batched_records_equal_the_reference_loop",
+            "test_fast_learning.py::test_twin_equals_reference",
         ),
         ambiguities=("A-090", "A-091", "A-092", "A-093", "A-094"),
     ),

@@ -7,7 +7,7 @@ import pytest
 from refimpl.cli import CONSENSUS_HELP, READING_HELP, main
 from refimpl.completion import READINGS
 from refimpl.experiments import PAPER_TABLE_I
-from refimpl.mission import CONSENSUS_RULES
+from refimpl.options import CONSENSUS_RULES
 
 
 def help_text(capsys, monkeypatch, *command):

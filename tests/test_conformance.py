@@ -466,7 +466,8 @@ def test_cli_conformance_uses_another_vector_directory(tmp_path, capsys):
     args = _parse(["conformance", "--adapter", "broken_adapters:OnlyEtaAdapter", "--vectors", str(tmp_path)])
     assert args.handler(args) == 2  # nothing of these vectors ran
     out = capsys.readouterr().out
-    assert "skip 8: the adapter has no method 'qnetwork_forward'" in out
+    qnet = sum(case.function == "qnetwork_forward" for case in CASES)
+    assert f"skip {qnet}: the adapter has no method 'qnetwork_forward'" in out
     args = _parse(
         [
             "conformance",
@@ -477,7 +478,7 @@ def test_cli_conformance_uses_another_vector_directory(tmp_path, capsys):
         ]
     )
     assert args.handler(args) == 0
-    assert "conformance: 8 pass" in capsys.readouterr().out
+    assert f"conformance: {qnet} pass" in capsys.readouterr().out
 
 
 def test_cli_vectors_generate_writes_the_shipped_bytes(tmp_path, capsys):

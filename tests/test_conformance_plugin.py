@@ -11,6 +11,7 @@ from refimpl.conformance.harness import failure_text, run_case
 from refimpl.conformance.vectors import VECTORS_DIR, load_vectors
 
 CASES = load_vectors()
+ETA_CASES = sum(case.function == "num_subenvironments" for case in CASES)
 BY_ID = {case.id: case for case in CASES}
 REFERENCE = "refimpl.conformance.adapter:ReferenceAdapter"
 MODULE = "refimpl.conformance.pytest_plugin"
@@ -110,13 +111,13 @@ def test_require_fails_the_session_when_not_covered(pytester):
 def test_a_hanging_case_times_out(pytester):
     eta = _eta(pytester)
     result = _run(pytester, "--refimpl-adapter=broken_adapters:HangingAdapter", eta, "--refimpl-timeout=2")
-    result.assert_outcomes(passed=9, failed=1)
+    result.assert_outcomes(passed=ETA_CASES - 1, failed=1)
     result.stdout.fnmatch_lines(["*timed out after 2 s (the worker was stopped)*"])
 
 
 def test_sys_exit_in_a_method_fails_only_its_case(pytester):
     result = _run(pytester, "--refimpl-adapter=broken_adapters:ExitingAdapter", _eta(pytester))
-    result.assert_outcomes(passed=9, failed=1)
+    result.assert_outcomes(passed=ETA_CASES - 1, failed=1)
     result.stdout.fnmatch_lines(["*the adapter raised SystemExit: 3, which is not an Exception*"])
 
 

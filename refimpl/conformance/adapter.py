@@ -24,9 +24,11 @@ from .._validation import fail
 from ..baselines import Greedy
 from ..completion import Reading
 from ..firesearch import FireSearch
-from ..mission import Consensus, Mission, MissionRecord
+from ..mission import Mission
+from ..options import MissionOptions
 from ..policies import QPolicy
 from ..qnet import QNetwork
+from ..records import MissionRecord
 
 __all__ = [
     "MISSION_CONFIG",
@@ -44,8 +46,9 @@ Matrix = Sequence[Sequence[float]]
 Layers = Sequence[Mapping[str, Any]]
 """A Q-network as JSON: ``[{"W": n_in × n_out, "b": n_out}, ...]``, input layer first (A-050, A-056)."""
 
-MISSION_CONFIG = ("n_rooms", "n_agents", "pse_rooms", "l", "reading", "max_steps", "consensus")
-"""The inputs of a mission case that configure :class:`refimpl.mission.Mission`."""
+MISSION_CONFIG = ("n_rooms", "n_agents", *MissionOptions.vector_fields())
+"""The inputs of a mission case that configure :class:`refimpl.mission.Mission`: the building, the team
+size and the options the vectors state (:meth:`refimpl.options.MissionOptions.vector_fields`)."""
 
 
 class Adapter(Protocol):
@@ -277,41 +280,25 @@ class ReferenceAdapter:
         n_rooms: int,
         n_agents: int,
         team: Sequence[Mapping[str, Any]],
-        pse_rooms: int,
-        l: int,
-        reading: str,
-        max_steps: int,
-        consensus: str,
-        message_loss: float,
         fire_room: int,
         observations: Sequence[Sequence[int]],
         received: Sequence[Sequence[Sequence[bool]]] | None,
+        **options: Any,
     ) -> dict[str, Any]:
         members = [team_member(member, index) for index, member in enumerate(team)]
         replay: tuple[Any, ...] = (fire_room, np.asarray(observations, dtype=np.int64).reshape(-1, n_agents))
         if received is not None:
             replay += (np.asarray(received, dtype=bool).reshape(-1, n_agents, n_agents),)
-        mission = Mission(
-            n_rooms,
-            n_agents,
-            members,
-            pse_rooms=pse_rooms,
-            l=l,
-            reading=cast(Reading, reading),  # passed on as given: Mission checks both
-            max_steps=max_steps,
-            consensus=cast(Consensus, consensus),
-            message_loss=message_loss,
-            replay=replay,
-        )
+        mission = Mission(n_rooms, n_agents, members, replay=replay, **options)
         while not mission.done:
             mission.step()
         return mission_outcome(mission.record())
 
 
 def mission_outcome(record: MissionRecord) -> dict[str, Any]:
-    """A record's outcome and trace: its JSON form without the inputs of a mission case (its
-    configuration, ``message_loss``, the fire's room and, in the trace, the realised deliveries)."""
-    given = (*MISSION_CONFIG, "message_loss", "fire_room")
+    """A record's outcome and trace: its JSON form without the inputs of a mission case (the building,
+    the options, the fire's room and, in the trace, the realised deliveries)."""
+    given = ("n_rooms", "n_agents", *MissionOptions.names(), "fire_room")
     outcome = {key: value for key, value in record.to_dict().items() if key not in given}
     outcome["trace"] = [{k: v for k, v in step.items() if k != "received"} for step in outcome["trace"]]
     return outcome

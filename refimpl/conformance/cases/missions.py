@@ -21,7 +21,7 @@ from .base import value_error as ve
 __all__ = ["FILE", "RULES", "TABLE", "MissionRun", "exercised"]
 
 
-INPUTS = (*MISSION_CONFIG, "message_loss")
+INPUTS = MISSION_CONFIG
 """The inputs of a mission case that configure the mission, in the order the files give them."""
 
 

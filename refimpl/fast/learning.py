@@ -6,11 +6,12 @@ of episodes in lockstep — per step one batched reward, Bayes filter, NB consen
 every acting agent of every episode, and one Q forward per agent — and hands the transitions to the replay
 memories in the reference's order (episode by episode, step by step). The replays of all agents run
 together: their parameters and Adam moments are stacked, so one matrix product or one elementwise Adam
-operation serves every agent. Every batched operation repeats the reference's floating-point operations per
-element, in the same order (:mod:`refimpl.batch`, A-090): matrix products as per-agent BLAS calls of the
-reference's shapes, elementwise operations unchanged by stacking, reductions along the same axes. So the
-trained networks are byte-identical to :func:`learning.train`'s; ``tests/test_batch_learning.py`` checks
-it. The inputs are built here and valid by construction, so the unchecked kernels are called directly.
+operation serves every agent. Every batched operation repeats the reference's floating-point operations
+per element, in the same order (:mod:`refimpl.fast.kernels`, A-090): matrix products as per-agent BLAS
+calls of the reference's shapes, elementwise operations unchanged by stacking, reductions along the same
+axes. So the trained networks are byte-identical to :func:`learning.train`'s;
+``tests/test_fast_learning.py`` checks it. The inputs are built here and valid by construction, so the
+unchecked kernels are called directly.
 """
 
 from __future__ import annotations
@@ -19,10 +20,15 @@ from collections.abc import Callable
 
 import numpy as np
 
-from .batch import _belief_update, _input_vectors, _novelty_biased, _reward, _sample_observations
-from .firesearch import END
-from .learning import Learners, TrainingConfig, TrainingResult, _capacity
-from .qnet import Adam, QNetwork
+from ..firesearch import END
+from ..learning import Learners, TrainingConfig, TrainingResult
+from ..learning import memory_capacity as _capacity
+from ..qnet import Adam, QNetwork
+from .kernels import belief_update_rows as _belief_update
+from .kernels import input_vector_rows as _input_vectors
+from .kernels import novelty_biased_rows as _novelty_biased
+from .kernels import reward_rows as _reward
+from .kernels import sample_observation_rows as _sample_observations
 
 __all__ = ["train_batched"]
 
@@ -89,9 +95,9 @@ class _Team:
 
     def greedy_rows(self, agents: np.ndarray, x: np.ndarray) -> np.ndarray:
         """The argmax of Q (ties lowest) of each input row ``x[i]`` under agent ``agents[i]``'s network:
-        :meth:`QNetwork.forward_rows` of every agent at once. The rows are stacked per agent into an
-        (m, R, 1, n) array, padded with zeros, so each row still gets the single forward's own
-        vector-matrix product with its agent's weights (A-090)."""
+        :func:`refimpl.fast.kernels.forward_rows` of every agent at once. The rows are stacked per agent
+        into an (m, R, 1, n) array, padded with zeros, so each row still gets the single forward's own
+        vector-matrix product with its agent's weights."""
         order = np.argsort(agents, kind="stable")
         counts = np.bincount(agents, minlength=len(self.networks))
         sorted_agents = agents[order]
