@@ -17,6 +17,8 @@ from refimpl.conformance.vectors import VECTORS_DIR, load_vectors
 TESTS = Path(__file__).resolve().parent
 ROOT = TESTS.parent
 CASES = load_vectors()
+ETA = [case for case in CASES if case.function == "num_subenvironments"]
+ETA_INVALID = sum(case.verdict == "invalid" for case in ETA)
 
 
 def eta_vectors(folder: Path) -> Path:
@@ -63,13 +65,13 @@ def test_a_method_that_raises_a_base_exception_fails_its_case_and_the_run_goes_o
     )
     assert code == 1
     assert err == [
-        "refimpl: conformance failed: 1 of 10 cases that ran failed (num_subenvironments/25-rooms)"
+        f"refimpl: conformance failed: 1 of {len(ETA)} cases that ran failed (num_subenvironments/25-rooms)"
     ]
     assert "FAIL num_subenvironments/25-rooms" in out and raised in out
-    assert "conformance: 9 pass, 1 fail" in out  # the cases after it ran
+    assert f"conformance: {len(ETA) - 1} pass, 1 fail" in out  # the cases after it ran
     document = _report(report)
     assert document["outcome"] == "failed" and document["partial"] is False
-    assert [c["status"] for c in document["cases"]].count("pass") == 9
+    assert [c["status"] for c in document["cases"]].count("pass") == len(ETA) - 1
 
 
 def test_a_directory_without_vector_files_is_an_error(capsys, tmp_path):
@@ -92,8 +94,10 @@ def test_a_skip_pattern_that_skips_everything_is_an_error(capsys, eta, tmp_path)
     args = ["--adapter", "refimpl.conformance.adapter:ReferenceAdapter", "--vectors", eta]
     code, out, err = conformance(capsys, *args, "--skip", str(tmp_path / "skip.txt"))
     assert code == 2
-    assert err == ["refimpl: error: nothing ran: all 10 cases were skipped (listed in the skip patterns)"]
-    assert "skip 10: listed in the skip patterns" in out
+    assert err == [
+        f"refimpl: error: nothing ran: all {len(ETA)} cases were skipped (listed in the skip patterns)"
+    ]
+    assert f"skip {len(ETA)}: listed in the skip patterns" in out
 
 
 def test_an_adapter_with_no_methods_is_an_error(capsys):
@@ -162,7 +166,7 @@ def test_a_hanging_case_times_out_and_the_run_goes_on(capsys, eta, tmp_path):
     assert code == 1 and len(err) == 1
     assert "FAIL num_subenvironments/25-rooms" in out
     assert "timed out after 2 s (the worker was stopped)" in out
-    assert "conformance: 9 pass, 1 fail" in out
+    assert f"conformance: {len(ETA) - 1} pass, 1 fail" in out
     assert _report(report)["timeout"] == 2.0
 
 
@@ -231,7 +235,7 @@ def test_an_interrupted_run_leaves_a_partial_report(tmp_path):
     assert len(err.splitlines()) == 1 and err.startswith("refimpl: error: interrupted after ")
     document = _report(report)
     assert document["partial"] is True and document["outcome"] == "interrupted"
-    assert 1 <= len(document["cases"]) < 10 and document["total"] == 10
+    assert 1 <= len(document["cases"]) < len(ETA) and document["total"] == len(ETA)
 
 
 def test_a_killed_run_leaves_a_valid_report_marked_partial(tmp_path):
@@ -251,7 +255,7 @@ def test_only_valid_runs_the_mathematics_alone(capsys, eta):
         capsys, "--adapter", "broken_adapters:LaxEtaAdapter", "--vectors", eta, "--only", "valid"
     )
     assert code == 0 and err == []
-    assert "skip 4: verdict invalid not selected (only valid)" in out
+    assert f"skip {ETA_INVALID}: verdict invalid not selected (only valid)" in out
 
 
 def test_only_rejects_an_unknown_verdict(capsys):
@@ -284,6 +288,6 @@ def test_the_adapter_may_be_a_file_path_with_sibling_imports(capsys, tmp_path, e
         encoding="utf-8",
     )
     code, out, err = conformance(capsys, "--adapter", f"{folder / 'my_adapter.py'}:Adapter", "--vectors", eta)
-    assert code == 0 and err == [] and "conformance: 10 pass" in out
+    assert code == 0 and err == [] and f"conformance: {len(ETA)} pass" in out
     code, out, err = conformance(capsys, "--adapter", f"{folder / 'missing.py'}:Adapter", "--vectors", eta)
     assert code == 2 and len(err) == 1 and "no such file" in err[0]

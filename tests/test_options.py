@@ -63,6 +63,7 @@ def test_options_are_frozen():
         MissionOptions().l = 3
 
 
-def test_the_vectors_state_every_option_but_message_loss_and_keep_beliefs():
-    assert MissionOptions.vector_fields() == ("pse_rooms", "l", "reading", "max_steps", "consensus")
+def test_the_vectors_state_every_option_but_keep_beliefs():
+    fields = ("pse_rooms", "l", "reading", "max_steps", "consensus", "message_loss")
+    assert MissionOptions.vector_fields() == fields
     assert list(MissionOptions().as_dict()) == list(MissionOptions.names())
