@@ -219,8 +219,11 @@ def test_gradients_match_central_finite_differences(shape, seed, masked):
     # Between ReLU kinks the loss is quadratic in each parameter, so central differences are exact
     # up to rounding once no pre-activation is within reach of the step.
     assume(all(np.abs(z).min() > 1e-3 for z in pre_activations(layers, x)))
-    _, gradients = QNetwork(layers).loss_and_gradients(x, targets, mask)
+    loss, gradients = QNetwork(layers).loss_and_gradients(x, targets, mask)
     step = 1e-6
+    # The numeric error is the rounding of the two losses (a sum over the batch: about 1e-14 * loss
+    # each) divided by 2 * step; a wrong gradient is off by a fraction of the gradient, far above this.
+    atol = 1e-7 * max(1.0, loss)
     for layer, pair in enumerate(layers):
         for part, array in enumerate(pair):
             numeric = np.empty_like(array)
@@ -231,7 +234,7 @@ def test_gradients_match_central_finite_differences(shape, seed, masked):
                     shifted[layer][part][index] += sign * step
                     losses.append(QNetwork(shifted).loss_and_gradients(x, targets, mask)[0])
                 numeric[index] = (losses[0] - losses[1]) / (2 * step)
-            np.testing.assert_allclose(gradients[layer][part], numeric, rtol=1e-6, atol=1e-8)
+            np.testing.assert_allclose(gradients[layer][part], numeric, rtol=1e-6, atol=atol)
 
 
 @settings(max_examples=40, deadline=None)

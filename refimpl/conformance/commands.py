@@ -80,14 +80,14 @@ def register(subparsers: Any) -> None:
     conformance.add_argument(
         "--only",
         metavar="VERDICT[,VERDICT]",
-        type=_verdicts,
+        type=parse_verdicts,
         default=(),
         help="run only cases of these verdicts",
     )
     conformance.add_argument(
         "--require",
         metavar="FUNCTION[,FUNCTION]",
-        type=_names,
+        type=parse_names,
         action="append",
         default=[],
         help="fail unless every case of these functions ran (apart from those skipped on purpose); 'all'",
@@ -95,7 +95,7 @@ def register(subparsers: Any) -> None:
     conformance.add_argument(
         "--timeout",
         metavar="SECONDS",
-        type=_seconds,
+        type=parse_seconds,
         default=DEFAULT_TIMEOUT,
         help=f"time limit per case (default {DEFAULT_TIMEOUT:g}; 0 for none)",
     )
@@ -109,22 +109,25 @@ def register(subparsers: Any) -> None:
     conformance.set_defaults(handler=cmd_conformance)
 
 
-def _names(text: str) -> tuple[str, ...]:
+def parse_names(text: str) -> tuple[str, ...]:
+    """Comma-separated names (``--require``, ``--only``); shared by the CLI and the pytest plugin."""
     names = tuple(name.strip() for name in text.split(",") if name.strip())
     if not names:
         raise argparse.ArgumentTypeError(f"{text!r}: give one or more names separated by commas")
     return names
 
 
-def _verdicts(text: str) -> tuple[str, ...]:
-    names = _names(text)
+def parse_verdicts(text: str) -> tuple[str, ...]:
+    """Comma-separated verdicts for ``--only``, each one of ``VERDICTS``."""
+    names = parse_names(text)
     for name in names:
         if name not in VERDICTS:
             raise argparse.ArgumentTypeError(f"{name!r}: must be one of {', '.join(VERDICTS)}")
     return names
 
 
-def _seconds(text: str) -> float | None:
+def parse_seconds(text: str) -> float | None:
+    """A per-case time limit in seconds; 0 means none (returned as ``None``)."""
     try:
         value = float(text)
     except ValueError:

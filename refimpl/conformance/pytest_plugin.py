@@ -52,7 +52,7 @@ class _State:
     """The cases, the runner and the results of this session's conformance run."""
 
     def __init__(self, config: pytest.Config) -> None:
-        from .commands import _names, _seconds, _verdicts
+        from .commands import parse_names, parse_seconds, parse_verdicts
         from .harness import DEFAULT_TIMEOUT, Runner, expand_require, read_patterns, unmatched_methods
         from .vectors import load_vectors
         from .worker import FactoryError
@@ -60,9 +60,10 @@ class _State:
         option = config.option
         self.adapter, self.vectors = option.refimpl_adapter, option.refimpl_vectors
         try:
-            only = _verdicts(option.refimpl_only) if option.refimpl_only else ()
-            timeout = DEFAULT_TIMEOUT if option.refimpl_timeout is None else _seconds(option.refimpl_timeout)
-            names = [name for text in option.refimpl_require for name in _names(text)]
+            only = parse_verdicts(option.refimpl_only) if option.refimpl_only else ()
+            given = option.refimpl_timeout
+            timeout = DEFAULT_TIMEOUT if given is None else parse_seconds(given)
+            names = [name for text in option.refimpl_require for name in parse_names(text)]
             self.skip, self.xfail = read_patterns(option.refimpl_skip), read_patterns(option.refimpl_xfail)
             self.cases = load_vectors(self.vectors)
             functions = {case.function for case in self.cases}
