@@ -7,6 +7,7 @@ its lines the vectors execute (coverage of ``mutation/run_vectors.py``), and let
 lines only, running ``mutation/run_vectors.py`` against every mutant. Each module runs in its own copy,
 so modules may run in parallel (one per core). The summary (killed / survived / timeout per module) and
 the diff of every surviving mutant are written to ``DIR/<module>.txt`` (default ``mutation/results``).
+Which survivors count as equivalent or out of the vectors' reach: A-142.
 Needs the ``mutation`` extra: ``pip install -e .[mutation]`` (mutmut 2.x and coverage).
 """
 

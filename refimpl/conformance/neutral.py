@@ -12,7 +12,8 @@ integers beyond 2^53, or NaN and infinities. :func:`check_language_neutral` re-r
   requiring the outcome the file records (the same output, or the same error).
 
 A case such as ``counts = [3.0, 1.0]`` rejected for "not integers" fails the check, since a reader that
-cannot tell ``3.0`` from ``3`` sees valid counts; ``[3.5, 1.0]`` says "not an integer" in every language.
+cannot tell ``3.0`` from ``3`` sees valid counts; ``[3.5, 1.0]`` says "not an integer" in every language
+(A-140).
 """
 
 from __future__ import annotations

@@ -5,7 +5,7 @@ the paper leaves both open, so an implementation breaking them towards the highe
 :func:`check_ties` re-runs every valid and acceptable case with the opposite rule
 (:func:`highest_index_ties`); where the outcome changes, the case must carry the flag :data:`TIE_FLAG`
 (so such an implementation can skip it), or, for an acceptable case, list the other outcome among its
-alternatives. The generator runs it on every file; case inputs are best chosen tie-free.
+alternatives. The generator runs it on every file; case inputs are best chosen tie-free (A-141).
 """
 
 from __future__ import annotations
