@@ -579,3 +579,20 @@ def test_declaring_a_case_checks_flags_and_declared_errors():
             "x", "", Raises(ValueError, "delta_s", "must be >= 1"), {"dim_s_env": 0, "delta_s": 1}
         ).declare(cases)
     assert cases.built == []
+
+
+class _OneActionOff(ReferenceAdapter):
+    """Replays missions as refimpl does, but reports agent 1's action at step 2 one higher."""
+
+    def replay_mission(self, **inputs):
+        outcome = super().replay_mission(**inputs)
+        outcome["trace"][1]["actions"][1] += 1
+        return outcome
+
+
+def test_a_failing_mission_names_the_first_step_and_agent_that_depart():
+    case = BY_ID["replay_mission/bm-4x2-nb"]
+    assert len(case.expected["output"]["trace"]) >= 2
+    result = run_case(_OneActionOff(), case)
+    assert result.status == "fail"
+    assert result.message.startswith("step 2 (trace[1]), agent 1: expected action ")

@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Any, Literal
 
 from .._validation import fail
+from .trace import departure
 from .vectors import VECTORS_DIR, Case
 from .worker import AdapterProcess, Outcome, call, one_line, plain, public_methods
 
@@ -194,7 +195,11 @@ def _problem(expected: Mapping[str, Any], outcome: Outcome, case: Case, strict: 
         return _error_problem(expected["error"], outcome, strict)
     if outcome.kind == "raised":
         return f"expected an output, the adapter raised {outcome.exception}"
-    return compare(expected["output"], outcome.value, case.rtol, case.atol)
+    problem = compare(expected["output"], outcome.value, case.rtol, case.atol)
+    if problem is not None and case.function == "replay_mission":
+        where = departure(expected["output"], outcome.value, case.rtol, case.atol)
+        return problem if where is None else f"{where}; {problem}"
+    return problem
 
 
 def judge(case: Case, outcome: Outcome, *, strict_messages: bool = False) -> Result:
