@@ -14,12 +14,11 @@ import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from types import SimpleNamespace
-from typing import Any, NoReturn
+from typing import Any, Literal, NoReturn
 
 from . import __version__
 from .baselines import Greedy
 from .cli_safety import check_figure_targets, check_sizes, guarded, write_marked_figures
-from .completion import READINGS
 from .conformance.commands import register as register_conformance
 from .evaluation import Evaluation, evaluate
 from .experiments import (
@@ -32,7 +31,7 @@ from .experiments import (
     table_one,
     train_scenarios,
 )
-from .mission import CONSENSUS_RULES
+from .options import CHOICES, MissionOptions
 from .plotting import write_figures
 from .policies import QPolicy
 from .policy_store import (
@@ -76,14 +75,14 @@ def _formatter(prog: str) -> argparse.HelpFormatter:
     return _HelpFormatter(prog, max_help_position=32)
 
 
-READING_HELP = {  # eq. (12), §III-C, A-005
+READING_HELP = {  # Eq. (12), §III-C, A-005
     "equation": "as printed: everyone ends once some sub-environment w has N_w < l agents left",
     "example": "as the worked example: once l agents of one sub-environment have ended",
     "half": "as the authors' code: once a sub-environment keeps fewer than half its agents",
 }
 CONSENSUS_HELP = {  # §II-C, A-063
     "nb": "novelty-biased: the agents that scouted a sub-environment agree on one belief each step",
-    "average": "average consensus among those agents (eq. (3) iterated)",
+    "average": "average consensus among those agents (Eq. (3) iterated)",
     "none": "no exchange: every agent keeps its own belief",
 }
 
@@ -92,27 +91,42 @@ def _choices(choices: dict[str, str]) -> str:
     return "; ".join(f"{name} = {meaning}" for name, meaning in choices.items())
 
 
+_READINGS_HELP = {  # option of CHOICES: (metavar, what it selects, the meaning of each value, register)
+    "reading": ("READING", "the reading of Eq. (12) that ends the mission", READING_HELP, "register A-005"),
+    "consensus": ("RULE", "how agents share beliefs", CONSENSUS_HELP, "A-063"),
+}
+_MISSION_OPTIONS = ("l", "max_steps", *CHOICES)  # the options the commands set; the others keep defaults
+
+
 def _mission_options(parser: argparse.ArgumentParser) -> None:
+    defaults = MissionOptions()
     parser.add_argument(
-        "--l", type=int, default=2, help="eq. (12): a sub-environment with fewer agents left ends the mission"
+        "--l",
+        type=int,
+        default=defaults.l,
+        help="Eq. (12): a sub-environment with fewer agents left ends the mission",
     )
+    for name, allowed in CHOICES.items():
+        metavar, text, meanings, register = _READINGS_HELP.get(
+            name, (name.upper(), f"the reading of {name}", {}, "docs/ambiguities.md")
+        )
+        parser.add_argument(
+            f"--{name.replace('_', '-')}",
+            choices=allowed,
+            default=getattr(defaults, name),
+            metavar=metavar,
+            help=f"{text}: {_choices(meanings) if meanings else ', '.join(allowed)} ({register})",
+        )
     parser.add_argument(
-        "--reading",
-        choices=READINGS,
-        default="equation",
-        metavar="READING",
-        help=f"the reading of eq. (12) that ends the mission: {_choices(READING_HELP)} (register A-005)",
+        "--max-steps",
+        type=int,
+        default=defaults.max_steps,
+        help="an agent retires after this many of its steps (A-064)",
     )
-    parser.add_argument(
-        "--consensus",
-        choices=CONSENSUS_RULES,
-        default="nb",
-        metavar="RULE",
-        help=f"how agents share beliefs: {_choices(CONSENSUS_HELP)} (A-063)",
-    )
-    parser.add_argument(
-        "--max-steps", type=int, default=30, help="an agent retires after this many of its steps (A-064)"
-    )
+
+
+def _chosen_options(args: argparse.Namespace) -> dict[str, Any]:
+    return {name: getattr(args, name) for name in _MISSION_OPTIONS}
 
 
 POLICIES = ("bm", "extended", "dedicated")
@@ -197,10 +211,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
         missions=args.missions,
         seed=args.seed,
         pse_rooms=pse_rooms,
-        l=args.l,
-        reading=args.reading,
-        consensus=args.consensus,
-        max_steps=args.max_steps,
+        **_chosen_options(args),
     )
     _print_evaluation(f"{args.rooms}L x {args.agents}A, {args.policy}", result, args)
     return 0
@@ -248,7 +259,10 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         def advance(label: str) -> None:
             bar.update(1)
 
-        rows = table_one(policies, missions=args.missions, seed=args.eval_seed, progress=advance)
+        engine: Literal["fast", "reference"] = "reference" if args.reference else "fast"
+        rows = table_one(
+            policies, missions=args.missions, seed=args.eval_seed, engine=engine, progress=advance
+        )
     seconds = time.perf_counter() - started
     if args.json:
         print(
@@ -261,7 +275,8 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
             )
         )
     else:
-        print(f"Table I — {args.missions} missions per row, l = 2, evaluation seed {args.eval_seed}")
+        l = MissionOptions().l
+        print(f"Table I — {args.missions} missions per row, l = {l}, evaluation seed {args.eval_seed}")
         print(format_table(rows))
         print(f"({seconds:.1f} s)")
     try:
@@ -331,6 +346,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     reproduce_parser.add_argument("--missions", type=int, default=100, help="missions per row (default 100)")
     reproduce_parser.add_argument("--eval-seed", type=int, default=EVALUATION_SEED, help="evaluation seed")
+    reproduce_parser.add_argument(
+        "--reference",
+        action="store_true",
+        help="evaluate with the plain reference loop instead of its vectorised twin (same table, slower)",
+    )
     _training_options(reproduce_parser)
     reproduce_parser.add_argument("--json", action="store_true", help="print the table as JSON")
     reproduce_parser.set_defaults(handler=_cmd_reproduce)

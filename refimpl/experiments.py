@@ -2,8 +2,9 @@
 
 Four scenarios (10Lx3A, the PSE, and the buildings 18Lx5A, 20Lx6A, 25Lx8A). In each building three teams
 are evaluated over 100 missions with l = 2: the dedicated policy trained for the building (η = 1), the PSE
-policy extended by §III (sub-environments of 10 rooms, ASRP, eq. (12)), and the greedy baseline BM on the
+policy extended by §III (sub-environments of 10 rooms, ASRP, Eq. (12)), and the greedy baseline BM on the
 whole building. Training gives every scenario the same budget of agent transitions (A-080).
+Table I comes from the fast twin or the plain loop, which agree bitwise (A-090).
 """
 
 from __future__ import annotations
@@ -13,12 +14,12 @@ import os
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Executor, wait
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal
 
+from ._validation import fail
 from .baselines import Greedy
-from .batch import evaluate_many
-from .batch_learning import train_batched
-from .evaluation import Evaluation
+from .evaluation import Evaluation, evaluate
+from .fast import evaluate_batched, train_batched
 from .learning import TrainingConfig, TrainingResult
 from .policies import QPolicy
 from .policy_store import StoredPolicy, scenario_label
@@ -191,20 +192,27 @@ def table_one(
     *,
     missions: int = 100,
     seed: int = EVALUATION_SEED,
-    l: int = 2,
     scenarios: Sequence[tuple[int, int]] = SCENARIOS,
+    engine: Literal["fast", "reference"] = "fast",
     progress: Callable[[str], None] | None = None,
     **options: Any,
 ) -> list[TableRow]:
-    """Evaluate every row of Table I, §IV-A (same seed, so every team of a building faces the same fires)."""
+    """Evaluate every row of Table I, §IV-A (same seed, so every team of a building faces the same fires).
+
+    ``engine="fast"`` runs the vectorised twin, ``"reference"`` the plain loop of :mod:`refimpl.mission`;
+    both give the same rows. ``options`` are mission options (:class:`refimpl.options.MissionOptions`,
+    Table I uses the defaults: l = 2).
+    """
+    engines = {"fast": evaluate_batched, "reference": evaluate}
+    if engine not in engines:
+        fail("engine", engine, f"must be one of {tuple(engines)}")
+    run = engines[engine]
     rows = []
     for rooms, agents in scenarios:
         for name, team, pse_rooms in _rows_for(rooms, agents, policies):
             if progress is not None:
                 progress(f"{rooms}L x {agents}A, {name}")
-            result = evaluate_many(  # the vectorised twin: the same Evaluation as evaluate(), faster
-                rooms, agents, team, missions=missions, seed=seed, pse_rooms=pse_rooms, l=l, **options
-            )
+            result = run(rooms, agents, team, missions=missions, seed=seed, pse_rooms=pse_rooms, **options)
             rows.append(TableRow(rooms, agents, name, result, PAPER_TABLE_I[(rooms, agents, name)]))
     return rows
 

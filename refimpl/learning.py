@@ -12,7 +12,7 @@ minibatches (the replay regime is a reading, A-160) with the target of [1]
 
 and ε decays by ``epsilon_decay`` down to ``epsilon_min``. The same network predicts Q(s', ·) (no target
 network, A-081); s' is the next input after the step's consensus, or, as a reading, before it (A-161).
-The eq. (12) coordinated end is not part of training (A-082).
+The Eq. (12) coordinated end is not part of training (A-082).
 
 The budget is a number of agent transitions (or, if asked, of episodes), the same for every scenario
 (A-080): larger buildings with
@@ -42,6 +42,7 @@ __all__ = [
     "ReplayMemory",
     "TrainingConfig",
     "TrainingResult",
+    "memory_capacity",
     "q_target",
     "train",
 ]
@@ -341,7 +342,7 @@ class Learners:
             model,
             networks,
             [Adam(lr=config.learning_rate) for _ in networks],
-            [ReplayMemory(_capacity(config), n_inputs) for _ in networks],
+            [ReplayMemory(memory_capacity(config), n_inputs) for _ in networks],
             episode_seeds,
             np.random.default_rng(replay_seed),
             config.epsilon_start,
@@ -377,7 +378,8 @@ class Learners:
         return TrainingResult(self.config, self.seed, self.networks, np.array(self.rewards), self.transitions)
 
 
-def _capacity(config: TrainingConfig) -> int | None:
+def memory_capacity(config: TrainingConfig) -> int | None:
+    """The replay memory's capacity for ``config``: unbounded (None) for the companion's full history."""
     return None if config.replay == "history" else config.memory_size
 
 
@@ -385,7 +387,7 @@ def train(
     config: TrainingConfig, seed: int, *, progress: Callable[[int], None] | None = None
 ) -> TrainingResult:
     """Train one Q-network per agent within the config's budget of transitions or episodes (§II-B,
-    eq. (2)).
+    Eq. (2)).
 
     ``progress`` is called with the number of transitions done after each episode (for a progress bar).
     The same config and seed give byte-identical networks and rewards.

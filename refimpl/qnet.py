@@ -35,7 +35,7 @@ Layers = list[tuple[np.ndarray, np.ndarray]]
 
 class QNetwork:
     """A ReLU multilayer perceptron with a linear output layer mapping an input to action values: the
-    q_i behind π_i of eq. (2), §II-B, and of eq. (7), §III-A (A-050).
+    q_i behind π_i of Eq. (2), §II-B, and of Eq. (7), §III-A (A-050).
 
     ``QNetwork(layers)`` takes a non-empty sequence of ``(W, b)`` pairs, ``W`` of shape
     ``(n_in, n_out)`` and ``b`` of shape ``(n_out,)``, chaining layer to layer; the arrays are copied
@@ -112,20 +112,6 @@ class QNetwork:
         return self._forward_unchecked(x)
 
     __call__ = forward
-
-    def forward_rows(self, x: np.ndarray) -> np.ndarray:
-        """:meth:`forward` of every row of a (B, n_inputs) float64 batch, bitwise equal to B single
-        forwards: a stack of (1, n) rows makes numpy use the single forward's vector-matrix kernel per row
-        (a plain batch forward uses matrix-matrix kernels, whose sums may round differently)."""
-        h = x[:, None, :]
-        for W, b in self._hidden:
-            h = np.matmul(h, W)
-            h += b
-            np.maximum(h, 0.0, out=h)
-        W, b = self._output
-        q = np.matmul(h, W)
-        q += b
-        return q[:, 0, :]
 
     def _adopt(self, layers: Layers) -> None:
         """Use ``layers`` (arrays of this network's shapes, already holding its values) as the live

@@ -11,6 +11,7 @@ from refimpl.conformance.harness import failure_text, run_case
 from refimpl.conformance.vectors import VECTORS_DIR, load_vectors
 
 CASES = load_vectors()
+ETA_CASES = sum(case.function == "num_subenvironments" for case in CASES)
 BY_ID = {case.id: case for case in CASES}
 REFERENCE = "refimpl.conformance.adapter:ReferenceAdapter"
 MODULE = "refimpl.conformance.pytest_plugin"
@@ -83,9 +84,8 @@ def test_skip_and_xfail_files_and_the_verdict_filter(pytester):
     outcomes = result.parseoutcomes()
     assert result.ret == 0 and "failed" not in outcomes
     assert outcomes["xfailed"] >= 1 and outcomes["xpassed"] >= 1
-    invalid = sum(case.verdict == "invalid" for case in CASES)
-    missions = sum(case.function == "replay_mission" for case in CASES)
-    assert outcomes["skipped"] == invalid + missions
+    skipped = sum(case.verdict == "invalid" or case.function == "replay_mission" for case in CASES)
+    assert outcomes["skipped"] == skipped
     result.stdout.fnmatch_lines(["*verdict invalid not selected (only valid, acceptable)*"])
 
 
@@ -111,13 +111,13 @@ def test_require_fails_the_session_when_not_covered(pytester):
 def test_a_hanging_case_times_out(pytester):
     eta = _eta(pytester)
     result = _run(pytester, "--refimpl-adapter=broken_adapters:HangingAdapter", eta, "--refimpl-timeout=2")
-    result.assert_outcomes(passed=9, failed=1)
+    result.assert_outcomes(passed=ETA_CASES - 1, failed=1)
     result.stdout.fnmatch_lines(["*timed out after 2 s (the worker was stopped)*"])
 
 
 def test_sys_exit_in_a_method_fails_only_its_case(pytester):
     result = _run(pytester, "--refimpl-adapter=broken_adapters:ExitingAdapter", _eta(pytester))
-    result.assert_outcomes(passed=9, failed=1)
+    result.assert_outcomes(passed=ETA_CASES - 1, failed=1)
     result.stdout.fnmatch_lines(["*the adapter raised SystemExit: 3, which is not an Exception*"])
 
 

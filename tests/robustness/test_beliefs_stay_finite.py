@@ -5,10 +5,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from refimpl import (
-    batch,
-    pomdp,
-)
+from refimpl import fast, pomdp
 from refimpl.firesearch import END, NONE, THERMAL, UNKNOWN, VIDEO, FireSearch
 from refimpl.mission import run_mission
 
@@ -23,7 +20,7 @@ def test_the_batched_filter_is_the_reference_filter():
         beliefs = rng.dirichlet(np.ones(n_rooms + 1), size=300)
         actions = rng.integers(0, n_rooms + 1, size=300)
         observations = np.where(actions == END, UNKNOWN, rng.integers(0, 4, size=300))
-        twin = batch.batch_belief_update(model, beliefs, actions, observations)
+        twin = fast.belief_update_batched(model, beliefs, actions, observations)
         reference = [model.belief_update(*row) for row in zip(beliefs, actions, observations, strict=True)]
         assert np.array_equal(twin, np.array(reference))
 
@@ -36,14 +33,14 @@ def million_updates(n_rooms, choose):
     fire = rng.integers(0, n_rooms + 1, size=1000)
     for t in range(1000):
         actions, observations = choose(t, rng, model, fire)
-        beliefs = batch.batch_belief_update(model, beliefs, actions, observations)
+        beliefs = fast.belief_update_batched(model, beliefs, actions, observations)
     return beliefs
 
 
 def sampled(t, rng, model, fire):
     """Random actions (``end`` included) and observations drawn from the sensor model."""
     actions = rng.integers(0, model.n_actions, size=fire.size)
-    return actions, batch.batch_sample_observations(model, fire, actions, rng.random(fire.size))
+    return actions, fast.sample_observation_batched(model, fire, actions, rng.random(fire.size))
 
 
 def adversarial(t, rng, model, fire):

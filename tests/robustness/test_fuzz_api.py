@@ -28,13 +28,12 @@ from hypothesis.extra.numpy import array_shapes, arrays
 
 from refimpl import (
     _validation,
-    batch,
-    batch_learning,
     completion,
     consensus,
     distribution,
     evaluation,
     experiments,
+    fast,
     learning,
     network_file,
     plotting,
@@ -47,6 +46,7 @@ from refimpl.baselines import Greedy
 from refimpl.firesearch import END, FireSearch
 from refimpl.learning import TrainingConfig, TrainingResult
 from refimpl.mission import Mission, replay_mission, run_mission
+from refimpl.options import MissionOptions
 from refimpl.policies import PolicyError, QPolicy, as_decision_rule
 from refimpl.qnet import Adam, QNetwork, train_step
 
@@ -275,21 +275,21 @@ CASES = {
         escapes=WITH_POLICY,
         max_size=4,
     ),
-    "batch_belief_update": Case(
-        batch.batch_belief_update,
+    "belief_update_batched": Case(
+        fast.belief_update_batched,
         lambda: {"model": MODEL, "beliefs": np.stack([B3, B3]), "actions": [0, 2], "observations": [3, 1]},
     ),
-    "batch_sample_observations": Case(
-        batch.batch_sample_observations,
+    "sample_observation_batched": Case(
+        fast.sample_observation_batched,
         lambda: {"model": MODEL, "true_states": [0, 2], "actions": [1, 2], "uniforms": [0.1, 0.95]},
     ),
-    "batch_input_vectors": Case(
-        batch.batch_input_vectors,
+    "input_vector_batched": Case(
+        fast.input_vector_batched,
         lambda: {"model": MODEL, "locations": [0, 3], "beliefs": np.stack([B3, B3]), "size": 5},
         {"size"},
     ),
-    "batch_reward": Case(
-        batch.batch_reward,
+    "reward_batched": Case(
+        fast.reward_batched,
         lambda: {
             "model": MODEL,
             "beliefs": np.stack([B3, B3]),
@@ -298,8 +298,8 @@ CASES = {
             "n_agents": 2,
         },
     ),
-    "batch_greedy": Case(
-        batch.batch_greedy,
+    "greedy_action_batched": Case(
+        fast.greedy_action_batched,
         lambda: {
             "model": MODEL,
             "beliefs": np.stack([B3, B3]),
@@ -308,8 +308,8 @@ CASES = {
             "n_agents": 1,
         },
     ),
-    "batch_novelty_biased": Case(
-        batch.batch_novelty_biased,
+    "novelty_biased_consensus_batched": Case(
+        fast.novelty_biased_consensus_batched,
         lambda: {
             "beliefs": np.stack([beliefs2(), beliefs2()]),
             "components": [[0, 1], [-1, 1]],
@@ -354,22 +354,22 @@ ONE_NET = (QNetwork.init(6, 3, (3,), rng=np.random.default_rng(0)),)
 policy_store.save_policies(
     [TrainingResult(TrainingConfig(**TINY_TRAINING), 0, ONE_NET, np.zeros(2), 5)], STORE
 )
-CASES["run_missions"] = Case(
-    batch.run_missions,
+CASES["run_mission_batched"] = Case(
+    fast.run_mission_batched,
     lambda: {"n_rooms": 6, "n_agents": 2, "team": [Greedy()], "rngs": evaluation.mission_generators(0, 2)},
     {"n_rooms", "n_agents"},
     escapes=WITH_POLICY,
     max_size=6,
 )
-CASES["evaluate_many"] = Case(
-    batch.evaluate_many,
+CASES["evaluate_batched"] = Case(
+    fast.evaluate_batched,
     lambda: {"n_rooms": 6, "n_agents": 2, "team": [Greedy()], "missions": 2, "seed": 0, "max_steps": 3},
     {"n_rooms", "n_agents", "missions", "max_steps"},
     escapes=WITH_POLICY,
     max_size=6,
 )
 CASES["train_batched"] = Case(
-    batch_learning.train_batched,
+    fast.train_batched,
     lambda: {"config": TrainingConfig(**TINY_TRAINING), "seed": 0, "progress": None},
 )
 CASES["load_policies"] = Case(
@@ -431,6 +431,18 @@ CASES["check_probability_vector"] = Case(
     lambda value: _validation.check_probability_vector("p", value), lambda: {"value": [0.5, 0.5]}
 )
 CASES["Greedy"] = Case(Greedy, dict)
+CASES["MissionOptions"] = Case(
+    MissionOptions,
+    lambda: {
+        "pse_rooms": 5,
+        "l": 2,
+        "reading": "half",
+        "max_steps": 4,
+        "consensus": "average",
+        "message_loss": 0.1,
+    },
+    {"pse_rooms", "max_steps"},
+)
 CASES["plot_mission"] = Case(plotting.plot_mission, lambda: {"record": RECORD, "path": None})
 
 try:
@@ -630,7 +642,7 @@ def test_agent_counts_rejects_counts_beyond_int64():
         distribution.agent_counts(2**63, 1)
 
 
-@pytest.mark.parametrize("function", [batch.batch_reward, batch.batch_greedy])
+@pytest.mark.parametrize("function", [fast.reward_batched, fast.greedy_action_batched])
 def test_batch_team_arguments_beyond_int64(function):
     with pytest.raises(ValueError, match=r"agents?=\d+: must be <= 9223372036854775807"):
         function(MODEL, np.stack([B3, B3]), [0, 3], 2**63, 2**64)
@@ -679,15 +691,22 @@ EXEMPT = {
     "Learners": "the state of one training run, built only by train() and train_batched(), both fuzzed",
     "ReplayMemory": "part of a training run's state, built only by train(), fuzzed",
     "q_target": "a training kernel fed only by train() with checked arrays; train is fuzzed",
-    "check_rules": "mission plumbing exported for the twin (issue 13 §2 stops exporting it)",
     "decide": "mission plumbing exported for the twin (issue 13 §2 stops exporting it)",
-    "team_rules": "mission plumbing exported for the twin (issue 13 §2 stops exporting it)",
+    "Consensus": "a typing Literal of the consensus rule names, not callable code",
+    "memory_capacity": "a one-line reading of a TrainingConfig, which is fuzzed",
+    "assign_team": "the mission's team check, fuzzed through run_mission and Mission (team and pse_rooms)",
+    "Layout": "built by the mission from checked sizes (Layout.check_sizes); fuzzed through Mission",
     "check_model": "the model check every policy runs: fuzzed through QPolicy.act and Greedy.act",
     "require_scenarios": "the reproduce check: test_policy_store.py, test_a_missing_scenario_is_refused…",
 }
 
 
-EXEMPT_PACKAGES = {"refimpl.conformance": HARNESS}
+EXEMPT_PACKAGES = {
+    "refimpl.conformance": HARNESS,
+    "refimpl.fast.kernels": "unchecked kernels, package-internal (issue 13 §2): callers check first",
+    "refimpl.fast.checks": "the fast twin's input checks, fuzzed through every fast function that uses them",
+    "refimpl.paper": "the paper's index as data and its lookups, held against the docs by its own test",
+}
 
 
 def public_callables():
