@@ -8,6 +8,13 @@ the authors' companion code does a third thing; all three are offered (A-005):
 - ``"example"``: complete once at least l agents of one sub-environment have ended (the worked example);
 - ``"half"``: complete once some sub-environment keeps fewer than half of its initial agents (the
   companion code of [1]).
+
+Two more readings say when and where it applies: ``timing`` (A-190) — ``"next-step"`` (default, A-061:
+the D of the end of the previous step decides) or ``"same-step"`` (the companion code: an ``end`` counts
+at once, for the agents after it in the step's order); ``single`` (A-191) — ``"coordinated"`` (default:
+eq. (12) also in a single environment, η = 1) or ``"uncoordinated"`` (the companion's 10×3 and 20×6
+scripts have no coordinated end). :func:`fixed_outcome` names a configuration whose eq. (12) holds before
+the first step, which a mission refuses unless asked (A-192).
 """
 
 from __future__ import annotations
@@ -19,10 +26,23 @@ import numpy as np
 from ._validation import check_int, fail
 from .distribution import check_distribution_matrix
 
-__all__ = ["READINGS", "coordinated_action", "mission_complete", "record_end"]
+__all__ = [
+    "READINGS",
+    "SINGLE",
+    "TIMINGS",
+    "coordinated_action",
+    "coordination_applies",
+    "fixed_outcome",
+    "mission_complete",
+    "record_end",
+]
 
 Reading = Literal["equation", "example", "half"]
 READINGS: tuple[Reading, ...] = ("equation", "example", "half")
+Timing = Literal["next-step", "same-step"]
+TIMINGS: tuple[Timing, ...] = ("next-step", "same-step")
+Single = Literal["coordinated", "uncoordinated"]
+SINGLE: tuple[Single, ...] = ("coordinated", "uncoordinated")
 ActionT = TypeVar("ActionT")
 
 
@@ -129,3 +149,43 @@ def coordinated_action(
     """
     complete = mission_complete(counts, l, reading=reading, initial_counts=initial_counts)
     return end_action if complete else policy_action
+
+
+def coordination_applies(eta: int, single: Single = "coordinated") -> bool:
+    """Whether eq. (12) acts at all in a building of η sub-environments (§III-C, A-191): always under
+    ``"coordinated"``; only when η > 1 under ``"uncoordinated"`` (the companion's single-environment
+    scripts)."""
+    eta = check_int("eta", eta, minimum=1)
+    if single not in SINGLE:
+        fail("single", single, f"must be one of {SINGLE}")
+    return eta > 1 or single == "coordinated"
+
+
+def fixed_outcome(
+    initial_counts: Any, l: int, *, reading: Reading = "equation", single: Single = "coordinated"
+) -> str | None:
+    """Why a mission's outcome is fixed before its first decision, or None when it is not (§III-C, A-192).
+
+    Eq. (12) under ``reading`` is evaluated on the counts N_w(0) of eq. (8) before anyone has acted: if it
+    already holds, every agent plays ``end`` in step 1 from the initial belief, which claims no room, so the
+    mission fails after 1 iteration whatever the policy. Under the printed equation that is the case when
+    some N_w(0) < l (e.g. 15 rooms, 3 agents, l = 2: N = [2, 1]), and so whenever l exceeds the team. The
+    other readings never hold at the start. The returned text names the cause and the alternatives.
+    """
+    initial = _check_counts(initial_counts, "initial_counts")
+    l = check_int("l", l, minimum=1)
+    if not coordination_applies(initial.size, single):
+        return None
+    if not mission_complete(initial, l, reading=reading, initial_counts=initial):
+        return None
+    w = int(np.argmin(initial))
+    teams = f"at least {l * initial.size} agents" if l * initial.size > initial.sum() else "more agents"
+    alternatives = [f"reading {other!r}" for other in READINGS if other != reading]
+    if initial.size == 1:
+        alternatives.append("single='uncoordinated'")
+    return (
+        f"eq. (12) under reading {reading!r} holds before the first step: sub-environment {w + 1} starts "
+        f"with N_w(0) = {int(initial[w])} < l = {l} agents, so every agent would play end at step 1 and the "
+        f"mission's outcome is fixed (A-192); choose {', '.join(alternatives)}, l <= {int(initial.min())}, "
+        f"or {teams}, or opt in with allow_fixed_outcome=True"
+    )

@@ -13,6 +13,7 @@ from refimpl._validation import check_int, check_probability_vector, check_real_
 from refimpl.pomdp import PROBABILITY_ATOL
 
 __all__ = [
+    "ALL_ON_ONE",
     "ConsensusResult",
     "average_consensus",
     "consensus_step",
@@ -163,22 +164,30 @@ def _check_drop(drop_probability: Any, rng: Any) -> float:
     return p
 
 
-def novelty_biased_consensus(beliefs: Any, components: Any, *, focus_weight: float = 0.8) -> np.ndarray:
+ALL_ON_ONE = ("mean", "scaled")  # readings of a component every agent stands on (A-029, A-189)
+
+
+def novelty_biased_consensus(
+    beliefs: Any, components: Any, *, focus_weight: float = 0.8, all_on_one: str = "mean"
+) -> np.ndarray:
     """Common belief by the novelty-biased (NB) rule as the companion code of [1] runs it; §II-C, A-029.
 
     ``beliefs`` (N, S) of the agents that observed this step; ``components[i]`` is the belief
     component agent i stands on (the component of the room it just scouted), or -1 for none. The
-    caller maps rooms to components (the companion code misaligns them by one). For each component c
-    with n_c agents on it: if 1 <= n_c < N, weight focus_weight / n_c on each of their values and
-    (1 − focus_weight) / (N − n_c) on each other agent's; if n_c = 0 or n_c = N, the plain mean.
-    The result is normalised to sum 1. With N = 1 the belief is returned unchanged. Requires
-    0 < focus_weight < 1. Returns the common belief (S,).
+    caller maps rooms to components (the companion code misaligns them by one, A-188). For each
+    component c with n_c agents on it: if 1 <= n_c < N, weight focus_weight / n_c on each of their
+    values and (1 − focus_weight) / (N − n_c) on each other agent's; if n_c = 0, the plain mean; if
+    n_c = N, the plain mean (``all_on_one="mean"``) or, as the companion code computes it,
+    focus_weight × the mean (``"scaled"``, A-189). The result is normalised to sum 1. With N = 1 the
+    belief is returned unchanged. Requires 0 < focus_weight < 1. Returns the common belief (S,).
     """
     b = _check_beliefs(beliefs)
     on = _check_components(components, b.shape)
     w = _real_scalar("focus_weight", focus_weight)
     if not 0.0 < w < 1.0:
         fail("focus_weight", focus_weight, "must lie in (0, 1)")
+    if all_on_one not in ALL_ON_ONE:
+        fail("all_on_one", all_on_one, f"must be one of {ALL_ON_ONE}")
     n_agents, n_components = b.shape
     if n_agents == 1:
         return b[0].copy()
@@ -186,7 +195,9 @@ def novelty_biased_consensus(beliefs: Any, components: Any, *, focus_weight: flo
     for c in range(n_components):
         standing = on == c
         n_c = int(standing.sum())
-        if n_c in (0, n_agents):
+        if n_c == n_agents and all_on_one == "scaled":
+            common[c] = (w / n_c) * b[:, c].sum()  # every agent gets w / n_c; the 0.2 branch never runs
+        elif n_c in (0, n_agents):
             common[c] = b[:, c].mean()
         else:
             weights = np.where(standing, w / n_c, (1.0 - w) / (n_agents - n_c))

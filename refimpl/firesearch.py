@@ -1,8 +1,11 @@
 """§IV: the fire-search case study — one sub-environment's model and the reward of [1].
 
 The seed paper says only that the sensing, transition and reward models are "same as in [1] and [22]";
-the numbers here come from the project note ``case-study-model.md`` (companion code of [1]). Every gap
-the note leaves open is an ambiguity-register entry (A-030 … A-046) named where the code depends on it.
+the numbers here are those of docs/case-study-model.md, which gives each one's source (the authors'
+companion code of [1] or refimpl's own choice). Every open passage is an ambiguity-register entry
+(A-030 … A-046, A-180 …) named where the code depends on it. Where the companion code does something else,
+the model takes a named reading (the fields of :class:`FireSearch`, listed in :mod:`refimpl.readings`);
+the defaults are the ``paper`` profile.
 
 Conventions for one (sub-)environment of Δ = ``n_rooms`` ≥ 1 rooms (Python room k = the paper's room k+1):
 
@@ -16,7 +19,7 @@ Conventions for one (sub-)environment of Δ = ``n_rooms`` ≥ 1 rooms (Python ro
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import Literal, NamedTuple
 
 import numpy as np
 
@@ -24,18 +27,24 @@ from ._validation import check_int, check_probability_vector, check_real_array, 
 from .pomdp import POMDP
 
 __all__ = [
+    "BM_TIES",
     "DETECTION",
+    "DRIFTS",
     "END",
     "END_OBSERVATION",
+    "END_TOURS",
     "GAMMA",
+    "HOME_TOURS",
     "INITIAL_ROOMS",
     "INITIAL_U",
     "LOW_CONFIDENCE",
+    "MODELS_20",
     "NEARLY_SURE",
     "NONE",
     "NO_FIRE",
     "OBSERVATIONS",
     "OWN_ROOM_PENALTY",
+    "RANK_TIES",
     "RANK_TOLERANCE",
     "SEARCH",
     "SURE",
@@ -57,7 +66,7 @@ END = 0
 VIDEO, THERMAL, NONE, UNKNOWN = 0, 1, 2, 3
 OBSERVATIONS = ("video", "thermal", "none", "unknown")
 
-# Observation distributions (video, thermal, none, unknown); note, "Observations".
+# Observation distributions (video, thermal, none, unknown); docs/case-study-model.md, "Sensor".
 DETECTION = (0.45, 0.45, 0.09, 0.01)  # the scouted room holds the fire
 NO_FIRE = (0.045, 0.045, 0.9, 0.01)  # it does not (true state u included)
 END_OBSERVATION = (0.0, 0.0, 0.0, 1.0)  # after `end` nothing is sensed (A-033)
@@ -65,8 +74,10 @@ END_OBSERVATION = (0.0, 0.0, 0.0, 1.0)  # after `end` nothing is sensed (A-033)
 # Fire-variable drift for scout actions and the initial belief, as fractions of 1 (A-030, A-031).
 U_STAY, U_SPREAD = 0.7, 0.3
 INITIAL_U, INITIAL_ROOMS = 0.5, 0.5
+# The companion code's drift, per room at every size, and its leak from a fire to every other value (A-183).
+U_TO_ROOM, FIRE_LEAK = 0.03, 1e-9
 
-GAMMA = 0.001  # discount of [1]'s training (note, "Q-network and training"); see A-045
+GAMMA = 0.001  # discount of [1]'s training (docs/case-study-model.md, "Training"); see A-045
 
 K = 3
 RANK_TOLERANCE = 1e-4
@@ -89,16 +100,68 @@ OWN_ROOM_PENALTY = -500.0
 TOUR_SCORES = (6, 3, 2, 1)
 TOUR_WEIGHT = 10.0
 TOUR_MISS = -10.0  # the tour term of a room whose tour score is 0 (A-038)
+END_TOUR_HOME = -100  # the companion tables' tour score of `end` at home (A-182); 0 in every room
+
+# Readings of the model (A-180 …): the first value of each is the default (the `paper` profile).
+Drift = Literal["fraction", "per-room"]
+RankTies = Literal["anchored", "chained"]
+HomeTours = Literal["spread", "companion"]
+EndTour = Literal["none", "added"]
+BMTies = Literal["lowest", "last"]
+Model20 = Literal["general", "companion"]
+DRIFTS: tuple[Drift, ...] = ("fraction", "per-room")
+RANK_TIES: tuple[RankTies, ...] = ("anchored", "chained")
+HOME_TOURS: tuple[HomeTours, ...] = ("spread", "companion")
+END_TOURS: tuple[EndTour, ...] = ("none", "added")
+BM_TIES: tuple[BMTies, ...] = ("lowest", "last")
+MODELS_20: tuple[Model20, ...] = ("general", "companion")
+# Home-row tour starts of the companion tables at Δ = 10 (larics/pomdp-hrs-planner, branch 3_agents,
+# config/agent{1,2,3}_10r.pomdpx): rooms 1, 10 and 4, touring forward, backward, forward (A-181).
+COMPANION_HOME_STARTS = (0, 9, 3)
+
+
+_MODEL_READINGS = {
+    "drift": DRIFTS,
+    "rank_ties": RANK_TIES,
+    "home_tours": HOME_TOURS,
+    "end_tour": END_TOURS,
+    "bm_ties": BM_TIES,
+    "model_20": MODELS_20,
+}
 
 
 @dataclass(frozen=True)
 class FireSearch:
-    """One fire-search (sub-)environment of ``n_rooms`` = Δ ≥ 1 rooms (§IV; note, "One sub-environment")."""
+    """One fire-search (sub-)environment of ``n_rooms`` = Δ ≥ 1 rooms (§IV; docs/case-study-model.md).
+
+    The other fields are the model's readings (defaults: the ``paper`` profile): ``drift`` (A-183),
+    ``rank_ties`` (A-184), ``home_tours`` (A-181), ``end_tour`` (A-182), ``bm_ties`` (A-185) and
+    ``model_20`` (A-186: the companion's own 20-room model when Δ = 20, :mod:`refimpl.firesearch20`).
+    """
 
     n_rooms: int
+    drift: Drift = "fraction"
+    rank_ties: RankTies = "anchored"
+    home_tours: HomeTours = "spread"
+    end_tour: EndTour = "none"
+    bm_ties: BMTies = "lowest"
+    model_20: Model20 = "general"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "n_rooms", check_int("n_rooms", self.n_rooms, minimum=1))
+        for name, allowed in _MODEL_READINGS.items():
+            if getattr(self, name) not in allowed:
+                fail(name, getattr(self, name), f"must be one of {allowed}")
+
+    @property
+    def readings(self) -> dict[str, str]:
+        """This model's readings, by name."""
+        return {name: getattr(self, name) for name in _MODEL_READINGS}
+
+    @property
+    def companion_20(self) -> bool:
+        """Whether the companion code's own 20-room model applies (``model_20="companion"``, Δ = 20)."""
+        return self.model_20 == "companion" and self.n_rooms == 20
 
     @property
     def n_states(self) -> int:
@@ -150,7 +213,8 @@ class FireSearch:
     def initial_belief(self) -> np.ndarray:
         """The belief every agent starts with: ``u`` = 0.5, the rooms share 0.5 evenly.
 
-        Note, "Initial belief" (0.05 per room at Δ = 10), generalised to every Δ ≥ 1 (A-031).
+        docs/case-study-model.md, "Initial belief" (0.05 per room at Δ = 10, 0.025 at Δ = 20 in the
+        companion code), generalised to every Δ ≥ 1 (A-031).
         """
         belief = np.full(self.n_states, INITIAL_ROOMS / self.n_rooms)
         belief[0] = INITIAL_U
@@ -159,9 +223,17 @@ class FireSearch:
     def transition_matrix(self) -> np.ndarray:
         """The fire variable's transition T[s, s'] under every scout action, as an S×S array.
 
-        Note, "Transition used in the belief prediction": ``u`` stays with 0.7 and moves to each room
-        with 0.3/Δ; a fire stays. Same for every scout (A-032); Δ ≠ 10 by A-030. Only for small Δ.
+        docs/case-study-model.md, "Transition": ``u`` stays with 0.7 and moves to each room with 0.3/Δ;
+        a fire stays (A-030, A-032). Under ``drift="per-room"`` the companion code's table: 0.03 to
+        each room at every Δ, and a fire leaks 1e-9 to every other value; its rows need not sum to 1
+        (the filter normalises), so that table is not a stochastic matrix (A-183). Small Δ only.
         """
+        if self.drift == "per-room":
+            matrix = np.full((self.n_states, self.n_states), FIRE_LEAK)
+            np.fill_diagonal(matrix, 1.0 - FIRE_LEAK)
+            matrix[0, 0] = U_STAY
+            matrix[0, 1:] = U_TO_ROOM
+            return matrix
         matrix = np.eye(self.n_states)
         matrix[0, 0] = U_STAY
         matrix[0, 1:] = U_SPREAD / self.n_rooms
@@ -170,11 +242,18 @@ class FireSearch:
     def predict(self, belief: np.ndarray) -> np.ndarray:
         """Prediction step Σ_s T(s' | s) b(s) of the Bayes filter for a scout action, in O(Δ).
 
-        Note, "Belief update", with the drift of :meth:`transition_matrix` (A-030, A-032).
+        docs/case-study-model.md, "Belief update", with the drift of :meth:`transition_matrix`
+        (A-030, A-032, A-183); under ``drift="per-room"`` the result is not normalised.
         """
         return self._predict(self._belief(belief))
 
     def _predict(self, b: np.ndarray) -> np.ndarray:
+        if self.drift == "per-room":
+            rooms = b[1:]
+            predicted = np.empty_like(b)
+            predicted[0] = U_STAY * b[0] + FIRE_LEAK * rooms.sum()
+            predicted[1:] = U_TO_ROOM * b[0] + (1.0 - FIRE_LEAK) * rooms + FIRE_LEAK * (b[1:].sum() - rooms)
+            return predicted
         predicted = b + (U_SPREAD / self.n_rooms) * b[0]
         predicted[0] = U_STAY * b[0]
         return predicted
@@ -189,8 +268,9 @@ class FireSearch:
     def observation_probabilities(self, true_state: int, action: int) -> np.ndarray:
         """P(o | true_state, action) over (video, thermal, none, unknown), shape (4,).
 
-        Note, "Observations": after scouting room k, :data:`DETECTION` if the fire is in room k, else
-        :data:`NO_FIRE`; after ``end``, :data:`END_OBSERVATION` (A-033). One sensor for all (A-046).
+        docs/case-study-model.md, "Sensor": after scouting room k, :data:`DETECTION` if the fire is in
+        room k, else :data:`NO_FIRE`; after ``end``, :data:`END_OBSERVATION` (A-033). One sensor for
+        all agents (A-046).
         """
         true_state, action = self._state(true_state), self._action(action)
         if action == END:
@@ -200,9 +280,9 @@ class FireSearch:
     def belief_update(self, belief: np.ndarray, action: int, observation: int) -> np.ndarray:
         """Bayes filter b'(s') ∝ O(o | s', a) Σ_s T(s' | s, a) b(s), normalised, in O(Δ).
 
-        §II-A and the note's "Belief update". Scout actions predict with the drift (A-030, A-032);
-        ``end`` leaves the belief as it is and can only be followed by ``unknown`` (A-033). An
-        observation of probability 0 under the belief raises ``ValueError`` (A-023).
+        §II-A; docs/case-study-model.md, "Belief update". Scout actions predict with the drift (A-030,
+        A-032, A-183); ``end`` leaves the belief as it is and can only be followed by ``unknown``
+        (A-033). An observation of probability 0 under the belief raises ``ValueError`` (A-023).
         """
         b = self._belief(belief)
         action = self._action(action)
@@ -220,7 +300,10 @@ class FireSearch:
         States are the fire values, actions ``end`` and the scouts, observations the four sensor
         readings; R is None because the reward of [1] depends on the belief (A-045). The arrays are
         (Δ+1)² per action, so this is only sensible for small Δ; :meth:`belief_update` is the O(Δ) twin.
+        Under ``drift="per-room"`` T is not stochastic, so no POMDP exists (A-183): ``ValueError``.
         """
+        if self.drift == "per-room":
+            fail("drift", self.drift, "gives rows of T that do not sum to 1: no tabular POMDP (A-183)")
         transitions = np.empty((self.n_actions, self.n_states, self.n_states))
         transitions[END] = np.eye(self.n_states)
         transitions[1:] = self.transition_matrix()
@@ -255,9 +338,9 @@ class FireSearch:
     def input_vector(self, location: int, belief: np.ndarray, size: int | None = None) -> np.ndarray:
         """The policy input: one-hot location (``size``+1 slots) then the belief (``size``+1 slots).
 
-        Note, "Input" (22 values at Δ = 10). ``size`` (default Δ, must be ≥ Δ) is the PSE's room count:
-        rooms take slots 0 … Δ−1 and home slot ``size``; the belief (``u`` then rooms) is padded with
-        zeros for the absent rooms (A-008).
+        docs/case-study-model.md, "Q-network" (22 values at Δ = 10). ``size`` (default Δ, must be ≥ Δ)
+        is the PSE's room count: rooms take slots 0 … Δ−1 and home slot ``size``; the belief (``u``
+        then rooms) is padded with zeros for the absent rooms (A-008).
         """
         location = self._location(location)
         b = self._belief(belief)
@@ -272,15 +355,23 @@ class FireSearch:
     def tour_row(self, location: int, agent: int, n_agents: int) -> np.ndarray:
         """Tour scores (Δ,) of agent ``agent`` of ``n_agents`` standing at ``location``, in O(Δ).
 
-        Note, "Tour term", generalised (A-039): direction d = +1 for even agents, −1 for odd ones; from
-        room k the rooms k+d … k+4d (mod Δ) score 6, 3, 2, 1; from home the rooms s, s+d, s+2d, s+3d with
-        s = (agent·Δ) // n_agents. Where rooms coincide the higher score stays; the own room scores 0.
+        docs/case-study-model.md, "Tour term", generalised (A-039): direction d = +1 for even agents,
+        −1 for odd ones; from room k the rooms k+d … k+4d (mod Δ) score 6, 3, 2, 1; from home the rooms
+        s, s+d, s+2d, s+3d with s = (agent·Δ) // n_agents (``home_tours="spread"``) or, at Δ = 10 for
+        agents 0–2, s = room 1, 10, 4 as in the companion tables (``"companion"``, A-181). Where rooms
+        coincide the higher score stays; the own room scores 0. The 20-room model has its own (A-186).
         """
         location = self._location(location)
         agent, n_agents = self._team(agent, n_agents)
+        if self.companion_20:
+            from .firesearch20 import tour_row_20
+
+            return tour_row_20(location, agent)
         step = 1 if agent % 2 == 0 else -1
         if location == self.home:
             start, first = (agent * self.n_rooms) // n_agents, 0
+            if self.home_tours == "companion" and self.n_rooms == 10 and agent < len(COMPANION_HOME_STARTS):
+                start = COMPANION_HOME_STARTS[agent]
         else:
             start, first = location, 1
         row = np.zeros(self.n_rooms, dtype=np.int64)
@@ -293,29 +384,36 @@ class FireSearch:
     def tour_table(self, agent: int, n_agents: int) -> np.ndarray:
         """All tour rows of one agent, shape (Δ+1, Δ): rows are locations (rooms, then home).
 
-        Note, "Tour term"; see :meth:`tour_row` (A-039). Holds (Δ+1)·Δ entries: for small Δ only.
+        docs/case-study-model.md, "Tour term"; see :meth:`tour_row` (A-039). Holds (Δ+1)·Δ entries:
+        for small Δ only.
         """
         return np.stack([self.tour_row(location, agent, n_agents) for location in range(self.home + 1)])
 
-    def room_ranks(self, belief: np.ndarray) -> np.ndarray:
-        """Rank (1 … K) of each room's belief, highest first; 0 for rooms below rank K, shape (Δ,).
+    def room_ranks(self, belief: np.ndarray, depth: int = K) -> np.ndarray:
+        """Rank (1 … ``depth``) of each room's belief, highest first; 0 below rank ``depth``, shape (Δ,).
 
-        Note, "Reward": rooms only (``u`` excluded) are sorted by belief; a rank holds every room
-        within 1e-4 of the rank's first (highest) value, and the next rank starts at the first value
-        more than 1e-4 below it (dense ranks, A-034). O(Δ log Δ).
+        docs/case-study-model.md, "Reward": rooms only (``u`` excluded) are sorted by belief (stable).
+        ``rank_ties="anchored"`` (A-034): a rank holds every room within 1e-4 of the rank's first
+        (highest) value. ``"chained"`` (the companion code, A-184): a room shares the rank of the room
+        sorted just before it when it lies less than 1e-4 below it. Dense ranks either way. O(Δ log Δ).
         """
         rooms = self._belief(belief)[1:]
         order = np.argsort(-rooms, kind="stable")
         ordered = rooms[order]
-        sorted_ranks = np.zeros(self.n_rooms, dtype=np.int64)
-        start = 0
-        for rank in range(1, K + 1):
-            if start == self.n_rooms:
-                break
-            gaps = ordered[start] - ordered[start:]  # non-decreasing
-            stop = start + int(np.searchsorted(gaps, RANK_TOLERANCE, side="right"))
-            sorted_ranks[start:stop] = rank
-            start = stop
+        if self.rank_ties == "chained":
+            sorted_ranks = np.ones(self.n_rooms, dtype=np.int64)
+            sorted_ranks[1:] += np.cumsum(ordered[:-1] - ordered[1:] >= RANK_TOLERANCE)
+            sorted_ranks[sorted_ranks > depth] = 0
+        else:
+            sorted_ranks = np.zeros(self.n_rooms, dtype=np.int64)
+            start = 0
+            for rank in range(1, depth + 1):
+                if start == self.n_rooms:
+                    break
+                gaps = ordered[start] - ordered[start:]  # non-decreasing
+                stop = start + int(np.searchsorted(gaps, RANK_TOLERANCE, side="right"))
+                sorted_ranks[start:stop] = rank
+                start = stop
         ranks = np.empty_like(sorted_ranks)
         ranks[order] = sorted_ranks
         return ranks
@@ -333,51 +431,68 @@ class FireSearch:
     def reward_case(self, belief: np.ndarray) -> RewardCase:
         """Which of the four cases of the reward of [1] applies to ``belief``.
 
-        Note, "Reward": :data:`U_LEADS` if ``u`` leads (A-036); otherwise by c = largest / second
-        largest entry of the whole belief (A-035): c < 0.667·K → :data:`SEARCH`, c < K →
-        :data:`NEARLY_SURE`, else :data:`SURE` (A-037).
+        docs/case-study-model.md, "Reward": :data:`U_LEADS` if ``u`` leads (A-036); otherwise by
+        c = largest / second largest entry of the whole belief (A-035): c < 0.667·K → :data:`SEARCH`,
+        c < K → :data:`NEARLY_SURE`, else :data:`SURE` (A-037). The 20-room model has its own values
+        for the same four cases (A-186).
         """
         b = self._belief(belief)
+        if self.companion_20:
+            from .firesearch20 import CASES_20
+
+            cases = CASES_20
+        else:
+            cases = (U_LEADS, SEARCH, NEARLY_SURE, SURE)
         if self.u_leads(b):
-            return U_LEADS
+            return cases[0]
         c = self._ratio(b)
         if c < LOW_CONFIDENCE:
-            return SEARCH
-        return NEARLY_SURE if c < K else SURE
+            return cases[1]
+        return cases[2] if c < K else cases[3]
 
     def reward(self, belief: np.ndarray, location: int, agent: int, n_agents: int) -> np.ndarray:
         """R(b, a) of [1] for every action a, shape (Δ+1,): ``end`` first, then scout room k at 1+k.
 
-        Note, "Reward" (latest version), K = 3: the case's value for ``end`` and for each room by its
-        rank (:meth:`room_ranks`, A-034), rooms outside the case's ranks get its "other" value;
-        scouting the room the agent stands in adds −500 (A-040); while ``u`` leads each room adds
-        10 × its tour score, or −10 where that score is 0 (A-038, A-039). O(Δ log Δ).
+        docs/case-study-model.md, "Reward" (latest version), K = 3: the case's value for ``end`` and
+        for each room by its rank (:meth:`room_ranks`, A-034/A-184), rooms outside the case's ranks get
+        its "other" value; scouting the room the agent stands in adds −500 (A-040); while ``u`` leads
+        each room adds 10 × its tour score, or −10 where that score is 0 (A-038, A-039), and under
+        ``end_tour="added"`` so does ``end``: −1000 at home, −10 in a room (A-182). O(Δ log Δ).
         """
         b = self._belief(belief)
         location = self._location(location)
         agent, n_agents = self._team(agent, n_agents)
         case = self.reward_case(b)
-        by_rank = np.array([case.other, *case.ranks, *[case.other] * (K - len(case.ranks))])
+        depth = max(len(case.ranks), 1)
+        by_rank = np.array([case.other, *case.ranks, *[case.other] * (depth - len(case.ranks))])
         rewards = np.empty(self.n_actions)
         rewards[END] = case.end
-        rewards[1:] = by_rank[self.room_ranks(b)]
+        rewards[1:] = by_rank[self.room_ranks(b, depth)] if case.ranks else 0.0
         if location != self.home:
             rewards[1 + location] += OWN_ROOM_PENALTY
-        if case is U_LEADS:
+        if self.u_leads(b):
             tour = self.tour_row(location, agent, n_agents)
             rewards[1:] += np.where(tour > 0, TOUR_WEIGHT * tour, TOUR_MISS)
+            if self.end_tour == "added" and not self.companion_20:
+                rewards[END] += TOUR_WEIGHT * END_TOUR_HOME if location == self.home else TOUR_MISS
         return rewards
 
     def greedy_action(self, belief: np.ndarray, location: int, agent: int, n_agents: int) -> int:
-        """The BM baseline's action (§IV-A): argmax of :meth:`reward`, ties to the lowest index (A-041)."""
-        return int(np.argmax(self.reward(belief, location, agent, n_agents)))
+        """The BM baseline's action (§IV-A): argmax of :meth:`reward`; ties to the lowest index
+        (``bm_ties="lowest"``, A-041) or to the last maximal action, as the companion code's ``>=`` scan
+        does (``"last"``, A-185)."""
+        rewards = self.reward(belief, location, agent, n_agents)
+        if self.bm_ties == "last":
+            return int(self.n_actions - 1 - np.argmax(rewards[::-1]))
+        return int(np.argmax(rewards))
 
     # --- mission outcome -------------------------------------------------------------------------
 
     def confidence(self, belief: np.ndarray) -> float:
         """Largest / second largest belief entry (+inf when the second is 0); 0.0 when ``u`` leads.
 
-        Note, "Success" (A-043: a ``u``-led belief claims no room; the note's "scaled down" is open).
+        docs/case-study-model.md, "Success" (A-043: a ``u``-led belief claims no room; the companion's
+        extension script divides its ratio by 10 instead, selectable as a success rule, A-187).
         """
         b = self._belief(belief)
         return 0.0 if self.u_leads(b) else self._ratio(b)
