@@ -20,7 +20,7 @@ import numpy as np
 
 from ._validation import check_int, check_probability_vector, check_real_array, fail
 from .baselines import Greedy
-from .completion import Reading
+from .completion import Reading, fixed_outcome
 from .consensus import average_consensus
 from .distribution import agent_counts
 from .evaluation import Evaluation, mission_generators, summarise
@@ -58,6 +58,7 @@ from .mission import (
 from .policies import DecisionRule, PolicyError, QPolicy
 from .pomdp import PROBABILITY_ATOL
 from .qnet import QNetwork
+from .readings import PROFILES, profile
 from .subenvironments import partition_states
 
 __all__ = [
@@ -69,6 +70,7 @@ __all__ = [
     "batch_sample_observations",
     "evaluate_many",
     "run_missions",
+    "twin_runs",
 ]
 
 # Observation distributions as rows: 0 = the scouted room holds the fire, 1 = it does not, 2 = after end.
@@ -386,10 +388,29 @@ class _Group:
     filled: np.ndarray
 
 
-_TWIN_OPTIONS = ("pse_rooms", "l", "reading", "max_steps", "consensus", "keep_beliefs")
+_TWIN_OPTIONS = (
+    "pse_rooms",
+    "l",
+    "reading",
+    "max_steps",
+    "consensus",
+    "keep_beliefs",
+    "readings",
+    "allow_fixed_outcome",
+)
+_TWIN_READINGS: dict[str, tuple[str, ...]] = {}  # readings (A-180) the twin runs beyond the paper profile
 _MISSION_OPTIONS = {
     name: inspect.signature(Mission).parameters[name].default for name in _TWIN_OPTIONS
 }  # the reference loop's defaults of the options the twin implements
+
+
+def twin_runs(readings: dict[str, str] | None) -> bool:
+    """Whether :func:`run_missions` runs these readings (A-180); otherwise it refuses, naming one."""
+    chosen = profile("paper", readings)
+    return all(
+        value == PROFILES["paper"][name] or name == "reading" or value in _TWIN_READINGS.get(name, ())
+        for name, value in chosen.items()
+    )
 
 
 @dataclass(frozen=True)
@@ -424,8 +445,19 @@ def _scenario(n_rooms: Any, n_agents: Any, team: Any, options: dict[str, Any]) -
     n_rooms, n_agents, pse_rooms, l, max_steps = check_rules(
         n_rooms, n_agents, *(chosen[name] for name in ("pse_rooms", "l", "reading", "max_steps", "consensus"))
     )
+    readings = profile("paper", {**(chosen["readings"] or {}), "reading": chosen["reading"]})
+    for name, value in readings.items():
+        if (
+            value != PROFILES["paper"][name]
+            and name != "reading"
+            and value not in _TWIN_READINGS.get(name, ())
+        ):
+            fail(name, value, "is a reading the vectorised twin does not run: use refimpl.mission (A-090)")
     blocks = partition_states(n_rooms, pse_rooms)  # eq. (5)
     initial_counts = agent_counts(n_agents, len(blocks))  # eq. (8); also checks r >= η
+    fixed = fixed_outcome(initial_counts, l, reading=chosen["reading"])
+    if fixed is not None and not chosen["allow_fixed_outcome"]:
+        raise ValueError(fixed)  # as the reference loop (A-192)
     agents = np.arange(n_agents)
     members = team_rules(team, pse_rooms)
     local = agents // len(blocks)

@@ -34,6 +34,8 @@ from .experiments import (
 from .mission import CONSENSUS_RULES
 from .policies import QPolicy
 from .policy_store import SHIPPED, load_policies, save_policies, scenario_label
+from .readings import PROFILES, profile
+from .readings import READINGS as ALL_READINGS
 
 __all__ = ["main"]
 
@@ -57,9 +59,45 @@ def _formatter(prog: str) -> argparse.HelpFormatter:
 
 def _mission_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--l", type=int, default=2, help="eq. (12): agents that must end (default 2)")
-    parser.add_argument("--reading", choices=READINGS, default="equation", help="eq. (12) reading (A-005)")
+    parser.add_argument(
+        "--reading", choices=READINGS, help="eq. (12) reading (A-005; default: the profile's)"
+    )
     parser.add_argument("--consensus", choices=CONSENSUS_RULES, default="nb", help="consensus rule (A-063)")
     parser.add_argument("--max-steps", type=int, default=30, help="per-agent step cap (A-064)")
+    parser.add_argument(
+        "--allow-fixed-outcome",
+        action="store_true",
+        help="run missions whose eq. (12) holds before the first step (refused otherwise, A-192)",
+    )
+    _reading_options(parser)
+
+
+def _reading_options(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--profile", choices=tuple(PROFILES), default="paper", help="readings profile (default paper, A-180)"
+    )
+    parser.add_argument(
+        "--set",
+        dest="readings",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="one reading on top of the profile (repeatable); names: "
+        + ", ".join(r.name for r in ALL_READINGS),
+    )
+
+
+def _readings(args: argparse.Namespace) -> dict[str, str]:
+    """The profile's readings with every --set and --reading applied, each checked."""
+    overrides = {}
+    for item in args.readings:
+        name, sep, value = item.partition("=")
+        if not sep:
+            raise CliError(f"--set={item!r}: must be NAME=VALUE")
+        overrides[name.strip()] = value.strip()
+    if getattr(args, "reading", None) is not None:
+        overrides["reading"] = args.reading
+    return profile(args.profile, overrides)
 
 
 POLICIES = ("bm", "extended", "dedicated")
@@ -101,6 +139,7 @@ def _print_evaluation(title: str, result: Evaluation, as_json: bool) -> None:
 def _cmd_evaluate(args: argparse.Namespace) -> int:
     if args.policy not in POLICIES:
         raise CliError(f"--policy={args.policy!r}: must be one of {', '.join(POLICIES)}")
+    readings = _readings(args)
     team, pse_rooms = _team(args.policy, args.rooms, args.agents, args.weights)
     result = evaluate(
         args.rooms,
@@ -110,7 +149,9 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
         seed=args.seed,
         pse_rooms=pse_rooms,
         l=args.l,
-        reading=args.reading,
+        reading=readings.pop("reading"),
+        readings=readings,
+        allow_fixed_outcome=args.allow_fixed_outcome,
         consensus=args.consensus,
         max_steps=args.max_steps,
     )
@@ -153,7 +194,15 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         def advance(label: str) -> None:
             bar.update(1)
 
-        rows = table_one(policies, missions=args.missions, seed=args.eval_seed, progress=advance)
+        readings = _readings(args)
+        rows = table_one(
+            policies,
+            missions=args.missions,
+            seed=args.eval_seed,
+            progress=advance,
+            reading=readings.pop("reading"),
+            readings=readings,
+        )
     seconds = time.perf_counter() - started
     if args.json:
         print(
@@ -166,7 +215,11 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
             )
         )
     else:
-        print(f"Table I — {args.missions} missions per row, l = 2, evaluation seed {args.eval_seed}")
+        print(
+            f"Table I — {args.missions} missions per row, l = 2, evaluation seed {args.eval_seed}"
+            + ("" if args.profile == "paper" else f", profile {args.profile}")
+            + "".join(f", {item}" for item in args.readings)
+        )
         print(format_table(rows))
         print(f"({seconds:.1f} s)")
     try:
@@ -231,6 +284,7 @@ def build_parser() -> argparse.ArgumentParser:
     reproduce_parser.add_argument("--eval-seed", type=int, default=EVALUATION_SEED, help="evaluation seed")
     _training_options(reproduce_parser)
     reproduce_parser.add_argument("--json", action="store_true", help="print the table as JSON")
+    _reading_options(reproduce_parser)
     reproduce_parser.set_defaults(handler=_cmd_reproduce)
 
     train_parser = sub.add_parser(

@@ -187,5 +187,5 @@ def fixed_outcome(
         f"eq. (12) under reading {reading!r} holds before the first step: sub-environment {w + 1} starts "
         f"with N_w(0) = {int(initial[w])} < l = {l} agents, so every agent would play end at step 1 and the "
         f"mission's outcome is fixed (A-192); choose {', '.join(alternatives)}, l <= {int(initial.min())}, "
-        f"or {teams}, or opt in with allow_fixed_outcome=True"
+        f"or {teams}, or opt in with allow_fixed_outcome=True (--allow-fixed-outcome)"
     )

@@ -58,15 +58,20 @@ class Evaluation:
 
 
 def summarise(records: Sequence[MissionRecord]) -> Evaluation:
-    """Table I's two figures for a set of missions (std with ddof = 1, A-066)."""
+    """Table I's two figures for a set of missions (std with ddof = 1, A-066; ddof = 0 under the
+    reading ``spread="population"``, A-194)."""
     if len(records) == 0:
         fail("records", records, "must hold at least one mission")
     for k, record in enumerate(records):
         if not isinstance(record, MissionRecord):
             fail(f"records[{k}]", record, "must be a MissionRecord", TypeError)
+    spreads = {dict(record.readings).get("spread", "sample") for record in records}
+    if len(spreads) > 1:
+        fail("records", sorted(spreads), "must share one 'spread' reading (A-194)")
+    ddof = 0 if spreads == {"population"} else 1  # the companion's np.std, or the sample std (A-066, A-194)
     successes = sum(record.success for record in records)
     iterations = np.array([record.iterations for record in records], dtype=np.float64)
-    std = float(iterations.std(ddof=1)) if iterations.size > 1 else 0.0
+    std = float(iterations.std(ddof=ddof)) if iterations.size > 1 else 0.0
     return Evaluation(
         missions=len(records),
         successes=int(successes),

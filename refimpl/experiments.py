@@ -17,8 +17,8 @@ from typing import Any
 import numpy as np
 
 from .baselines import Greedy
-from .batch import evaluate_many
-from .evaluation import Evaluation
+from .batch import evaluate_many, twin_runs
+from .evaluation import Evaluation, evaluate
 from .learning import TrainingConfig, TrainingResult, train
 from .policies import QPolicy
 from .policy_store import StoredPolicy, scenario_label
@@ -125,7 +125,9 @@ def table_one(
         for name, team, pse_rooms in _rows_for(rooms, agents, policies):
             if progress is not None:
                 progress(f"{rooms}L x {agents}A, {name}")
-            result = evaluate_many(  # the vectorised twin: the same Evaluation as evaluate(), faster
+            # the vectorised twin gives the same Evaluation as evaluate(), faster, for the readings it runs
+            runner = evaluate_many if twin_runs(options.get("readings")) else evaluate
+            result = runner(
                 rooms, agents, team, missions=missions, seed=seed, pse_rooms=pse_rooms, l=l, **options
             )
             rows.append(TableRow(rooms, agents, name, result, PAPER_TABLE_I[(rooms, agents, name)]))

@@ -13,9 +13,12 @@ One mission, step by step, written for reading next to the paper:
 6. an agent that has taken ``max_steps`` steps retires as if it had ended (A-064).
 
 The mission ends when no agent is active; it succeeds when the most confident agent names the fire's
-room (A-062). Randomness: the fire's room, one uniform number per (step, agent) and, with message loss,
-the deliveries of every (step, receiver, sender) are drawn up front from the mission's generator, so a
-mission is a pure function of its seed, and the trace (the realised observations and deliveries) replays
+room (A-062). ``readings`` selects the other readings of the sources (A-180, :mod:`refimpl.readings`):
+each default is the ``paper`` profile's; a mission whose eq. (12) holds before its first step is refused
+unless ``allow_fixed_outcome`` (A-192). Randomness: the fire's room, one uniform number per (step, agent)
+and, with message loss, the deliveries of every (step, receiver, sender) are drawn up front from the
+mission's generator, so a mission is a pure function of its seed, and the trace (the realised
+observations and deliveries) replays
 it exactly without any generator.
 """
 
@@ -28,12 +31,14 @@ from typing import Any, Literal
 import numpy as np
 
 from ._validation import check_int, fail
-from .completion import READINGS, Reading, mission_complete, record_end
+from .completion import READINGS, Reading, coordination_applies, fixed_outcome, mission_complete, record_end
 from .consensus import average_consensus, novelty_biased_consensus
 from .distribution import counts_from_matrix, distribution_matrix
 from .firesearch import END, FireSearch
 from .policies import DecisionRule, PolicyError, as_decision_rule
+from .readings import PROFILES, model_readings, profile
 from .subenvironments import partition_states
+from .success import claim
 
 __all__ = [
     "CONSENSUS_RULES",
@@ -81,14 +86,21 @@ class MissionRecord:
     iterations: int
     trace: tuple[StepRecord, ...]
     message_loss: float = 0.0
+    readings: tuple[tuple[str, str], ...] = ()
+    """The readings (A-180) other than ``reading`` that differ from the paper profile, as sorted
+    (name, value) pairs."""
 
     def to_dict(self) -> dict[str, Any]:
-        """A JSON-ready dict (floats kept exact: Python's float repr round-trips)."""
+        """A JSON-ready dict (floats kept exact: Python's float repr round-trips); ``readings`` only when
+        some reading differs from the paper profile."""
         out = {}
         for name in self.__dataclass_fields__:
             if name == "iterations":
                 out["success"] = self.success  # derived, listed where a reader expects it
-            if name != "trace":
+            if name == "readings":
+                if self.readings:
+                    out[name] = dict(self.readings)
+            elif name != "trace":
                 out[name] = getattr(self, name)
         out["trace"] = [
             {"actions": list(s.actions), "observations": list(s.observations)}
@@ -172,7 +184,9 @@ class Mission:
     ``team[j % len(team)]`` (A-060). ``team=None`` makes a mission whose caller chooses every action
     (``step(actions)``), as an RL environment does. ``pse_rooms`` is Δ_S, the PSE's number of rooms
     (eq. (4)); a building no larger than that is a single environment (η = 1). ``l`` and ``reading``
-    select eq. (12) (A-005).
+    select eq. (12) (A-005). ``readings`` maps reading names to values (the ``paper`` profile fills the
+    rest; ``refimpl.readings.profile("companion")`` gives the companion's); ``allow_fixed_outcome=True``
+    runs a mission whose eq. (12) already holds before the first step, which is refused otherwise (A-192).
 
     ``message_loss`` p ∈ [0, 1) drops each directed consensus message of a step independently with
     probability p (A-067). Exactly one of ``rng`` (a fresh mission) and ``replay`` — ``(fire_room,
@@ -192,10 +206,17 @@ class Mission:
         consensus: Consensus = "nb",
         message_loss: float = 0.0,
         keep_beliefs: bool = True,
+        readings: Mapping[str, str] | None = None,
+        allow_fixed_outcome: bool = False,
         rng: np.random.Generator | None = None,
         replay: tuple[Any, ...] | None = None,
     ) -> None:
         sizes = check_rules(n_rooms, n_agents, pse_rooms, l, reading, max_steps, consensus)
+        if readings is not None and not isinstance(readings, Mapping):
+            fail("readings", readings, "must map reading names to values", TypeError)
+        if readings is not None and "reading" in readings and readings["reading"] != reading:
+            fail("readings", readings, "must not set 'reading' apart from the reading argument")
+        self.readings = profile("paper", {**(readings or {}), "reading": reading})
         self.n_rooms, self.n_agents, self.pse_rooms, self.l, self.max_steps = sizes
         self.reading, self.consensus, self.keep_beliefs = reading, consensus, bool(keep_beliefs)
         if isinstance(message_loss, bool) or not isinstance(message_loss, (int, float)):
@@ -205,10 +226,14 @@ class Mission:
         self.message_loss = float(message_loss)
 
         self.blocks = partition_states(self.n_rooms, self.pse_rooms)  # eq. (5)
-        self.models = [FireSearch(len(block)) for block in self.blocks]
+        self.models = [FireSearch(len(block), **model_readings(self.readings)) for block in self.blocks]
         eta = len(self.blocks)
         self.D = distribution_matrix(self.n_agents, eta)  # eqs. (8)-(9)
         self.initial_counts = counts_from_matrix(self.D)
+        self.coordinated = coordination_applies(eta, self.readings["single"])  # A-191
+        fixed = fixed_outcome(self.initial_counts, self.l, reading=reading, single=self.readings["single"])
+        if fixed is not None and not allow_fixed_outcome:
+            raise ValueError(fixed)  # A-192
         self.subenv = np.argmax(self.D, axis=1)  # i mod eta
         self.local = np.arange(self.n_agents) // eta  # index of the agent within its sub-environment
         self.rules = self._assign(team)
@@ -240,7 +265,11 @@ class Mission:
         if rng is not None:
             if not isinstance(rng, np.random.Generator):
                 fail("rng", rng, "must be a numpy.random.Generator", TypeError)
-            fire_room = int(rng.integers(self.n_rooms))  # uniform over the building's rooms (A-065)
+            if self.readings["fire"] == "subenvironment":  # a uniform sub-environment, then a room (A-065)
+                block = self.blocks[int(rng.integers(len(self.blocks)))]
+                fire_room = block.start + int(rng.integers(len(block)))
+            else:
+                fire_room = int(rng.integers(self.n_rooms))  # uniform over the building's rooms (A-065)
             uniforms = rng.random((self.max_steps, self.n_agents))
             received = rng.random(links) >= self.message_loss if lossy else None  # drawn last (A-067)
             return fire_room, uniforms, None, received
@@ -298,15 +327,22 @@ class Mission:
             self._check_given(actions, active)
         elif self.rules is None:
             fail("actions", actions, "are required: this mission has no team to choose them")
-        complete = mission_complete(
-            self.counts, self.l, reading=self.reading, initial_counts=self.initial_counts
-        )  # eq. (12), on the D communicated at the end of the previous step (A-061)
+        same_step = self.readings["timing"] == "same-step"  # A-190
+        count_out = self.readings["step_cap"] == "count-out"  # A-193
+        complete = self._complete()  # eq. (12), on the D communicated at the end of the previous step (A-061)
         executed = np.full(self.n_agents, NOT_ACTING, dtype=np.int64)
-        for i in active:
+        order = sorted(active, key=lambda i: (self.subenv[i], self.local[i])) if same_step else active
+        for i in order:
+            if same_step:
+                complete = self._complete()  # the D as the agents before i in this step left it
             if complete:
                 executed[i] = END
             else:
                 executed[i] = self._decide(i) if actions is None else actions[i]
+            if same_step and (
+                executed[i] == END or (count_out and self.steps_taken[i] + 1 >= self.max_steps)
+            ):
+                self.D = record_end(self.D, int(i))  # counted out of D at once (A-190, A-193)
 
         observations = np.full(self.n_agents, NOT_ACTING, dtype=np.int64)
         for i in active[executed[active] != END]:
@@ -327,6 +363,12 @@ class Mission:
         record = StepRecord(tuple(executed.tolist()), tuple(observations.tolist()), beliefs, links)
         self.trace.append(record)
         return record
+
+    def _complete(self) -> bool:
+        """Eq. (12) on the current D, when it applies at all (A-005, A-191)."""
+        return self.coordinated and mission_complete(
+            self.counts, self.l, reading=self.reading, initial_counts=self.initial_counts
+        )
 
     def _check_given(self, actions: Mapping[int, int], active: np.ndarray) -> None:
         if not isinstance(actions, Mapping):
@@ -382,12 +424,16 @@ class Mission:
             if received is not None:
                 heard = received[np.ix_(members, members)] | np.eye(members.size, dtype=bool)
             if self.consensus == "nb":
-                components = np.array([1 + self.locations[i] for i in members])
+                shift = 0 if self.readings["alignment"] == "shifted" else 1  # A-188
+                components = np.array([shift + self.locations[i] for i in members])
+                scaled = self.readings["all_on_one"]  # A-189
                 if received is None:  # everyone heard everyone: one common belief
-                    agreed = [novelty_biased_consensus(stacked, components)] * members.size
+                    agreed = [novelty_biased_consensus(stacked, components, all_on_one=scaled)] * members.size
                 else:
                     agreed = [
-                        novelty_biased_consensus(stacked[heard[row]], components[heard[row]])
+                        novelty_biased_consensus(
+                            stacked[heard[row]], components[heard[row]], all_on_one=scaled
+                        )
                         for row in range(members.size)
                     ]
             else:
@@ -417,21 +463,19 @@ class Mission:
             claimant=claimant,
             iterations=self.t,
             trace=tuple(self.trace),
+            readings=tuple(
+                sorted(
+                    (k, v) for k, v in self.readings.items() if k != "reading" and v != PROFILES["paper"][k]
+                )
+            ),
         )
 
     def _claim(self) -> tuple[int | None, int | None]:
-        """The most confident agent names the fire's room in its sub-environment; all others are `u`.
-        A belief led by `u` claims no room (confidence 0); ties go to the lowest agent index (A-062)."""
-        best, best_confidence = None, 0.0
-        for i in range(self.n_agents):
-            model = self.models[self.subenv[i]]
-            confidence = model.confidence(self.beliefs[i])
-            if confidence > best_confidence:
-                best, best_confidence = i, confidence
-        if best is None:
-            return None, None
-        room = self.models[self.subenv[best]].claimed_room(self.beliefs[best])
-        return best, self.blocks[self.subenv[best]].start + room
+        """The room the team names under the success reading (A-062, A-187; :func:`refimpl.success.claim`):
+        by default the most confident agent's, a `u`-led belief claiming none, ties to the lowest index."""
+        starts = [block.start for block in self.blocks]
+        rule = self.readings["success"]
+        return claim(rule, self.models, starts, self.subenv, self.local, self.beliefs, self.fire_room)
 
 
 def run_mission(
@@ -460,6 +504,8 @@ def replay_mission(record: MissionRecord, team: Sequence[Any]) -> MissionRecord:
         max_steps=record.max_steps,
         consensus=record.consensus,
         message_loss=record.message_loss,
+        readings=dict(record.readings),
+        allow_fixed_outcome=True,
         keep_beliefs=record.trace[0].beliefs is not None if record.trace else True,
         replay=(record.fire_room, record.observation_table)
         + (() if record.message_loss == 0.0 else (record.received_table,)),

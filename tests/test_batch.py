@@ -333,6 +333,7 @@ def scenarios(draw):
         "max_steps": draw(st.integers(1, 30)),
         "consensus": draw(st.sampled_from(CONSENSUS_RULES)),
         "keep_beliefs": draw(st.booleans()),
+        "allow_fixed_outcome": True,  # degenerate layouts too: both loops must agree on them
     }
     return n_rooms, n_agents, [members[k]() for k in kinds], options
 

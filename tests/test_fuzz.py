@@ -86,7 +86,9 @@ def net():
     return QNetwork.init(4, 3, (5,), rng=np.random.default_rng(0))
 
 
-RECORD = run_mission(12, 4, [Greedy()], rng=np.random.default_rng(1), pse_rooms=5, max_steps=4)
+RECORD = run_mission(
+    12, 4, [Greedy()], rng=np.random.default_rng(1), pse_rooms=5, max_steps=4, allow_fixed_outcome=True
+)
 
 
 MODEL = FireSearch(3)
@@ -264,6 +266,7 @@ CASES = {
             "n_agents": 2,
             "team": [Greedy()],
             "pse_rooms": 3,
+            "l": 1,  # N_w(0) = [1, 1]: l = 2 would be a fixed outcome
             "replay": (4, np.zeros((3, 2), int)),
         },
         {"n_rooms", "n_agents", "pse_rooms"},
@@ -356,7 +359,7 @@ except ImportError:  # the pettingzoo extra is absent
 if FireSearchParallelEnv is not None:
 
     def env_step(a0, a1, a2):
-        env = FireSearchParallelEnv(12, 3, pse_rooms=5)
+        env = FireSearchParallelEnv(12, 3, pse_rooms=5, l=1)  # N_w(0) = [1, 1, 1]
         env.reset(seed=0)
         return env.step({"agent_0": a0, "agent_1": a1, "agent_2": a2})
 
@@ -366,7 +369,9 @@ if FireSearchParallelEnv is not None:
         {"n_rooms", "n_agents", "pse_rooms", "max_steps"},
     )
     CASES["FireSearchParallelEnv.reset"] = Case(
-        lambda seed, options: FireSearchParallelEnv(12, 3, pse_rooms=5).reset(seed=seed, options=options),
+        lambda seed, options: FireSearchParallelEnv(12, 3, pse_rooms=5, l=1).reset(
+            seed=seed, options=options
+        ),
         lambda: {"seed": 0, "options": {}},
     )
     CASES["FireSearchParallelEnv.step"] = Case(env_step, lambda: {"a0": 1, "a1": 2, "a2": END})

@@ -55,6 +55,7 @@ class MissionMachine(RuleBasedStateMachine):
             consensus=consensus,
             max_steps=max_steps,
             message_loss=message_loss,
+            allow_fixed_outcome=True,  # the machine explores degenerate layouts too
         )
         self.mission = Mission(
             n_rooms, eta + extra_agents, self.team, rng=np.random.default_rng(seed), **self.options

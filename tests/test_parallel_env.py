@@ -17,7 +17,7 @@ from refimpl.firesearch import END, FireSearch
 from refimpl.mission import run_mission
 from refimpl.parallel_env import FireSearchParallelEnv
 
-LAYOUTS = [(10, 3), (18, 5), (20, 6), (25, 8), (4, 1)]
+LAYOUTS = [(10, 3), (18, 5), (20, 6), (25, 8), (4, 2)]  # (4, 1) at l = 2 is a fixed outcome
 
 
 @pytest.mark.filterwarnings("error")
