@@ -17,7 +17,7 @@ from types import SimpleNamespace
 from typing import Any, NoReturn
 
 from .baselines import Greedy
-from .completion import READINGS
+from .batch import twin_runs
 from .conformance.commands import register as register_conformance
 from .evaluation import Evaluation, evaluate
 from .experiments import (
@@ -31,11 +31,11 @@ from .experiments import (
     train_scenarios,
     write_figures,
 )
-from .mission import CONSENSUS_RULES
+from .options import CHOICES, MissionOptions
 from .policies import QPolicy
 from .policy_store import SHIPPED, load_policies, save_policies, scenario_label
 from .readings import PROFILES, profile
-from .readings import READINGS as ALL_READINGS
+from .readings import READINGS as SOURCE_READINGS
 
 __all__ = ["main"]
 
@@ -57,22 +57,32 @@ def _formatter(prog: str) -> argparse.HelpFormatter:
     return argparse.RawDescriptionHelpFormatter(prog, max_help_position=32)
 
 
+_READING_HELP = {"reading": "eq. (12) reading (A-005)", "consensus": "consensus rule (A-063)"}
+
+
 def _mission_options(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--l", type=int, default=2, help="eq. (12): agents that must end (default 2)")
+    defaults = MissionOptions()
     parser.add_argument(
-        "--reading", choices=READINGS, help="eq. (12) reading (A-005; default: the profile's)"
+        "--l", type=int, default=defaults.l, help=f"eq. (12): agents that must end (default {defaults.l})"
     )
-    parser.add_argument("--consensus", choices=CONSENSUS_RULES, default="nb", help="consensus rule (A-063)")
-    parser.add_argument("--max-steps", type=int, default=30, help="per-agent step cap (A-064)")
+    for name, allowed in CHOICES.items():
+        parser.add_argument(
+            f"--{name.replace('_', '-')}",
+            choices=allowed,
+            help=_READING_HELP.get(name, f"reading of {name}") + f" (paper: {getattr(defaults, name)})",
+        )
+    parser.add_argument(
+        "--max-steps", type=int, default=defaults.max_steps, help="per-agent step cap (A-064)"
+    )
     parser.add_argument(
         "--allow-fixed-outcome",
         action="store_true",
         help="run missions whose eq. (12) holds before the first step (refused otherwise, A-192)",
     )
-    _reading_options(parser)
+    _profile_options(parser)
 
 
-def _reading_options(parser: argparse.ArgumentParser) -> None:
+def _profile_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--profile", choices=tuple(PROFILES), default="paper", help="readings profile (default paper, A-180)"
     )
@@ -82,22 +92,26 @@ def _reading_options(parser: argparse.ArgumentParser) -> None:
         action="append",
         default=[],
         metavar="NAME=VALUE",
-        help="one reading on top of the profile (repeatable); names: "
-        + ", ".join(r.name for r in ALL_READINGS),
+        help="one reading on top of the profile (repeatable): " + ", ".join(r.name for r in SOURCE_READINGS),
     )
 
 
-def _readings(args: argparse.Namespace) -> dict[str, str]:
-    """The profile's readings with every --set and --reading applied, each checked."""
+def _profile(args: argparse.Namespace) -> dict[str, str]:
+    """The profile's readings, then each --set, then each reading flag given, all checked (A-180)."""
     overrides = {}
     for item in args.readings:
         name, sep, value = item.partition("=")
         if not sep:
             raise CliError(f"--set={item!r}: must be NAME=VALUE")
         overrides[name.strip()] = value.strip()
-    if getattr(args, "reading", None) is not None:
-        overrides["reading"] = args.reading
-    return profile(args.profile, overrides)
+    flags = {name: getattr(args, name) for name in CHOICES if getattr(args, name, None) is not None}
+    consensus = {"consensus": flags.pop("consensus")} if "consensus" in flags else {}
+    return profile(args.profile, overrides | flags) | consensus
+
+
+def _chosen_options(args: argparse.Namespace) -> dict[str, Any]:
+    chosen = {"l": args.l, "max_steps": args.max_steps, "allow_fixed_outcome": args.allow_fixed_outcome}
+    return chosen | _profile(args)
 
 
 POLICIES = ("bm", "extended", "dedicated")
@@ -139,7 +153,6 @@ def _print_evaluation(title: str, result: Evaluation, as_json: bool) -> None:
 def _cmd_evaluate(args: argparse.Namespace) -> int:
     if args.policy not in POLICIES:
         raise CliError(f"--policy={args.policy!r}: must be one of {', '.join(POLICIES)}")
-    readings = _readings(args)
     team, pse_rooms = _team(args.policy, args.rooms, args.agents, args.weights)
     result = evaluate(
         args.rooms,
@@ -148,12 +161,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
         missions=args.missions,
         seed=args.seed,
         pse_rooms=pse_rooms,
-        l=args.l,
-        reading=readings.pop("reading"),
-        readings=readings,
-        allow_fixed_outcome=args.allow_fixed_outcome,
-        consensus=args.consensus,
-        max_steps=args.max_steps,
+        **_chosen_options(args),
     )
     _print_evaluation(f"{args.rooms}L x {args.agents}A, {args.policy}", result, args.json)
     return 0
@@ -194,14 +202,15 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         def advance(label: str) -> None:
             bar.update(1)
 
-        readings = _readings(args)
+        readings = _profile(args)
+        fast = not args.reference and twin_runs(MissionOptions(**readings))  # else the twin would refuse
         rows = table_one(
             policies,
             missions=args.missions,
             seed=args.eval_seed,
+            engine="fast" if fast else "reference",
             progress=advance,
-            reading=readings.pop("reading"),
-            readings=readings,
+            **readings,
         )
     seconds = time.perf_counter() - started
     if args.json:
@@ -215,10 +224,13 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
             )
         )
     else:
+        l = MissionOptions().l
+        chosen = "".join(f", {k}={v}" for k, v in MissionOptions(**readings).changed_readings().items())
+        profile_note = "" if args.profile == "paper" else f", profile {args.profile}"
         print(
-            f"Table I — {args.missions} missions per row, l = 2, evaluation seed {args.eval_seed}"
-            + ("" if args.profile == "paper" else f", profile {args.profile}")
-            + "".join(f", {item}" for item in args.readings)
+            f"Table I — {args.missions} missions per row, l = {l}, evaluation seed {args.eval_seed}"
+            + profile_note
+            + chosen
         )
         print(format_table(rows))
         print(f"({seconds:.1f} s)")
@@ -282,9 +294,14 @@ def build_parser() -> argparse.ArgumentParser:
     )
     reproduce_parser.add_argument("--missions", type=int, default=100, help="missions per row (default 100)")
     reproduce_parser.add_argument("--eval-seed", type=int, default=EVALUATION_SEED, help="evaluation seed")
+    reproduce_parser.add_argument(
+        "--reference",
+        action="store_true",
+        help="evaluate with the plain reference loop instead of its vectorised twin (same table, slower)",
+    )
     _training_options(reproduce_parser)
     reproduce_parser.add_argument("--json", action="store_true", help="print the table as JSON")
-    _reading_options(reproduce_parser)
+    _profile_options(reproduce_parser)
     reproduce_parser.set_defaults(handler=_cmd_reproduce)
 
     train_parser = sub.add_parser(

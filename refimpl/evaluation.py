@@ -14,7 +14,8 @@ from typing import Any
 import numpy as np
 
 from ._validation import check_int, fail
-from .mission import MissionRecord, run_mission
+from .mission import run_mission
+from .records import MissionRecord
 
 __all__ = ["Evaluation", "evaluate", "mission_generators", "summarise", "wilson_interval"]
 
@@ -65,7 +66,7 @@ def summarise(records: Sequence[MissionRecord]) -> Evaluation:
     for k, record in enumerate(records):
         if not isinstance(record, MissionRecord):
             fail(f"records[{k}]", record, "must be a MissionRecord", TypeError)
-    spreads = {dict(record.readings).get("spread", "sample") for record in records}
+    spreads = {record.options.spread for record in records}
     if len(spreads) > 1:
         fail("records", sorted(spreads), "must share one 'spread' reading (A-194)")
     ddof = 0 if spreads == {"population"} else 1  # the companion's np.std, or the sample std

@@ -48,7 +48,7 @@ READINGS: tuple[Reading, ...] = (
     Reading("single", SINGLE, "uncoordinated", "A-191", "mission", False, "eq. (12) when η = 1"),
     Reading("alignment", ("room", "shifted"), "shifted", "A-188", "mission", False, "NB: room k biases"),
     Reading("all_on_one", ALL_ON_ONE, "scaled", "A-189", "mission", False, "NB when n_c = N"),
-    Reading("success", SUCCESS_RULES, "by-script", "A-187", "mission", False, "which room a team names"),
+    Reading("success_rule", SUCCESS_RULES, "by-script", "A-187", "mission", False, "which room a team names"),
     Reading("step_cap", ("retire", "count-out"), "count-out", "A-193", "mission", False, "the 30-step cap"),
     Reading("fire", ("building", "subenvironment"), "subenvironment", "A-065", "mission", False, "fire draw"),
     Reading("spread", ("sample", "population"), "population", "A-194", "summary", False, "iterations' std"),

@@ -2,7 +2,7 @@
 
 Table I's success rate counts the missions whose named room holds the fire. The paper does not say how a
 team of agents names a room; the companion code of [1] uses three different rules in its three test
-scripts. The rule is a reading, ``success``:
+scripts. The rule is a reading, ``success_rule``:
 
 - ``"confident"`` (default, A-062): the agent of highest confidence c (largest / second largest belief
   entry, 0 when ``u`` leads) names the room of its largest entry; ties go to the lowest agent index;
@@ -59,7 +59,7 @@ def claim(
     every agent ends on ``u`` (the source's slip counts that team as right, so its claim is the fire room).
     """
     if rule not in SUCCESS_RULES:
-        fail("success", rule, f"must be one of {SUCCESS_RULES}")
+        fail("success_rule", rule, f"must be one of {SUCCESS_RULES}")
     if rule == "by-script":
         rule = "scaled" if len(models) > 1 else ("unanimous-u" if models[0].n_rooms == 20 else "unanimous")
     if rule == "confident":
