@@ -131,9 +131,9 @@ def _int_or_array(name: str, value: Any, length: int) -> np.ndarray:
 def batch_belief_update(model: FireSearch, beliefs: Any, actions: Any, observations: Any) -> np.ndarray:
     """:meth:`FireSearch.belief_update` for each row: B beliefs (B, S), actions and observations (B,).
 
-    Bayes filter of §II-A with the note's drift (A-030, A-032); ``end`` (action 0) keeps the belief
-    (A-033). A row whose observation has probability 0 raises ``ValueError`` naming the row (A-023).
-    Bitwise equal to the reference row by row (A-090).
+    Bayes filter of §II-A with the drift of docs/case-study-model.md (A-030, A-032); ``end`` (action 0)
+    keeps the belief (A-033). A row whose observation has probability 0 raises ``ValueError`` naming the row
+    (A-023). Bitwise equal to the reference row by row (A-090).
     """
     model = _check_model(model)
     b = _check_beliefs("beliefs", beliefs, 2, model.n_states)
@@ -175,8 +175,8 @@ def _belief_update(
 def batch_sample_observations(model: FireSearch, true_states: Any, actions: Any, uniforms: Any) -> np.ndarray:
     """:meth:`FireSearch.sample_observation` for each row: inverse-CDF draws from uniforms in [0, 1).
 
-    Note, "Observations" (A-033, A-042): the count of cumulative probabilities <= u, which is what
-    ``searchsorted(..., side="right")`` returns.
+    docs/case-study-model.md, "Sensor" (A-033, A-042): the count of cumulative probabilities <= u, which
+    is what ``searchsorted(..., side="right")`` returns.
     """
     model = _check_model(model)
     u = check_real_array("uniforms", uniforms, ndim=1)
@@ -194,7 +194,8 @@ def _sample_observations(states: np.ndarray, actions: np.ndarray, u: np.ndarray)
 
 
 def batch_input_vectors(model: FireSearch, locations: Any, beliefs: Any, size: int) -> np.ndarray:
-    """:meth:`FireSearch.input_vector` for each row, shape (B, 2(size+1)); note, "Input" (A-008)."""
+    """:meth:`FireSearch.input_vector` for each row, shape (B, 2(size+1)); docs/case-study-model.md,
+    "Q-network" (A-008)."""
     model = _check_model(model)
     b = _check_beliefs("beliefs", beliefs, 2, model.n_states)
     locations = _check_indices("locations", locations, len(b), model.home, "rooms 0 … Δ−1, home Δ")
@@ -215,9 +216,10 @@ def _input_vectors(n_rooms: int, locations: np.ndarray, b: np.ndarray, size: int
 def batch_reward(model: FireSearch, beliefs: Any, locations: Any, agent: Any, n_agents: Any) -> np.ndarray:
     """:meth:`FireSearch.reward` for each row, shape (B, Δ+1): ``end`` first, then scout room k at 1+k.
 
-    Note, "Reward" with K = 3: dense ranks with the 1e-4 tolerance (A-034), the case by ``u`` leading
-    and by the largest / second largest ratio (A-035 … A-037), the own-room penalty (A-040) and the
-    tour term (A-038, A-039). ``agent`` and ``n_agents`` are ints or (B,) arrays. Bitwise equal (A-090).
+    docs/case-study-model.md, "Reward", with K = 3: dense ranks with the 1e-4 tolerance (A-034), the case by
+    ``u`` leading and by the largest / second largest ratio (A-035 … A-037), the own-room penalty (A-040)
+    and the tour term (A-038, A-039). ``agent`` and ``n_agents`` are ints or (B,) arrays. Bitwise equal
+    (A-090).
     """
     model = _check_model(model)
     b = _check_beliefs("beliefs", beliefs, 2, model.n_states)

@@ -1,6 +1,6 @@
 """§II-B: independent learners — one Q-network per agent, trained by Q-learning with experience replay.
 
-Eq. (2), §II-B: every agent i learns its own policy π_i. Training follows [1] as the note describes it:
+Eq. (2), §II-B: every agent i learns its own policy π_i. Training follows [1] (docs/case-study-model.md):
 an episode places the fire in one room, chosen uniformly; every agent starts at home with the initial
 belief; each step every active agent picks an ε-greedy action from its own network, receives the reward of
 [1] for its belief and location, scouts (or ends), updates its belief, and the scouting agents agree on a
@@ -38,8 +38,8 @@ __all__ = ["Learners", "ReplayMemory", "TrainingConfig", "TrainingResult", "q_ta
 
 @dataclass(frozen=True)
 class TrainingConfig:
-    """Hyper-parameters of the independent learners' training, §II-B, as [1] runs it (note, "The
-    Q-network and training of [1]"; A-080 – A-082)."""
+    """Hyper-parameters of the independent learners' training, §II-B, as [1] runs it
+    (docs/case-study-model.md, "Q-network and training"; A-080 – A-082)."""
 
     n_rooms: int = 10
     n_agents: int = 3
@@ -120,7 +120,8 @@ def q_target(
     gamma: float,
 ) -> np.ndarray:
     """Training targets of [1] for a minibatch: Q(s, ·) with the taken action's entry replaced by
-    (1 − β) Q(s, a) + β (r + γ max Q(s', ·)), the bootstrap term dropped at ``end`` (§II-B; note)."""
+    (1 − β) Q(s, a) + β (r + γ max Q(s', ·)), the bootstrap term dropped at ``end`` (§II-B;
+    docs/case-study-model.md)."""
     targets = q.copy()
     rows = np.arange(len(actions))
     bootstrap = np.where(ended, 0.0, gamma * q_next.max(axis=1))
