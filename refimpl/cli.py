@@ -16,6 +16,7 @@ from pathlib import Path
 from types import SimpleNamespace
 from typing import Any, NoReturn
 
+from . import __version__
 from .baselines import Greedy
 from .batch import twin_runs
 from .conformance.commands import register as register_conformance
@@ -29,9 +30,9 @@ from .experiments import (
     format_table,
     table_one,
     train_scenarios,
-    write_figures,
 )
 from .options import CHOICES, MissionOptions
+from .plotting import write_figures
 from .policies import QPolicy
 from .policy_store import SHIPPED, load_policies, save_policies, scenario_label
 from .readings import PROFILES, profile
@@ -53,26 +54,63 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
+class _HelpFormatter(argparse.RawDescriptionHelpFormatter):
+    """Descriptions and epilogs as written; every option that has a default says it."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        hidden = action.default is None or action.default is False or action.default == argparse.SUPPRESS
+        shown = not hidden and "default" not in text
+        if shown and action.option_strings and action.nargs != 0:
+            text += " (default: %(default)s)"
+        return text
+
+
 def _formatter(prog: str) -> argparse.HelpFormatter:
-    return argparse.RawDescriptionHelpFormatter(prog, max_help_position=32)
+    return _HelpFormatter(prog, max_help_position=32)
 
 
-_READING_HELP = {"reading": "eq. (12) reading (A-005)", "consensus": "consensus rule (A-063)"}
+READING_HELP = {  # eq. (12), §III-C, A-005
+    "equation": "as printed: everyone ends once some sub-environment w has N_w < l agents left",
+    "example": "as the worked example: once l agents of one sub-environment have ended",
+    "half": "as the authors' code: once a sub-environment keeps fewer than half its agents",
+}
+CONSENSUS_HELP = {  # §II-C, A-063
+    "nb": "novelty-biased: the agents that scouted a sub-environment agree on one belief each step",
+    "average": "average consensus among those agents (eq. (3) iterated)",
+    "none": "no exchange: every agent keeps its own belief",
+}
+
+
+def _choices(choices: dict[str, str]) -> str:
+    return "; ".join(f"{name} = {meaning}" for name, meaning in choices.items())
+
+
+_READING_HELP = {
+    "reading": f"the reading of eq. (12) that ends the mission: {_choices(READING_HELP)} (register A-005)",
+    "consensus": f"how agents share beliefs: {_choices(CONSENSUS_HELP)} (A-063)",
+}
 
 
 def _mission_options(parser: argparse.ArgumentParser) -> None:
     defaults = MissionOptions()
     parser.add_argument(
-        "--l", type=int, default=defaults.l, help=f"eq. (12): agents that must end (default {defaults.l})"
+        "--l",
+        type=int,
+        default=defaults.l,
+        help="eq. (12): a sub-environment with fewer agents left ends the mission",
     )
     for name, allowed in CHOICES.items():
         parser.add_argument(
             f"--{name.replace('_', '-')}",
             choices=allowed,
-            help=_READING_HELP.get(name, f"reading of {name}") + f" (paper: {getattr(defaults, name)})",
+            help=_READING_HELP.get(name, f"reading of {name}") + f" (default: {getattr(defaults, name)})",
         )
     parser.add_argument(
-        "--max-steps", type=int, default=defaults.max_steps, help="per-agent step cap (A-064)"
+        "--max-steps",
+        type=int,
+        default=defaults.max_steps,
+        help="an agent retires after this many of its steps (A-064)",
     )
     parser.add_argument(
         "--allow-fixed-outcome",
@@ -84,7 +122,11 @@ def _mission_options(parser: argparse.ArgumentParser) -> None:
 
 def _profile_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
-        "--profile", choices=tuple(PROFILES), default="paper", help="readings profile (default paper, A-180)"
+        "--profile",
+        choices=tuple(PROFILES),
+        default="paper",
+        help="the readings' profile: paper, or companion (the authors' code); it sets the defaults of the "
+        "reading flags (A-180)",
     )
     parser.add_argument(
         "--set",
@@ -96,7 +138,7 @@ def _profile_options(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def _profile(args: argparse.Namespace) -> dict[str, str]:
+def _profile(args: argparse.Namespace) -> dict[str, Any]:
     """The profile's readings, then each --set, then each reading flag given, all checked (A-180)."""
     overrides = {}
     for item in args.readings:
@@ -130,17 +172,55 @@ def _team(policy: str, rooms: int, agents: int, weights: Path) -> tuple[list[obj
 
 
 def _progress_bar(total: int, description: str, unit: str = "row") -> Any:
-    """A tqdm bar on stderr when the ``progress`` extra is installed, else a silent stand-in."""
+    """A progress bar on stderr: tqdm's when stderr is a terminal and the ``progress`` extra is installed;
+    plain lines (no carriage returns) when stderr is not a terminal (a log); else a silent stand-in."""
+    if not sys.stderr.isatty():
+        return contextlib.nullcontext(_PlainProgress(total, description, unit))
     try:
         from tqdm import tqdm
     except ImportError:
-        return contextlib.nullcontext(SimpleNamespace(update=lambda n=1: None))
+        return contextlib.nullcontext(SimpleNamespace(n=0, update=lambda n=1: None))
     return tqdm(total=total, desc=description, unit=unit, file=sys.stderr, leave=False)
 
 
-def _print_evaluation(title: str, result: Evaluation, as_json: bool) -> None:
-    if as_json:
-        print(json.dumps({"scenario": title} | result.to_dict()))
+class _PlainProgress:
+    """Progress as plain lines on stderr, one per tenth of the work, for logs."""
+
+    def __init__(self, total: int, description: str, unit: str) -> None:
+        self.total, self.description, self.unit = total, description, unit
+        self.n, self._tenths = 0, 0
+
+    def update(self, n: int = 1) -> None:
+        self.n += n
+        tenths = 10 * min(self.n, self.total) // max(self.total, 1)
+        if tenths > self._tenths:
+            self._tenths = tenths
+            done = min(self.n, self.total)
+            print(
+                f"{self.description}: {10 * tenths} % ({done:,} of {self.total:,} {self.unit})",
+                file=sys.stderr,
+            )
+
+
+def _labelled(result: Evaluation) -> dict[str, Any]:
+    """An Evaluation as JSON fields, each named (the interval's ends too)."""
+    low, high = result.success_interval
+    return result.to_dict() | {"success_interval": {"low": low, "high": high, "confidence": 0.95}}
+
+
+def _paper_row(paper: tuple[float, float, float]) -> dict[str, float]:
+    success, mean, std = paper
+    return {"success": success, "iterations_mean": mean, "iterations_std": std}
+
+
+def _print_evaluation(title: str, result: Evaluation, args: argparse.Namespace) -> None:
+    if args.json:
+        settings = {name: getattr(args, name) for name in ("rooms", "agents", "policy", "seed", "l")}
+        chosen = MissionOptions(**_profile(args))
+        options = {"reading": chosen.reading, "consensus": chosen.consensus, "max_steps": args.max_steps}
+        changed = {k: v for k, v in chosen.changed_readings().items() if k != "reading"}
+        readings = {"profile": args.profile} | ({"readings": changed} if changed else {})
+        print(json.dumps(settings | options | readings | _labelled(result)))
         return
     low, high = result.success_interval
     print(
@@ -163,7 +243,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
         pse_rooms=pse_rooms,
         **_chosen_options(args),
     )
-    _print_evaluation(f"{args.rooms}L x {args.agents}A, {args.policy}", result, args.json)
+    _print_evaluation(f"{args.rooms}L x {args.agents}A, {args.policy}", result, args)
     return 0
 
 
@@ -177,9 +257,9 @@ def _train(args: argparse.Namespace, folder: Path) -> None:
         file=sys.stderr,
     )
     started = time.perf_counter()
-    with _progress_bar(len(SCENARIOS), "training", unit="scenario") as bar:
-        results = train_scenarios(
-            None if options else budget, args.seed, progress=lambda result: bar.update(1), **options
+    with _progress_bar(budget * len(SCENARIOS), "training", unit=unit) as bar:
+        results = train_scenarios(  # ticks after every episode batch of every scenario
+            None if options else budget, args.seed, progress=lambda done: bar.update(done - bar.n), **options
         )
     save_policies(results, folder)
     print(f"trained in {time.perf_counter() - started:.0f} s", file=sys.stderr)
@@ -197,7 +277,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     policies = load_policies(weights)
     started = time.perf_counter()
     n_rows = sum(2 if s == PSE else 3 for s in SCENARIOS)
-    with _progress_bar(n_rows, "Table I") as bar:
+    with _progress_bar(n_rows, "Table I", unit="rows") as bar:
 
         def advance(label: str) -> None:
             bar.update(1)
@@ -217,8 +297,8 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         print(
             json.dumps(
                 [
-                    {"rooms": r.rooms, "agents": r.agents, "policy": r.policy, "paper": list(r.paper)}
-                    | r.result.to_dict()
+                    {"rooms": r.rooms, "agents": r.agents, "policy": r.policy, "paper": _paper_row(r.paper)}
+                    | _labelled(r.result)
                     for r in rows
                 ]
             )
@@ -249,13 +329,17 @@ def build_parser() -> argparse.ArgumentParser:
         description="Reference implementation of the Extended Co-RL-POMDP.",
         formatter_class=_formatter,
     )
+    parser.add_argument("--version", action="version", version=f"refimpl {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     evaluate_parser = sub.add_parser(
         "evaluate",
         help="run missions in one building and print success rate and iterations",
-        description="Run M missions with independent seeds (a row of Table I).",
-        epilog="example:\n  refimpl evaluate --rooms 25 --agents 8 --policy bm --missions 100 --seed 0",
+        description="Run --missions missions in a building of --rooms rooms with a team of --agents agents,\n"
+        "the fire placed at random in each (seeded from --seed), and print the success rate with its\n"
+        "95 % Wilson interval and the iterations, mean ± std (one row of Table I, §IV-A).",
+        epilog="examples:\n  refimpl evaluate --rooms 25 --agents 8 --policy bm --missions 100 --seed 0\n"
+        "  refimpl evaluate --rooms 25 --agents 8 --policy extended --json",
         formatter_class=_formatter,
     )
     evaluate_parser.add_argument("--rooms", type=int, required=True, help="rooms in the building")
@@ -263,15 +347,18 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate_parser.add_argument(
         "--policy",
         default="bm",
-        help="bm (greedy baseline, §IV-A), extended (the 10Lx3A policy, §III) or dedicated (the policy "
-        "trained for this building)",
+        metavar="POLICY",
+        help="bm = the greedy baseline BM (§IV-A); extended = the 10Lx3A policy extended by §III; dedicated "
+        "= the policy trained for this building (10Lx3A, 18Lx5A, 20Lx6A or 25Lx8A)",
     )
     evaluate_parser.add_argument(
-        "--weights", type=Path, default=SHIPPED, help="policy set (default: shipped)"
+        "--weights", type=Path, default=SHIPPED, help="policy set (default: the shipped one)"
     )
-    evaluate_parser.add_argument("--missions", type=int, default=100, help="number of missions (default 100)")
-    evaluate_parser.add_argument("--seed", type=int, default=0, help="evaluation seed (default 0)")
-    evaluate_parser.add_argument("--json", action="store_true", help="print one JSON object")
+    evaluate_parser.add_argument("--missions", type=int, default=100, help="number of missions")
+    evaluate_parser.add_argument("--seed", type=int, default=0, help="evaluation seed")
+    evaluate_parser.add_argument(
+        "--json", action="store_true", help="print one JSON object, every field named, instead of a line"
+    )
     _mission_options(evaluate_parser)
     evaluate_parser.set_defaults(handler=_cmd_evaluate)
 

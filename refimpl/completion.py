@@ -19,9 +19,10 @@ the first step, which a mission refuses unless asked (A-192).
 
 from __future__ import annotations
 
-from typing import Any, Literal, TypeVar
+from typing import Any, Literal, TypeVar, cast
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ._validation import check_int, fail
 from .distribution import check_distribution_matrix
@@ -46,7 +47,7 @@ SINGLE: tuple[Single, ...] = ("coordinated", "uncoordinated")
 ActionT = TypeVar("ActionT")
 
 
-def record_end(D: np.ndarray, ended: np.ndarray | int) -> np.ndarray:
+def record_end(D: ArrayLike, ended: ArrayLike | int) -> np.ndarray:
     """Distribution matrix after agents execute ``end``.
 
     Eq. (11), §III-C: d_iw = 0 once agent i has executed ``end``, so N_w drops by one. Returns a new int8
@@ -97,11 +98,11 @@ def _check_counts(counts: Any, name: str) -> np.ndarray:
 
 
 def mission_complete(
-    counts: np.ndarray,
+    counts: ArrayLike,
     l: int,
     *,
     reading: Reading = "equation",
-    initial_counts: np.ndarray | None = None,
+    initial_counts: ArrayLike | None = None,
 ) -> bool:
     """Whether the coordinated end of eq. (12) fires.
 
@@ -135,12 +136,12 @@ def mission_complete(
 
 def coordinated_action(
     policy_action: ActionT,
-    counts: np.ndarray,
+    counts: ArrayLike,
     l: int,
     end_action: ActionT,
     *,
     reading: Reading = "equation",
-    initial_counts: np.ndarray | None = None,
+    initial_counts: ArrayLike | None = None,
 ) -> ActionT:
     """The action an agent executes under the coordinated end.
 
@@ -151,7 +152,7 @@ def coordinated_action(
     return end_action if complete else policy_action
 
 
-def coordination_applies(eta: int, single: Single = "coordinated") -> bool:
+def coordination_applies(eta: int, single: Single | str = "coordinated") -> bool:
     """Whether eq. (12) acts at all in a building of η sub-environments (§III-C, A-191): always under
     ``"coordinated"``; only when η > 1 under ``"uncoordinated"`` (the companion's single-environment
     scripts)."""
@@ -162,7 +163,7 @@ def coordination_applies(eta: int, single: Single = "coordinated") -> bool:
 
 
 def fixed_outcome(
-    initial_counts: Any, l: int, *, reading: Reading = "equation", single: Single = "coordinated"
+    initial_counts: Any, l: int, *, reading: Reading | str = "equation", single: Single | str = "coordinated"
 ) -> str | None:
     """Why a mission's outcome is fixed before its first decision, or None when it is not (§III-C, A-192).
 
@@ -176,7 +177,7 @@ def fixed_outcome(
     l = check_int("l", l, minimum=1)
     if not coordination_applies(initial.size, single):
         return None
-    if not mission_complete(initial, l, reading=reading, initial_counts=initial):
+    if not mission_complete(initial, l, reading=cast(Reading, reading), initial_counts=initial):
         return None
     w = int(np.argmin(initial))
     teams = f"at least {l * initial.size} agents" if l * initial.size > initial.sum() else "more agents"

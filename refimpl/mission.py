@@ -168,7 +168,7 @@ class Mission:
         complete = self._complete()  # eq. (12), on the D communicated at the end of the previous step
         executed = np.full(layout.n_agents, NOT_ACTING, dtype=np.int64)
         order = sorted(active, key=lambda i: (layout.subenv[i], layout.local[i])) if same_step else active
-        for i in order:
+        for i in (int(k) for k in order):
             if same_step:
                 complete = self._complete()  # the D as the agents before i in this step left it
             if complete:
@@ -219,6 +219,7 @@ class Mission:
 
     def _decide(self, i: int) -> int:
         layout = self.layout
+        assert self.rules is not None  # step() asks for actions when the mission has no team
         return decide(
             self.rules[i],
             layout.model_of(i),
@@ -236,6 +237,7 @@ class Mission:
                 fail("replay observations", self._replayed.shape, f"has no row for step {self.t + 1}")
             return int(self._replayed[self.t, i])
         w = self.layout.subenv[i]
+        assert self._uniforms is not None  # a fresh mission (not a replay) drew them
         u = self._uniforms[self.t, i]
         return self.layout.models[w].sample_observation(self.true_states[w], action, u)
 
@@ -276,7 +278,7 @@ class Mission:
             else:
                 adjacency = heard & ~np.eye(members.size, dtype=bool)
                 gain = min(0.05, 0.5 / (members.size - 1))  # gain x degree < 1 for any team
-                agreed = average_consensus(stacked, adjacency, gain=gain).beliefs
+                agreed = list(average_consensus(stacked, adjacency, gain=gain).beliefs)
             for row, i in enumerate(members):
                 self.beliefs[i] = np.array(agreed[row])
 
@@ -293,7 +295,8 @@ class Mission:
         layout = self.layout
         starts = layout.starts.tolist()
         rule = self.options.success_rule
-        return claim(rule, layout.models, starts, layout.subenv, layout.local, self.beliefs, self.fire_room)
+        subenv, local = layout.subenv.tolist(), layout.local.tolist()
+        return claim(rule, layout.models, starts, subenv, local, self.beliefs, self.fire_room)
 
 
 def run_mission(

@@ -1,7 +1,7 @@
 """The options of a mission (§III over §IV): one frozen, checked value with the defaults.
 
 Every entry point of a mission — :class:`refimpl.mission.Mission`, :func:`refimpl.mission.run_mission`,
-:func:`refimpl.evaluation.evaluate`, the twins of :mod:`refimpl.fast`, the PettingZoo environment and the
+:func:`refimpl.evaluation.evaluate`, the twins of ``refimpl.fast``, the PettingZoo environment and the
 command line — takes these options as keywords (or as one ``options=`` object) and builds a
 :class:`MissionOptions`, which checks them once.
 

@@ -19,7 +19,7 @@ Needs the optional ``pettingzoo`` extra; ``import refimpl`` does not import this
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import Any, ClassVar
+from typing import Any, ClassVar, cast
 
 import numpy as np
 
@@ -165,19 +165,23 @@ class FireSearchParallelEnv(ParallelEnv):
             chosen[i] = action
         return chosen
 
+    def _live(self) -> Mission:
+        """The running mission: the helpers below are called only once reset() has started one."""
+        return cast(Mission, self._mission)
+
     def _reward_vector(self, i: int) -> np.ndarray:
-        mission, layout = self._mission, self._layout
+        mission, layout = self._live(), self._layout
         model: FireSearch = layout.model_of(i)
         return model.reward(mission.beliefs[i], mission.locations[i], int(layout.local[i]), layout.n_local(i))
 
     def _observe(self, i: int) -> np.ndarray:
-        mission = self._mission
+        mission = self._live()
         return self._layout.model_of(i).input_vector(
             mission.locations[i], mission.beliefs[i], size=self._options.pse_rooms
         )
 
     def _info(self, i: int) -> dict[str, Any]:
-        mission = self._mission
+        mission = self._live()
         return {
             "belief": np.array(mission.beliefs[i]),
             "location": int(mission.locations[i]),

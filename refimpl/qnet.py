@@ -51,6 +51,7 @@ class QNetwork:
         self._hidden = tuple(checked[:-1])
         self._output = checked[-1]
         self._views = tuple((_read_only(W), _read_only(b)) for W, b in checked)
+        self._single = (checked[0][0].shape[0],)  # the shape of one input
 
     @classmethod
     def init(
@@ -105,6 +106,9 @@ class QNetwork:
         The input must be finite. A batch row equals the single-input result up to the rounding of
         the BLAS kernel (matrix-matrix versus matrix-vector products sum in different orders).
         """
+        single = type(x) is np.ndarray and x.dtype == np.float64 and x.shape == self._single
+        if single and np.isfinite(x).all():  # one float64 input: only the finiteness is left to check
+            return self._forward_unchecked(x)
         x = check_real_array("x", x)
         if x.ndim not in (1, 2) or x.shape[-1] != self.n_inputs:
             fail("x", x, f"must have shape ({self.n_inputs},) or (B, {self.n_inputs}), got {x.shape}")
@@ -125,6 +129,14 @@ class QNetwork:
         q = np.matmul(h, W)
         q += b
         return q[:, 0, :]
+
+    def _adopt(self, layers: Layers) -> None:
+        """Use ``layers`` (arrays of this network's shapes, already holding its values) as the live
+        parameters: the training twin stacks a team's parameters and rebinds each network to its rows."""
+        self._layers = list(layers)
+        self._hidden = tuple(self._layers[:-1])
+        self._output = self._layers[-1]
+        self._views = tuple((_read_only(W), _read_only(b)) for W, b in self._layers)
 
     def _forward_unchecked(self, x: np.ndarray) -> np.ndarray:
         """:meth:`forward` without validation, for float64 input of the right shape."""
@@ -303,6 +315,7 @@ def _decode(data: bytes, source: str) -> QNetwork:
         raise ValueError(f"{source}: format_version must be an integer scalar, got {version!r}")
     if int(version) != FORMAT_VERSION:
         raise ValueError(f"{source}: unsupported format_version {int(version)}, expected {FORMAT_VERSION}")
+    sizes: np.ndarray | list[int]  # checked as an array, then read as ints
     sizes = arrays["layer_sizes"]
     if (
         (sizes.dtype.kind, sizes.dtype.itemsize) != ("i", 8)

@@ -1,6 +1,6 @@
 """What a mission leaves behind (§III over §IV): the record of each global step and of the whole mission.
 
-The reference loop (:mod:`refimpl.mission`) and its twin (:mod:`refimpl.fast.mission`) build their
+The reference loop (:mod:`refimpl.mission`) and its twin (``refimpl.fast.mission``) build their
 records here, through :meth:`MissionRecord.of`; equal records mean identical missions.
 """
 

@@ -43,7 +43,7 @@ def _ratio(b: np.ndarray) -> float:
 
 
 def claim(
-    rule: SuccessRule,
+    rule: SuccessRule | str,
     models: Sequence[FireSearch],
     starts: Sequence[int],
     subenv: Sequence[int],
@@ -71,6 +71,7 @@ def claim(
         if best is None:
             return None, None
         room = models[subenv[best]].claimed_room(beliefs[best])
+        assert room is not None  # a confidence > 0 means a room leads
         return best, starts[subenv[best]] + room
     tops = [int(np.argmax(b)) for b in beliefs]
     if rule == "scaled":
