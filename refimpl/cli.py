@@ -35,7 +35,7 @@ from .options import CHOICES, MissionOptions
 from .plotting import write_figures
 from .policies import QPolicy
 from .policy_store import SHIPPED, load_policies, save_policies, scenario_label
-from .readings import PROFILES, profile
+from .readings import PROFILES, TRAINING_READINGS, profile, training_profile
 from .readings import READINGS as SOURCE_READINGS
 
 __all__ = ["main"]
@@ -134,18 +134,27 @@ def _profile_options(parser: argparse.ArgumentParser) -> None:
         action="append",
         default=[],
         metavar="NAME=VALUE",
-        help="one reading on top of the profile (repeatable): " + ", ".join(r.name for r in SOURCE_READINGS),
+        help="one reading on top of the profile (repeatable): "
+        + ", ".join(r.name for r in (*SOURCE_READINGS, *TRAINING_READINGS)),
     )
 
 
-def _profile(args: argparse.Namespace) -> dict[str, Any]:
-    """The profile's readings, then each --set, then each reading flag given, all checked (A-180)."""
+def _settings(args: argparse.Namespace, training: bool) -> dict[str, str]:
+    """The --set NAME=VALUE pairs of the training readings (``training``) or of the others."""
+    names = {reading.name for reading in TRAINING_READINGS}
     overrides = {}
     for item in args.readings:
         name, sep, value = item.partition("=")
         if not sep:
             raise CliError(f"--set={item!r}: must be NAME=VALUE")
-        overrides[name.strip()] = value.strip()
+        if (name.strip() in names) == training:
+            overrides[name.strip()] = value.strip()
+    return overrides
+
+
+def _profile(args: argparse.Namespace) -> dict[str, Any]:
+    """The profile's readings, then each --set, then each reading flag given, all checked (A-180)."""
+    overrides = _settings(args, training=False)
     flags = {name: getattr(args, name) for name in CHOICES if getattr(args, name, None) is not None}
     consensus = {"consensus": flags.pop("consensus")} if "consensus" in flags else {}
     return profile(args.profile, overrides | flags) | consensus
@@ -257,12 +266,22 @@ def _train(args: argparse.Namespace, folder: Path) -> None:
         file=sys.stderr,
     )
     started = time.perf_counter()
+    readings = _training_readings(args)  # A-160, A-161
     with _progress_bar(budget * len(SCENARIOS), "training", unit=unit) as bar:
         results = train_scenarios(  # ticks after every episode batch of every scenario
-            None if options else budget, args.seed, progress=lambda done: bar.update(done - bar.n), **options
+            None if options else budget,
+            args.seed,
+            progress=lambda done: bar.update(done - bar.n),
+            **options,
+            **readings,
         )
     save_policies(results, folder)
     print(f"trained in {time.perf_counter() - started:.0f} s", file=sys.stderr)
+
+
+def _training_readings(args: argparse.Namespace) -> dict[str, Any]:
+    """The training profile's TrainingConfig keywords with every --set applied (A-160, A-161, A-180)."""
+    return training_profile(args.profile, _settings(args, training=True))
 
 
 def _cmd_train(args: argparse.Namespace) -> int:
@@ -388,7 +407,6 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _training_options(reproduce_parser)
     reproduce_parser.add_argument("--json", action="store_true", help="print the table as JSON")
-    _profile_options(reproduce_parser)
     reproduce_parser.set_defaults(handler=_cmd_reproduce)
 
     train_parser = sub.add_parser(
@@ -412,6 +430,7 @@ def _training_options(parser: argparse.ArgumentParser) -> None:
     budget.add_argument("--budget", type=int, default=BUDGET, help=f"agent transitions (default {BUDGET:,})")
     budget.add_argument("--episodes", type=int, help="budget in episodes instead of agent transitions")
     parser.add_argument("--seed", type=int, default=TRAINING_SEED, help="training seed (default 0)")
+    _profile_options(parser)  # one --profile / --set for training and (reproduce) evaluation
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -19,11 +19,20 @@ from .completion import READINGS as EQ12_READINGS
 from .completion import SINGLE, TIMINGS
 from .consensus import ALL_ON_ONE
 from .firesearch import BM_TIES, DRIFTS, END_TOURS, HOME_TOURS, MODELS_20, RANK_TIES
+from .learning import COMPANION_REPLAY, NEXT_STATES, REPLAYS
 from .success import SUCCESS_RULES
 
-__all__ = ["PROFILES", "READINGS", "Reading", "profile"]
+__all__ = [
+    "PROFILES",
+    "READINGS",
+    "TRAINING_PROFILES",
+    "TRAINING_READINGS",
+    "Reading",
+    "profile",
+    "training_profile",
+]
 
-Scope = Literal["model", "mission", "summary"]
+Scope = Literal["model", "mission", "summary", "training"]
 
 
 class Reading(NamedTuple):
@@ -65,6 +74,35 @@ PROFILES: dict[str, dict[str, str]] = {
     "paper": {reading.name: reading.paper for reading in READINGS},
     "companion": {reading.name: reading.companion for reading in READINGS},
 }
+
+
+TRAINING_READINGS: tuple[Reading, ...] = (
+    Reading("replay", REPLAYS, "history", "A-160", "training", True, "replay regime"),
+    Reading("next_state", NEXT_STATES, "own", "A-161", "training", True, "s′ of the Q target"),
+)
+"""Readings of :class:`refimpl.learning.TrainingConfig` (the train engineer's fields, A-160, A-161)."""
+
+TRAINING_PROFILES: dict[str, dict[str, Any]] = {
+    "paper": {reading.name: reading.paper for reading in TRAINING_READINGS},
+    "companion": {"next_state": "own", **COMPANION_REPLAY},  # 256 samples, 512 full-batch steps
+}
+
+
+def training_profile(name: str = "paper", overrides: Mapping[str, str] | None = None) -> dict[str, Any]:
+    """The :class:`refimpl.learning.TrainingConfig` keywords of training profile ``name`` with
+    ``overrides`` (reading name → value) applied, each checked. The reward readings of :data:`READINGS`
+    do not reach training (TrainingConfig has no model readings yet)."""
+    if name not in TRAINING_PROFILES:
+        fail("profile", name, f"must be one of {', '.join(TRAINING_PROFILES)}")
+    chosen = dict(TRAINING_PROFILES[name])
+    by_name = {reading.name: reading for reading in TRAINING_READINGS}
+    for reading, value in (overrides or {}).items():
+        if reading not in by_name:
+            fail("reading name", reading, f"must be one of {', '.join(by_name)} for training")
+        if value not in by_name[reading].values:
+            fail(reading, value, f"must be one of {by_name[reading].values}")
+        chosen[reading] = value
+    return chosen
 
 
 def check_reading(name: Any, value: Any) -> str:
