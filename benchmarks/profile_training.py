@@ -11,7 +11,7 @@ import pstats
 import sys
 import time
 
-from refimpl.batch_learning import train_batched
+from refimpl.fast import train_batched
 from refimpl.learning import TrainingConfig, train
 
 

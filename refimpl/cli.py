@@ -18,7 +18,6 @@ from typing import Any, NoReturn
 
 from . import __version__
 from .baselines import Greedy
-from .batch import twin_runs
 from .conformance.commands import register as register_conformance
 from .evaluation import Evaluation, evaluate
 from .experiments import (
@@ -31,6 +30,7 @@ from .experiments import (
     table_one,
     train_scenarios,
 )
+from .fast import twin_runs
 from .options import CHOICES, MissionOptions
 from .plotting import write_figures
 from .policies import QPolicy
@@ -86,9 +86,9 @@ def _choices(choices: dict[str, str]) -> str:
     return "; ".join(f"{name} = {meaning}" for name, meaning in choices.items())
 
 
-_READING_HELP = {
-    "reading": f"the reading of eq. (12) that ends the mission: {_choices(READING_HELP)} (register A-005)",
-    "consensus": f"how agents share beliefs: {_choices(CONSENSUS_HELP)} (A-063)",
+_READINGS_HELP = {  # option of CHOICES: (metavar, what it selects, the meaning of each value, register)
+    "reading": ("READING", "the reading of eq. (12) that ends the mission", READING_HELP, "register A-005"),
+    "consensus": ("RULE", "how agents share beliefs", CONSENSUS_HELP, "A-063"),
 }
 
 
@@ -101,10 +101,15 @@ def _mission_options(parser: argparse.ArgumentParser) -> None:
         help="eq. (12): a sub-environment with fewer agents left ends the mission",
     )
     for name, allowed in CHOICES.items():
+        metavar, text, meanings, register = _READINGS_HELP.get(
+            name, (name.upper(), f"the reading of {name}", {}, "docs/ambiguities.md")
+        )
         parser.add_argument(
             f"--{name.replace('_', '-')}",
             choices=allowed,
-            help=_READING_HELP.get(name, f"reading of {name}") + f" (default: {getattr(defaults, name)})",
+            metavar=metavar,
+            help=f"{text}: {_choices(meanings) if meanings else ', '.join(allowed)} ({register}) "
+            f"(default: {getattr(defaults, name)})",
         )
     parser.add_argument(
         "--max-steps",

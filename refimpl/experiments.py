@@ -17,9 +17,8 @@ from typing import Any, Literal
 
 from ._validation import fail
 from .baselines import Greedy
-from .batch import evaluate_many
-from .batch_learning import train_batched
 from .evaluation import Evaluation, evaluate
+from .fast import evaluate_batched, train_batched
 from .learning import TrainingConfig, TrainingResult
 from .policies import QPolicy
 from .policy_store import StoredPolicy, scenario_label
@@ -203,7 +202,7 @@ def table_one(
     both give the same rows (A-090). ``options`` are mission options (:class:`refimpl.options.MissionOptions`,
     Table I uses the defaults: l = 2).
     """
-    engines = {"fast": evaluate_many, "reference": evaluate}
+    engines = {"fast": evaluate_batched, "reference": evaluate}
     if engine not in engines:
         fail("engine", engine, f"must be one of {tuple(engines)}")
     run = engines[engine]

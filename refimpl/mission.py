@@ -260,6 +260,7 @@ class Mission:
                 continue
             stacked = np.stack([self.beliefs[i] for i in members])
             heard = np.ones((members.size, members.size), dtype=bool)
+            agreed: list[np.ndarray] | np.ndarray
             if received is not None:
                 heard = received[np.ix_(members, members)] | np.eye(members.size, dtype=bool)
             if self.options.consensus == "nb":

@@ -116,20 +116,6 @@ class QNetwork:
 
     __call__ = forward
 
-    def forward_rows(self, x: np.ndarray) -> np.ndarray:
-        """:meth:`forward` of every row of a (B, n_inputs) float64 batch, bitwise equal to B single
-        forwards: a stack of (1, n) rows makes numpy use the single forward's vector-matrix kernel per row
-        (a plain batch forward uses matrix-matrix kernels, whose sums may round differently)."""
-        h = x[:, None, :]
-        for W, b in self._hidden:
-            h = np.matmul(h, W)
-            h += b
-            np.maximum(h, 0.0, out=h)
-        W, b = self._output
-        q = np.matmul(h, W)
-        q += b
-        return q[:, 0, :]
-
     def _adopt(self, layers: Layers) -> None:
         """Use ``layers`` (arrays of this network's shapes, already holding its values) as the live
         parameters: the training twin stacks a team's parameters and rebinds each network to its rows."""

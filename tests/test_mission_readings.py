@@ -7,12 +7,12 @@ import numpy as np
 import pytest
 
 from refimpl.baselines import Greedy
-from refimpl.batch import run_missions, twin_runs
 from refimpl.evaluation import mission_generators, summarise
+from refimpl.fast import run_mission_batched, twin_runs
 from refimpl.mission import Mission, run_mission
 from refimpl.options import MissionOptions
 from refimpl.readings import PROFILES, READINGS
-from tests.test_batch import _scouting_network
+from tests.test_fast import _scouting_network
 
 SEEDS = range(12)
 
@@ -123,14 +123,14 @@ def test_records_carry_the_changed_readings_and_replay():
 def test_the_twin_refuses_a_reading_it_does_not_run():
     assert twin_runs(MissionOptions()) and not twin_runs(MissionOptions(drift="per-room"))
     with pytest.raises(ValueError, match=r"drift=.per-room.*twin"):
-        run_missions(10, 3, [Greedy()], mission_generators(0, 2), drift="per-room")
+        run_mission_batched(10, 3, [Greedy()], mission_generators(0, 2), drift="per-room")
 
 
 def test_a_fixed_outcome_is_refused_in_both_loops_unless_asked():
     team = [_scouting_network(10, 3)]
     for run in (
         lambda **o: run_mission(15, 3, team, rng=np.random.default_rng(0), **o),
-        lambda **o: run_missions(15, 3, team, mission_generators(0, 2), **o),
+        lambda **o: run_mission_batched(15, 3, team, mission_generators(0, 2), **o),
     ):
         with pytest.raises(ValueError, match=r"N_w\(0\) = 1 < l = 2.*'example'.*at least 4 agents"):
             run()
