@@ -70,14 +70,14 @@ def _formatter(prog: str) -> argparse.HelpFormatter:
     return _HelpFormatter(prog, max_help_position=32)
 
 
-READING_HELP = {  # eq. (12), §III-C, A-005
+READING_HELP = {  # Eq. (12), §III-C, A-005
     "equation": "as printed: everyone ends once some sub-environment w has N_w < l agents left",
     "example": "as the worked example: once l agents of one sub-environment have ended",
     "half": "as the authors' code: once a sub-environment keeps fewer than half its agents",
 }
 CONSENSUS_HELP = {  # §II-C, A-063
     "nb": "novelty-biased: the agents that scouted a sub-environment agree on one belief each step",
-    "average": "average consensus among those agents (eq. (3) iterated)",
+    "average": "average consensus among those agents (Eq. (3) iterated)",
     "none": "no exchange: every agent keeps its own belief",
 }
 
@@ -87,7 +87,7 @@ def _choices(choices: dict[str, str]) -> str:
 
 
 _READINGS_HELP = {  # option of CHOICES: (metavar, what it selects, the meaning of each value, register)
-    "reading": ("READING", "the reading of eq. (12) that ends the mission", READING_HELP, "register A-005"),
+    "reading": ("READING", "the reading of Eq. (12) that ends the mission", READING_HELP, "register A-005"),
     "consensus": ("RULE", "how agents share beliefs", CONSENSUS_HELP, "A-063"),
 }
 
@@ -98,7 +98,7 @@ def _mission_options(parser: argparse.ArgumentParser) -> None:
         "--l",
         type=int,
         default=defaults.l,
-        help="eq. (12): a sub-environment with fewer agents left ends the mission",
+        help="Eq. (12): a sub-environment with fewer agents left ends the mission",
     )
     for name, allowed in CHOICES.items():
         metavar, text, meanings, register = _READINGS_HELP.get(
@@ -120,7 +120,7 @@ def _mission_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--allow-fixed-outcome",
         action="store_true",
-        help="run missions whose eq. (12) holds before the first step (refused otherwise, A-192)",
+        help="run missions whose Eq. (12) holds before the first step (refused otherwise, A-192)",
     )
     _profile_options(parser)
 

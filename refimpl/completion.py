@@ -1,10 +1,10 @@
 """§III-C: completing the active-perception mission.
 
-Eq. (11) records an agent's ``end`` in the distribution matrix; eq. (12) ends every agent once the counts
-say the mission is complete. The paper's equation and its worked example read eq. (12) differently, and
+Eq. (11) records an agent's ``end`` in the distribution matrix; Eq. (12) ends every agent once the counts
+say the mission is complete. The paper's equation and its worked example read Eq. (12) differently, and
 the authors' companion code does a third thing; all three are offered (A-005):
 
-- ``"equation"`` (default): complete once some N_w < l, as eq. (12) is printed;
+- ``"equation"`` (default): complete once some N_w < l, as Eq. (12) is printed;
 - ``"example"``: complete once at least l agents of one sub-environment have ended (the worked example);
 - ``"half"``: complete once some sub-environment keeps fewer than half of its initial agents (the
   companion code of [1]).
@@ -12,8 +12,8 @@ the authors' companion code does a third thing; all three are offered (A-005):
 Two more readings say when and where it applies: ``timing`` (A-190) — ``"next-step"`` (default, A-061:
 the D of the end of the previous step decides) or ``"same-step"`` (the companion code: an ``end`` counts
 at once, for the agents after it in the step's order); ``single`` (A-191) — ``"coordinated"`` (default:
-eq. (12) also in a single environment, η = 1) or ``"uncoordinated"`` (the companion's 10×3 and 20×6
-scripts have no coordinated end). :func:`fixed_outcome` names a configuration whose eq. (12) holds before
+Eq. (12) also in a single environment, η = 1) or ``"uncoordinated"`` (the companion's 10×3 and 20×6
+scripts have no coordinated end). :func:`fixed_outcome` names a configuration whose Eq. (12) holds before
 the first step, which a mission refuses unless asked (A-192).
 """
 
@@ -104,7 +104,7 @@ def mission_complete(
     reading: Reading = "equation",
     initial_counts: ArrayLike | None = None,
 ) -> bool:
-    """Whether the coordinated end of eq. (12) fires.
+    """Whether the coordinated end of Eq. (12) fires.
 
     Eq. (12), §III-C, the condition under which every agent plays ``end`` (A-005):
 
@@ -112,8 +112,8 @@ def mission_complete(
     - ``"example"``:  ∃ w: N_w(0) − N_w ≥ l (l agents of sub-environment w have ended);
     - ``"half"``:     ∃ w: N_w < N_w(0) / 2.
 
-    ``counts`` holds the current N_w (eq. (10)); ``initial_counts`` the counts N_w(0) at the start
-    (eq. (8)), required by ``"example"`` and ``"half"``, same length, elementwise >= ``counts``. l ≥ 1.
+    ``counts`` holds the current N_w (Eq. (10)); ``initial_counts`` the counts N_w(0) at the start
+    (Eq. (8)), required by ``"example"`` and ``"half"``, same length, elementwise >= ``counts``. l ≥ 1.
     Each reading is monotone: once true, it stays true as more agents end.
     """
     counts = _check_counts(counts, "counts")
@@ -153,7 +153,7 @@ def coordinated_action(
 
 
 def coordination_applies(eta: int, single: Single | str = "coordinated") -> bool:
-    """Whether eq. (12) acts at all in a building of η sub-environments (§III-C, A-191): always under
+    """Whether Eq. (12) acts at all in a building of η sub-environments (§III-C, A-191): always under
     ``"coordinated"``; only when η > 1 under ``"uncoordinated"`` (the companion's single-environment
     scripts)."""
     eta = check_int("eta", eta, minimum=1)
@@ -167,7 +167,7 @@ def fixed_outcome(
 ) -> str | None:
     """Why a mission's outcome is fixed before its first decision, or None when it is not (§III-C, A-192).
 
-    Eq. (12) under ``reading`` is evaluated on the counts N_w(0) of eq. (8) before anyone has acted: if it
+    Eq. (12) under ``reading`` is evaluated on the counts N_w(0) of Eq. (8) before anyone has acted: if it
     already holds, every agent plays ``end`` in step 1 from the initial belief, which claims no room, so the
     mission fails after 1 iteration whatever the policy. Under the printed equation that is the case when
     some N_w(0) < l (e.g. 15 rooms, 3 agents, l = 2: N = [2, 1]), and so whenever l exceeds the team. The
@@ -185,7 +185,7 @@ def fixed_outcome(
     if initial.size == 1:
         alternatives.append("single='uncoordinated'")
     return (
-        f"eq. (12) under reading {reading!r} holds before the first step: sub-environment {w + 1} starts "
+        f"Eq. (12) under reading {reading!r} holds before the first step: sub-environment {w + 1} starts "
         f"with N_w(0) = {int(initial[w])} < l = {l} agents, so every agent would play end at step 1 and the "
         f"mission's outcome is fixed (A-192); choose {', '.join(alternatives)}, l <= {int(initial.min())}, "
         f"or {teams}, or opt in with allow_fixed_outcome=True (--allow-fixed-outcome)"

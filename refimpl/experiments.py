@@ -2,8 +2,9 @@
 
 Four scenarios (10Lx3A, the PSE, and the buildings 18Lx5A, 20Lx6A, 25Lx8A). In each building three teams
 are evaluated over 100 missions with l = 2: the dedicated policy trained for the building (η = 1), the PSE
-policy extended by §III (sub-environments of 10 rooms, ASRP, eq. (12)), and the greedy baseline BM on the
+policy extended by §III (sub-environments of 10 rooms, ASRP, Eq. (12)), and the greedy baseline BM on the
 whole building. Training gives every scenario the same budget of agent transitions (A-080).
+Table I comes from the fast twin or the plain loop, which agree bitwise (A-090).
 """
 
 from __future__ import annotations
@@ -199,7 +200,7 @@ def table_one(
     """Evaluate every row of Table I, §IV-A (same seed, so every team of a building faces the same fires).
 
     ``engine="fast"`` runs the vectorised twin, ``"reference"`` the plain loop of :mod:`refimpl.mission`;
-    both give the same rows (A-090). ``options`` are mission options (:class:`refimpl.options.MissionOptions`,
+    both give the same rows. ``options`` are mission options (:class:`refimpl.options.MissionOptions`,
     Table I uses the defaults: l = 2).
     """
     engines = {"fast": evaluate_batched, "reference": evaluate}

@@ -1,7 +1,7 @@
 """The layout of a mission, §III-A/B: the sub-environments and where every agent works.
 
 One value, computed here once and used by the reference loop, its twin, the PettingZoo environment and
-the plots: the blocks of eq. (5), the sub-environment models, D of eq. (9), N_w(0) of eq. (8) and each
+the plots: the blocks of Eq. (5), the sub-environment models, D of Eq. (9), N_w(0) of Eq. (8) and each
 agent's sub-environment and index within it (A-010: 0-based).
 """
 
@@ -31,9 +31,9 @@ class Layout:
     """The sub-environments of a building of ``n_rooms`` rooms cut into PSEs of ``pse_rooms`` rooms, and
     the ``n_agents`` agents distributed over them.
 
-    - ``blocks[w]``: the building's rooms of sub-environment w (eq. (5), §III-A), ``models[w]`` its model;
-    - ``D``: the initial distribution matrix (eq. (9), §III-B), agent i in sub-environment i mod η;
-    - ``initial_counts``: N_w(0) (eq. (8), equal to eq. (10) of D);
+    - ``blocks[w]``: the building's rooms of sub-environment w (Eq. (5), §III-A), ``models[w]`` its model;
+    - ``D``: the initial distribution matrix (Eq. (9), §III-B), agent i in sub-environment i mod η;
+    - ``initial_counts``: N_w(0) (Eq. (8), equal to Eq. (10) of D);
     - ``subenv[i]`` = i mod η and ``local[i]`` = i // η, agent i's index within its sub-environment.
 
     The arrays are read-only. Build it with :meth:`of`, which checks the sizes (r >= η, A-004).
@@ -58,13 +58,13 @@ class Layout:
     def of(
         cls, n_rooms: int, n_agents: int, pse_rooms: int, model_readings: Mapping[str, str] | None = None
     ) -> Layout:
-        """The layout of eqs. (5), (8) and (9) for these sizes (each an int >= 1, and r >= η); the
+        """The layout of Eqs. (5), (8) and (9) for these sizes (each an int >= 1, and r >= η); the
         sub-environment models take ``model_readings`` (A-180), the paper's by default."""
         n_rooms, n_agents = cls.check_sizes(n_rooms, n_agents)
         pse_rooms = check_int("pse_rooms", pse_rooms, minimum=1)
-        blocks = tuple(partition_states(n_rooms, pse_rooms))  # eq. (5)
+        blocks = tuple(partition_states(n_rooms, pse_rooms))  # Eq. (5)
         eta = len(blocks)
-        D = distribution_matrix(n_agents, eta)  # eqs. (8)-(9)
+        D = distribution_matrix(n_agents, eta)  # Eqs. (8)-(9)
         return cls(
             n_rooms=n_rooms,
             n_agents=n_agents,
@@ -79,7 +79,7 @@ class Layout:
 
     @property
     def eta(self) -> int:
-        """η, the number of sub-environments (eq. (5))."""
+        """η, the number of sub-environments (Eq. (5))."""
         return len(self.blocks)
 
     @property

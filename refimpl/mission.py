@@ -2,19 +2,19 @@
 
 One mission, step by step, written for reading next to the paper:
 
-1. partition the building into η sub-environments of at most Δ_S rooms (eq. (5));
-2. distribute the r agents (eqs. (8)–(9)): agent i goes to sub-environment i mod η and is the
+1. partition the building into η sub-environments of at most Δ_S rooms (Eq. (5));
+2. distribute the r agents (Eqs. (8)–(9)): agent i goes to sub-environment i mod η and is the
    ``i // η``-th agent there; it uses the team's decision rule ``i // η`` (cyclically, A-060);
-3. every step, before acting, the counts N_w of eq. (10) decide the coordinated end (eq. (12), A-061);
-   otherwise each active agent asks its decision rule (with ASRP in smaller sub-environments, eq. (7));
+3. every step, before acting, the counts N_w of Eq. (10) decide the coordinated end (Eq. (12), A-061);
+   otherwise each active agent asks its decision rule (with ASRP in smaller sub-environments, Eq. (7));
 4. scouting agents move, observe and update their own belief (Bayes filter); agents that chose ``end``
-   are recorded in D (eq. (11));
+   are recorded in D (Eq. (11));
 5. the scouting agents of each sub-environment agree on a belief (consensus, §II-C, A-063);
 6. an agent that has taken ``max_steps`` steps retires as if it had ended (A-064).
 
 The mission ends when no agent is active; it succeeds when the most confident agent names the fire's room
 (A-062). The readings of the sources (A-180, :mod:`refimpl.readings`) are options too, the paper
-profile's by default; a mission whose eq. (12) holds before its first step is refused unless
+profile's by default; a mission whose Eq. (12) holds before its first step is refused unless
 ``allow_fixed_outcome`` (A-192). Randomness: the fire's room, one uniform number per (step, agent) and,
 with message loss, the deliveries of every (step, receiver, sender) are drawn up front from the mission's
 generator, so a mission is a pure function of its seed, and the trace (the realised observations and
@@ -50,7 +50,7 @@ class Mission:
     ``team[j % len(team)]`` (A-060). ``team=None`` makes a mission whose caller chooses every action
     (``step(actions)``), as an RL environment does.
 
-    The options (Δ_S ``pse_rooms``, eq. (12)'s ``l`` and ``reading``, ``max_steps``, ``consensus``,
+    The options (Δ_S ``pse_rooms``, Eq. (12)'s ``l`` and ``reading``, ``max_steps``, ``consensus``,
     ``message_loss``, ``keep_beliefs``) are those of :class:`refimpl.options.MissionOptions`, given as
     keywords or as one ``options`` object; a team member made for another Δ_S is refused (A-120). With
     message loss p > 0 each directed consensus message of a step is dropped with probability p (A-067).
@@ -72,7 +72,7 @@ class Mission:
         n_rooms, n_agents = Layout.check_sizes(n_rooms, n_agents)
         self.options = MissionOptions.of(options, **keywords)
         self.layout = Layout.of(n_rooms, n_agents, self.options.pse_rooms, self.options.model_readings)
-        self.D = self.layout.D.copy()  # eqs. (5), (8)-(9)
+        self.D = self.layout.D.copy()  # Eqs. (5), (8)-(9)
         self.coordinated = coordination_applies(self.layout.eta, self.options.single)  # A-191
         self.rules: tuple[DecisionRule, ...] | None = (
             None if team is None else assign_team(team, self.options.pse_rooms, self.layout.local.tolist())
@@ -131,7 +131,7 @@ class Mission:
     # -- state ---------------------------------------------------------------------------------------
     @property
     def active(self) -> np.ndarray:
-        """Agents still in the mission: those whose row of D holds a 1 (eq. (11))."""
+        """Agents still in the mission: those whose row of D holds a 1 (Eq. (11))."""
         return self.D.sum(axis=1) == 1
 
     @property
@@ -140,11 +140,11 @@ class Mission:
 
     @property
     def counts(self) -> np.ndarray:
-        """N_w of eq. (10) for the current D."""
+        """N_w of Eq. (10) for the current D."""
         return counts_from_matrix(self.D)
 
     def e(self, agent: int) -> int:
-        """Number of actions e of the agent's sub-environment (eq. (6))."""
+        """Number of actions e of the agent's sub-environment (Eq. (6))."""
         return self.layout.model_of(agent).n_actions
 
     # -- one step ------------------------------------------------------------------------------------
@@ -152,7 +152,7 @@ class Mission:
         """Advance every active agent by one global step and return its record.
 
         By default each agent's decision rule chooses; ``actions`` (agent index → action, one entry for
-        every active agent) lets a caller choose instead, e.g. an RL environment. Either way eq. (12)
+        every active agent) lets a caller choose instead, e.g. an RL environment. Either way Eq. (12)
         overrides the choice when the mission is complete.
         """
         if self.done:
@@ -165,7 +165,7 @@ class Mission:
             fail("actions", actions, "are required: this mission has no team to choose them")
         same_step = options.timing == "same-step"  # A-190
         count_out = options.step_cap == "count-out"  # A-193
-        complete = self._complete()  # eq. (12), on the D communicated at the end of the previous step (A-061)
+        complete = self._complete()  # Eq. (12), on the D communicated at the end of the previous step (A-061)
         executed = np.full(layout.n_agents, NOT_ACTING, dtype=np.int64)
         order = sorted(active, key=lambda i: (layout.subenv[i], layout.local[i])) if same_step else active
         for i in (int(k) for k in order):
@@ -185,7 +185,7 @@ class Mission:
             model = layout.model_of(i)
             self.locations[i] = int(executed[i]) - 1
             self.beliefs[i] = model.belief_update(self.beliefs[i], int(executed[i]), int(observations[i]))
-        self.D = record_end(self.D, executed == END)  # eq. (11)
+        self.D = record_end(self.D, executed == END)  # Eq. (11)
         received = self._delivered()
         self._agree(observations != NOT_ACTING, received)
 

@@ -29,7 +29,7 @@ Consensus = Literal["nb", "average", "none"]
 CONSENSUS_RULES: tuple[Consensus, ...] = ("nb", "average", "none")
 
 CHOICES: Mapping[str, tuple[str, ...]] = {
-    "reading": READINGS,  # eq. (12), §III-C (A-005)
+    "reading": READINGS,  # Eq. (12), §III-C (A-005)
     "consensus": CONSENSUS_RULES,  # §II-C inside a sub-environment (A-063)
     **{r.name: r.values for r in SOURCE_READINGS if r.name != "reading"},  # A-180 …
 }
@@ -42,8 +42,8 @@ _NOT_IN_VECTORS = {"in_vectors": False}  # the vectors' missions run without it 
 class MissionOptions:
     """How a mission is run, apart from the building (``n_rooms``) and the team (``n_agents``).
 
-    ``pse_rooms`` is Δ_S, the PSE's number of rooms (eq. (4), §III-A); ``l`` and ``reading`` select
-    eq. (12) (A-005); ``max_steps`` caps each agent's steps (A-064); ``consensus`` is the rule inside a
+    ``pse_rooms`` is Δ_S, the PSE's number of rooms (Eq. (4), §III-A); ``l`` and ``reading`` select
+    Eq. (12) (A-005); ``max_steps`` caps each agent's steps (A-064); ``consensus`` is the rule inside a
     sub-environment (A-063); ``message_loss`` p ∈ [0, 1) drops each directed consensus message with
     probability p (A-067); ``keep_beliefs`` keeps every agent's belief in the trace.
     """
@@ -53,7 +53,7 @@ class MissionOptions:
     reading: Reading = "equation"
     max_steps: int = 30
     consensus: Consensus = "nb"
-    message_loss: float = field(default=0.0, metadata=_NOT_IN_VECTORS)
+    message_loss: float = 0.0
     keep_beliefs: bool = field(default=True, metadata=_NOT_IN_VECTORS)
     # The readings of the sources (A-180; refimpl.readings): the paper profile's value first.
     timing: str = field(default="next-step", metadata=_NOT_IN_VECTORS)  # A-190
@@ -71,7 +71,7 @@ class MissionOptions:
     bm_ties: str = field(default="lowest", metadata=_NOT_IN_VECTORS)  # A-185
     model_20: str = field(default="general", metadata=_NOT_IN_VECTORS)  # A-186
     allow_fixed_outcome: bool = field(default=False, metadata=_NOT_IN_VECTORS)
-    """Run a mission whose eq. (12) holds before the first step; refused otherwise (A-192)."""
+    """Run a mission whose Eq. (12) holds before the first step; refused otherwise (A-192)."""
 
     def __post_init__(self) -> None:
         for name in ("pse_rooms", "l", "max_steps"):
@@ -124,7 +124,7 @@ class MissionOptions:
     @classmethod
     def vector_fields(cls) -> tuple[str, ...]:
         """The options a mission of the conformance vectors states as inputs (``missions.json``); the
-        vectors replay missions without message loss and always keep the beliefs."""
+        vectors always keep the beliefs (message loss is an input, with the realised deliveries)."""
         return tuple(f.name for f in fields(cls) if f.metadata.get("in_vectors", True))
 
     def as_dict(self) -> dict[str, Any]:

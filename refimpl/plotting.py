@@ -3,7 +3,7 @@
 :func:`plot_mission` draws a :class:`refimpl.records.MissionRecord` in two panels that share the room axis:
 
 - left, the agents' paths: the room each agent stands in after every global step (home before the first
-  step), ``x`` where an agent executed ``end``, the sub-environments' borders (eq. (5)) and the fire;
+  step), ``x`` where an agent executed ``end``, the sub-environments' borders (Eq. (5)) and the fire;
 - right, the belief over time: for every room, the probability of fire held by the agents of its
   sub-environment, averaged over them (they agree after NB consensus; A-115).
 
@@ -63,7 +63,7 @@ def _check_record(record: Any) -> MissionRecord:
 
 
 def _layout(record: MissionRecord) -> Layout:
-    """The mission's sub-environments (eq. (5)) and each agent's sub-environment (eqs. (8)–(9))."""
+    """The mission's sub-environments (Eq. (5)) and each agent's sub-environment (Eqs. (8)–(9))."""
     return Layout.of(record.n_rooms, record.n_agents, record.options.pse_rooms)
 
 

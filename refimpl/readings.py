@@ -52,9 +52,9 @@ class Reading(NamedTuple):
 
 
 READINGS: tuple[Reading, ...] = (
-    Reading("reading", EQ12_READINGS, "half", "A-005", "mission", False, "eq. (12): which count ends all"),
-    Reading("timing", TIMINGS, "same-step", "A-190", "mission", False, "eq. (12): when an end counts"),
-    Reading("single", SINGLE, "uncoordinated", "A-191", "mission", False, "eq. (12) when η = 1"),
+    Reading("reading", EQ12_READINGS, "half", "A-005", "mission", False, "Eq. (12): which count ends all"),
+    Reading("timing", TIMINGS, "same-step", "A-190", "mission", False, "Eq. (12): when an end counts"),
+    Reading("single", SINGLE, "uncoordinated", "A-191", "mission", False, "Eq. (12) when η = 1"),
     Reading("alignment", ("room", "shifted"), "shifted", "A-188", "mission", False, "NB: room k biases"),
     Reading("all_on_one", ALL_ON_ONE, "scaled", "A-189", "mission", False, "NB when n_c = N"),
     Reading("success_rule", SUCCESS_RULES, "by-script", "A-187", "mission", False, "which room a team names"),

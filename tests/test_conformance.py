@@ -24,7 +24,7 @@ from refimpl.conformance.adapter import (
     network_from_json,
     team_member,
 )
-from refimpl.conformance.cases import FILES, FLAGS, Cases, Raises
+from refimpl.conformance.cases import FILES, FLAGS, Cases, Invalid, Raises, Valid
 from refimpl.conformance.commands import register
 from refimpl.conformance.generate import build_files, write_vectors
 from refimpl.conformance.harness import (
@@ -134,7 +134,7 @@ def test_the_readings_give_different_missions():
 
 
 def test_missions_hold_their_realised_observations_as_inputs():
-    for case in (c for c in CASES if c.function == "replay_mission"):
+    for case in (c for c in CASES if c.function == "replay_mission" and c.verdict == "valid"):
         trace = case.expected["output"]["trace"]
         assert [step["observations"] for step in trace] == case.inputs["observations"]
         assert len(trace) == case.expected["output"]["iterations"]
@@ -457,7 +457,8 @@ def test_cli_conformance_reads_skip_and_xfail_files(tmp_path, capsys):
     args = _parse([*argv, "--skip", str(tmp_path / "skip.txt"), "--xfail", str(tmp_path / "xfail.txt")])
     assert args.handler(args) == 0
     out = capsys.readouterr().out
-    assert "skip 8: listed in the skip patterns" in out and " 0 fail" in out
+    missions = sum(case.function == "replay_mission" for case in CASES)
+    assert f"skip {missions}: listed in the skip patterns" in out and " 0 fail" in out
 
 
 def test_cli_conformance_uses_another_vector_directory(tmp_path, capsys):
@@ -465,7 +466,8 @@ def test_cli_conformance_uses_another_vector_directory(tmp_path, capsys):
     args = _parse(["conformance", "--adapter", "broken_adapters:OnlyEtaAdapter", "--vectors", str(tmp_path)])
     assert args.handler(args) == 2  # nothing of these vectors ran
     out = capsys.readouterr().out
-    assert "skip 8: the adapter has no method 'qnetwork_forward'" in out
+    qnet = sum(case.function == "qnetwork_forward" for case in CASES)
+    assert f"skip {qnet}: the adapter has no method 'qnetwork_forward'" in out
     args = _parse(
         [
             "conformance",
@@ -476,7 +478,7 @@ def test_cli_conformance_uses_another_vector_directory(tmp_path, capsys):
         ]
     )
     assert args.handler(args) == 0
-    assert "conformance: 8 pass" in capsys.readouterr().out
+    assert f"conformance: {qnet} pass" in capsys.readouterr().out
 
 
 def test_cli_vectors_generate_writes_the_shipped_bytes(tmp_path, capsys):
@@ -565,11 +567,32 @@ def test_network_from_json_builds_the_network():
 def test_declaring_a_case_checks_flags_and_declared_errors():
     cases = Cases("num_subenvironments")
     with pytest.raises(ValueError, match="flags='no-such-flag': of case num_subenvironments/x"):
-        cases.valid("x", "", dim_s_env=1, delta_s=1, flags=["no-such-flag"])
+        Valid("x", "", {"dim_s_env": 1, "delta_s": 1}, ("no-such-flag",)).declare(cases)
     with pytest.raises(RuntimeError, match="refimpl raised ValueError"):
-        cases.valid("x", "", dim_s_env=0, delta_s=1)
+        Valid("x", "", {"dim_s_env": 0, "delta_s": 1}).declare(cases)
     with pytest.raises(RuntimeError, match="refimpl returned 1"):
-        cases.invalid("x", "", Raises(ValueError, "dim_s_env", "must be >= 1"), dim_s_env=1, delta_s=1)
+        Invalid(
+            "x", "", Raises(ValueError, "dim_s_env", "must be >= 1"), {"dim_s_env": 1, "delta_s": 1}
+        ).declare(cases)
     with pytest.raises(RuntimeError, match="does not name 'delta_s'"):
-        cases.invalid("x", "", Raises(ValueError, "delta_s", "must be >= 1"), dim_s_env=0, delta_s=1)
+        Invalid(
+            "x", "", Raises(ValueError, "delta_s", "must be >= 1"), {"dim_s_env": 0, "delta_s": 1}
+        ).declare(cases)
     assert cases.built == []
+
+
+class _OneActionOff(ReferenceAdapter):
+    """Replays missions as refimpl does, but reports agent 1's action at step 2 one higher."""
+
+    def replay_mission(self, **inputs):
+        outcome = super().replay_mission(**inputs)
+        outcome["trace"][1]["actions"][1] += 1
+        return outcome
+
+
+def test_a_failing_mission_names_the_first_step_and_agent_that_depart():
+    case = BY_ID["replay_mission/bm-4x2-nb"]
+    assert len(case.expected["output"]["trace"]) >= 2
+    result = run_case(_OneActionOff(), case)
+    assert result.status == "fail"
+    assert result.message.startswith("step 2 (trace[1]), agent 1: expected action ")

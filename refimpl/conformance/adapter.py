@@ -148,10 +148,13 @@ class Adapter(Protocol):
         reading: str,
         max_steps: int,
         consensus: str,
+        message_loss: float,
         fire_room: int,
         observations: Sequence[Sequence[int]],
+        received: Sequence[Sequence[Sequence[bool]]] | None,
     ) -> Mapping[str, Any]:
-        """A whole mission (§III over §IV) with the realised observations given; its outcome and trace."""
+        """A whole mission (§III over §IV) with the realised observations (and, with message loss, the
+        realised deliveries) given; its outcome and trace."""
         ...
 
 
@@ -279,10 +282,13 @@ class ReferenceAdapter:
         team: Sequence[Mapping[str, Any]],
         fire_room: int,
         observations: Sequence[Sequence[int]],
+        received: Sequence[Sequence[Sequence[bool]]] | None,
         **options: Any,
     ) -> dict[str, Any]:
         members = [team_member(member, index) for index, member in enumerate(team)]
-        replay = (fire_room, np.asarray(observations, dtype=np.int64).reshape(-1, n_agents))
+        replay: tuple[Any, ...] = (fire_room, np.asarray(observations, dtype=np.int64).reshape(-1, n_agents))
+        if received is not None:
+            replay += (np.asarray(received, dtype=bool).reshape(-1, n_agents, n_agents),)
         mission = Mission(n_rooms, n_agents, members, replay=replay, **options)
         while not mission.done:
             mission.step()
@@ -290,10 +296,12 @@ class ReferenceAdapter:
 
 
 def mission_outcome(record: MissionRecord) -> dict[str, Any]:
-    """A record's outcome and trace: its JSON form without the inputs that configured the mission (the
-    vectors replay missions without message loss, so ``message_loss`` is an input too)."""
+    """A record's outcome and trace: its JSON form without the inputs of a mission case (the building,
+    the options, the fire's room and, in the trace, the realised deliveries)."""
     given = ("n_rooms", "n_agents", *MissionOptions.names(), "fire_room")
-    return {key: value for key, value in record.to_dict().items() if key not in given}
+    outcome = {key: value for key, value in record.to_dict().items() if key not in given}
+    outcome["trace"] = [{k: v for k, v in step.items() if k != "received"} for step in outcome["trace"]]
+    return outcome
 
 
 def adapter_factory(spec: str) -> Callable[[], object]:

@@ -1,4 +1,4 @@
-"""The vectorised twin of :func:`refimpl.learning.train` (§II-B, eq. (2)).
+"""The vectorised twin of :func:`refimpl.learning.train` (§II-B, Eq. (2)).
 
 The networks change only at a replay, every ``replay_every`` episodes, so the episodes between two replays
 are independent given the networks and ε; each has its own generator (A-083). This twin plays such a group
@@ -97,7 +97,7 @@ class _Team:
         """The argmax of Q (ties lowest) of each input row ``x[i]`` under agent ``agents[i]``'s network:
         :func:`refimpl.fast.kernels.forward_rows` of every agent at once. The rows are stacked per agent
         into an (m, R, 1, n) array, padded with zeros, so each row still gets the single forward's own
-        vector-matrix product with its agent's weights (A-090)."""
+        vector-matrix product with its agent's weights."""
         order = np.argsort(agents, kind="stable")
         counts = np.bincount(agents, minlength=len(self.networks))
         sorted_agents = agents[order]

@@ -67,7 +67,7 @@ def _qpolicy_rows(
     local: np.ndarray,
     n_local: np.ndarray,
 ) -> Rows | None:
-    """A QNetwork-backed QPolicy per row: the PSE input (A-008), the Q forward and ASRP (eq. (7)). Rows
+    """A QNetwork-backed QPolicy per row: the PSE input (A-008), the Q forward and ASRP (Eq. (7)). Rows
     with a non-finite action value are left to the policy, which reports them; None when the policy's
     q_function is not a plain QNetwork forward."""
     network = _network(rule)
@@ -112,7 +112,7 @@ class _Group:
 
 @dataclass(frozen=True)
 class _Scenario:
-    """What every mission of a run shares: the checked options, the layout (eqs. (5), (8)-(9)) and each
+    """What every mission of a run shares: the checked options, the layout (Eqs. (5), (8)-(9)) and each
     agent's decision rule (A-060). D itself is not stored: an agent's row is its sub-environment plus an
     active flag (A-094)."""
 
@@ -130,7 +130,7 @@ def _scenario(n_rooms: Any, n_agents: Any, team: Any, options: dict[str, Any]) -
         fail("message_loss", chosen.message_loss, rule)
     for name, value in chosen.changed_readings().items():
         if name != "reading" and value not in TWIN_READINGS.get(name, ()):
-            fail(name, value, "is a reading the vectorised twin does not run: use refimpl.mission (A-090)")
+            fail(name, value, "is a reading the vectorised twin does not run: use refimpl.mission")
     layout = Layout.of(n_rooms, n_agents, chosen.pse_rooms)
     rules = assign_team(team, chosen.pse_rooms, layout.local.tolist())
     fixed = fixed_outcome(layout.initial_counts, chosen.l, reading=chosen.reading)
@@ -152,7 +152,7 @@ def twin_runs(options: MissionOptions) -> bool:
 
 
 def _groups(scenario: _Scenario) -> list[_Group]:
-    """One group per sub-environment size (at most two: Δ_S and the remainder of eq. (5))."""
+    """One group per sub-environment size (at most two: Δ_S and the remainder of Eq. (5))."""
     layout, groups = scenario.layout, []
     sizes = layout.sizes
     for size in np.unique(sizes):
@@ -198,7 +198,7 @@ class _Missions:
     # -- one step ------------------------------------------------------------------------------------------
     def step(self, given: np.ndarray | None = None) -> None:
         """One global step of every running mission. ``given`` (M, r), the twin of
-        ``Mission.step(actions)``, holds caller-chosen actions that take the rules' place; eq. (12)
+        ``Mission.step(actions)``, holds caller-chosen actions that take the rules' place; Eq. (12)
         overrides them as it does the rules'."""
         running = self.active.any(axis=1)
         actions = np.where(self.active, END, NOT_ACTING)
@@ -212,7 +212,7 @@ class _Missions:
         for g, group in enumerate(self.groups):
             self._observe_and_update(g, group, scouting, actions, observations)
         acted = self.active.copy()
-        self.active &= actions != END  # eq. (11)
+        self.active &= actions != END  # Eq. (11)
         self._agree(scouting)
         self.steps_taken[acted] += 1
         self.active &= self.steps_taken < self.scenario.options.max_steps  # the step cap (A-064)
@@ -224,7 +224,7 @@ class _Missions:
         scenario = self.scenario
         eta = scenario.layout.eta
         cells = (np.arange(len(self.active))[:, None] * eta + scenario.layout.subenv)[self.active]
-        counts = np.bincount(cells, minlength=len(self.active) * eta).reshape(-1, eta)  # eq. (10)
+        counts = np.bincount(cells, minlength=len(self.active) * eta).reshape(-1, eta)  # Eq. (10)
         initial = scenario.layout.initial_counts
         if scenario.options.reading == "equation":
             return np.any(counts < scenario.options.l, axis=1)
@@ -233,7 +233,7 @@ class _Missions:
         return np.any(2 * counts < initial, axis=1)
 
     def _decide(self, deciding: np.ndarray, actions: np.ndarray) -> None:
-        """π_i of eq. (2) for every deciding agent, batched per (group, team member); the earliest
+        """π_i of Eq. (2) for every deciding agent, batched per (group, team member); the earliest
         failing (mission, agent) raises as the reference loop would."""
         failures: list[tuple[int, int, PolicyError]] = []
         for g, group in enumerate(self.groups):
@@ -392,7 +392,7 @@ def run_mission_batched(
     """The vectorised twin of :func:`refimpl.mission.run_mission`: one mission per generator, all at once.
 
     ``options`` as for :class:`refimpl.mission.Mission` (not ``rng``/``replay``). Record k equals
-    ``run_mission(n_rooms, n_agents, team, rng=rngs[k], **options)`` (A-090): each mission draws from
+    ``run_mission(n_rooms, n_agents, team, rng=rngs[k], **options)``: each mission draws from
     its generator as the reference does. The rules in :data:`BATCHED` are evaluated in a batch; other
     rules are asked agent by agent. A failing policy raises ``PolicyError`` for the earliest step,
     lowest mission and agent (A-092).
