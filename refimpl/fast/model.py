@@ -28,7 +28,7 @@ __all__ = [
 def belief_update_batched(model: FireSearch, beliefs: Any, actions: Any, observations: Any) -> np.ndarray:
     """:meth:`FireSearch.belief_update` for each row: B beliefs (B, S), actions and observations (B,).
 
-    Bayes filter of §II-A with the note's drift (A-030, A-032); ``end`` (action 0) keeps the belief
+    Bayes filter of §II-A with the model's drift (A-030, A-032); ``end`` (action 0) keeps the belief
     (A-033). A row whose observation has probability 0 raises ``ValueError`` naming the row (A-023).
     """
     model = check_model(model)
@@ -50,7 +50,7 @@ def sample_observation_batched(
 ) -> np.ndarray:
     """:meth:`FireSearch.sample_observation` for each row: inverse-CDF draws from uniforms in [0, 1).
 
-    Note, "Observations" (A-033, A-042): the count of cumulative probabilities <= u, which is what
+    The sensor (A-033, A-042): the count of cumulative probabilities <= u, which is what
     ``searchsorted(..., side="right")`` returns.
     """
     model = check_model(model)
@@ -64,7 +64,7 @@ def sample_observation_batched(
 
 
 def input_vector_batched(model: FireSearch, locations: Any, beliefs: Any, size: int) -> np.ndarray:
-    """:meth:`FireSearch.input_vector` for each row, shape (B, 2(size+1)); note, "Input" (A-008)."""
+    """:meth:`FireSearch.input_vector` for each row, shape (B, 2(size+1)); the input of A-008."""
     model = check_model(model)
     b = check_beliefs("beliefs", beliefs, 2, model.n_states)
     locations = check_indices("locations", locations, len(b), model.home, "rooms 0 … Δ−1, home Δ")
@@ -75,7 +75,7 @@ def input_vector_batched(model: FireSearch, locations: Any, beliefs: Any, size: 
 def reward_batched(model: FireSearch, beliefs: Any, locations: Any, agent: Any, n_agents: Any) -> np.ndarray:
     """:meth:`FireSearch.reward` for each row, shape (B, Δ+1): ``end`` first, then scout room k at 1+k.
 
-    Note, "Reward" with K = 3: dense ranks with the 1e-4 tolerance (A-034), the case by ``u`` leading
+    The reward, K = 3: dense ranks with the 1e-4 tolerance (A-034), the case by ``u`` leading
     and by the largest / second largest ratio (A-035 … A-037), the own-room penalty (A-040) and the
     tour term (A-038, A-039). ``agent`` and ``n_agents`` are ints or (B,) arrays.
     """
