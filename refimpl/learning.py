@@ -209,7 +209,7 @@ class TrainingResult:
         return int(self.episode_rewards.size)
 
 
-class _Episode:
+class Episode:
     """One training episode of the PSE (or of a whole building, for dedicated policies)."""
 
     def __init__(self, model: FireSearch, n_agents: int, fire_room: int) -> None:
@@ -233,8 +233,8 @@ def _choose(
     return int(np.argmax(network(x)))
 
 
-def _run_episode(
-    episode: _Episode,
+def run_episode(
+    episode: Episode,
     networks: tuple[QNetwork, ...],
     memories: list[ReplayMemory],
     epsilon: float,
@@ -397,8 +397,8 @@ def train(
     learners = Learners.start(config, seed)
     while learners.within_budget:
         (episode_rng,) = learners.episode_generators(1)
-        episode = _Episode(learners.model, config.n_agents, int(episode_rng.integers(config.n_rooms)))
-        total, count = _run_episode(
+        episode = Episode(learners.model, config.n_agents, int(episode_rng.integers(config.n_rooms)))
+        total, count = run_episode(
             episode, learners.networks, learners.memories, learners.epsilon, config, episode_rng
         )
         if learners.book(total, count):

@@ -87,12 +87,12 @@ def test_an_episode_budget_trains_exactly_that_many_episodes():
 
 def _one_episode(config, seed=4):
     """The memories after the first episode of a training run (the networks untouched)."""
-    from refimpl.learning import Learners, _Episode, _run_episode
+    from refimpl.learning import Episode, Learners, run_episode
 
     learners = Learners.start(config, seed)
     (rng,) = learners.episode_generators(1)
-    episode = _Episode(learners.model, config.n_agents, int(rng.integers(config.n_rooms)))
-    total = _run_episode(episode, learners.networks, learners.memories, 1.0, config, rng)
+    episode = Episode(learners.model, config.n_agents, int(rng.integers(config.n_rooms)))
+    total = run_episode(episode, learners.networks, learners.memories, 1.0, config, rng)
     return learners.memories, total
 
 

@@ -10,7 +10,7 @@ from hypothesis.stateful import RuleBasedStateMachine, initialize, invariant, pr
 
 from refimpl.baselines import Greedy
 from refimpl.completion import READINGS
-from refimpl.fast.mission import _Missions, _scenario
+from refimpl.fast.mission import BatchedMissions, batched_scenario
 from refimpl.firesearch import END
 from refimpl.mission import Mission, replay_mission, run_mission
 from refimpl.options import CONSENSUS_RULES, MissionOptions
@@ -69,8 +69,8 @@ class MissionMachine(RuleBasedStateMachine):
         )
         self.twin = None
         if message_loss == 0.0:
-            scenario = _scenario(n_rooms, n_agents, self.team, {"options": self.options})
-            self.twin = _Missions(scenario, [np.random.default_rng(seed)])
+            scenario = batched_scenario(n_rooms, n_agents, self.team, {"options": self.options})
+            self.twin = BatchedMissions(scenario, [np.random.default_rng(seed)])
         self.ended = np.zeros(n_agents, dtype=bool)
         self.seed, self.caller_chose = seed, False
 

@@ -21,14 +21,15 @@ from collections.abc import Callable
 import numpy as np
 
 from ..firesearch import END
-from ..learning import Learners, TrainingConfig, TrainingResult
-from ..learning import memory_capacity as _capacity
+from ..learning import Learners, TrainingConfig, TrainingResult, memory_capacity
 from ..qnet import Adam, QNetwork
-from .kernels import belief_update_rows as _belief_update
-from .kernels import input_vector_rows as _input_vectors
-from .kernels import novelty_biased_rows as _novelty_biased
-from .kernels import reward_rows as _reward
-from .kernels import sample_observation_rows as _sample_observations
+from .kernels import (
+    belief_update_rows,
+    input_vector_rows,
+    novelty_biased_rows,
+    reward_rows,
+    sample_observation_rows,
+)
 
 __all__ = ["train_batched"]
 
@@ -281,11 +282,11 @@ class _Group:
 
     def inputs(self, rows: np.ndarray) -> np.ndarray:
         n = self.model.n_rooms
-        return _input_vectors(n, self.locations[rows], self.beliefs[rows], n)
+        return input_vector_rows(n, self.locations[rows], self.beliefs[rows], n)
 
 
 def _play_group(group: _Group, team: _Team, epsilon: float, config: TrainingConfig) -> None:
-    """Play every episode of the group to its end: the reference's ``_run_episode``, batched over the
+    """Play every episode of the group to its end: the reference's ``run_episode``, batched over the
     acting agents of all episodes, the draws from each episode's generator in the reference's order."""
     model, m, n = group.model, group.m, group.model.n_rooms
     n_actions, rng_random = model.n_actions, [rng.random for rng in group.rngs]
@@ -311,14 +312,14 @@ def _play_group(group: _Group, team: _Team, epsilon: float, config: TrainingConf
                     uniforms.append(random())
             at += count
         a = np.array(actions, dtype=np.int64)
-        rewards = _reward(n, group.beliefs[rows], group.locations[rows], agents, group.team[rows])
+        rewards = reward_rows(n, group.beliefs[rows], group.locations[rows], agents, group.team[rows])
         r = rewards[np.arange(rows.size), a]
 
         scouting = np.flatnonzero(a != END)
         scouts, scout_actions = rows[scouting], a[scouting]
-        o = _sample_observations(group.true_states[scouts // m], scout_actions, np.array(uniforms))
+        o = sample_observation_rows(group.true_states[scouts // m], scout_actions, np.array(uniforms))
         group.locations[scouts] = scout_actions - 1
-        group.beliefs[scouts] = _belief_update(n, group.beliefs[scouts], scout_actions, o)[0]
+        group.beliefs[scouts] = belief_update_rows(n, group.beliefs[scouts], scout_actions, o)[0]
         if config.next_state == "own":  # A-161: s' before consensus
             x_next = group.inputs(rows)
         scouting_rows = np.zeros(group.active.shape, dtype=bool)
@@ -329,7 +330,7 @@ def _play_group(group: _Group, team: _Team, epsilon: float, config: TrainingConf
             beliefs = group.beliefs.reshape(-1, m, model.n_states)
             chosen = members[several]
             components = np.where(chosen, 1 + group.locations.reshape(-1, m)[several], -1)
-            common = _novelty_biased(beliefs[several], components, chosen, 0.8)
+            common = novelty_biased_rows(beliefs[several], components, chosen, 0.8)
             which, j = np.nonzero(chosen)
             beliefs[several[which], j] = common[which]
         group.current[rows] = group.inputs(rows)
@@ -380,7 +381,7 @@ def train_batched(
     """
     learners = Learners.start(config, seed)
     team = _Team(learners.networks, learners.optimizers[0])
-    memories = _Memories(config.n_agents, _capacity(config), learners.networks[0].n_inputs)
+    memories = _Memories(config.n_agents, memory_capacity(config), learners.networks[0].n_inputs)
     while learners.within_budget:
         group = _Group(learners, learners.episode_generators(config.replay_every))
         _play_group(group, team, learners.epsilon, config)

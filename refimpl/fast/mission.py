@@ -121,7 +121,7 @@ class _Scenario:
     rules: tuple[DecisionRule, ...]
 
 
-def _scenario(n_rooms: Any, n_agents: Any, team: Any, options: dict[str, Any]) -> _Scenario:
+def batched_scenario(n_rooms: Any, n_agents: Any, team: Any, options: dict[str, Any]) -> _Scenario:
     """Check the arguments as :class:`refimpl.mission.Mission` does and lay out the scenario."""
     n_rooms, n_agents = Layout.check_sizes(n_rooms, n_agents)
     chosen = MissionOptions.of(options.pop("options", None), **options)
@@ -173,7 +173,7 @@ def _groups(scenario: _Scenario) -> list[_Group]:
 # --- many missions, one step at a time ----------------------------------------------------------------
 
 
-class _Missions:
+class BatchedMissions:
     """The state of M missions of one scenario, advanced one global step at a time (the twin of
     :class:`refimpl.mission.Mission`, same order of operations: decide, observe and update, record the
     ends, agree, cap)."""
@@ -403,7 +403,7 @@ def run_mission_batched(
             fail(name, options[name], rule, TypeError)
     if isinstance(rngs, (str, bytes)) or not isinstance(rngs, Sequence):
         fail("rngs", rngs, "must be a sequence of numpy.random.Generator", TypeError)
-    missions = _Missions(_scenario(n_rooms, n_agents, team, options), rngs)
+    missions = BatchedMissions(batched_scenario(n_rooms, n_agents, team, options), rngs)
     while missions.active.any():
         missions.step()
     return missions.records()
