@@ -18,6 +18,7 @@ nav:
   - Home: index.md
   - Tutorial: tutorial.md
   - Equations → functions → tests: equations.md
+  - The case-study model: case-study-model.md
   - Register of ambiguities: ambiguities.md
   - Results: results.md
   - Conformance: conformance.md

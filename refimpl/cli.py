@@ -14,7 +14,7 @@ import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from types import SimpleNamespace
-from typing import Any, Literal, NoReturn
+from typing import Any, NoReturn
 
 from . import __version__
 from .baselines import Greedy
@@ -31,6 +31,7 @@ from .experiments import (
     table_one,
     train_scenarios,
 )
+from .fast import twin_runs
 from .options import CHOICES, MissionOptions
 from .plotting import write_figures
 from .policies import QPolicy
@@ -42,6 +43,8 @@ from .policy_store import (
     save_policies,
     scenario_label,
 )
+from .readings import PROFILES, TRAINING_READINGS, profile, training_profile
+from .readings import READINGS as SOURCE_READINGS
 
 __all__ = ["main"]
 
@@ -95,7 +98,6 @@ _READINGS_HELP = {  # option of CHOICES: (metavar, what it selects, the meaning 
     "reading": ("READING", "the reading of Eq. (12) that ends the mission", READING_HELP, "register A-005"),
     "consensus": ("RULE", "how agents share beliefs", CONSENSUS_HELP, "A-063"),
 }
-_MISSION_OPTIONS = ("l", "max_steps", *CHOICES)  # the options the commands set; the others keep defaults
 
 
 def _mission_options(parser: argparse.ArgumentParser) -> None:
@@ -113,9 +115,9 @@ def _mission_options(parser: argparse.ArgumentParser) -> None:
         parser.add_argument(
             f"--{name.replace('_', '-')}",
             choices=allowed,
-            default=getattr(defaults, name),
             metavar=metavar,
-            help=f"{text}: {_choices(meanings) if meanings else ', '.join(allowed)} ({register})",
+            help=f"{text}: {_choices(meanings) if meanings else ', '.join(allowed)} ({register}) "
+            f"(default: {getattr(defaults, name)})",
         )
     parser.add_argument(
         "--max-steps",
@@ -123,10 +125,57 @@ def _mission_options(parser: argparse.ArgumentParser) -> None:
         default=defaults.max_steps,
         help="an agent retires after this many of its steps (A-064)",
     )
+    parser.add_argument(
+        "--allow-fixed-outcome",
+        action="store_true",
+        help="run missions whose Eq. (12) holds before the first step (refused otherwise, A-192)",
+    )
+    _profile_options(parser)
+
+
+def _profile_options(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--profile",
+        choices=tuple(PROFILES),
+        default="paper",
+        help="the readings' profile: paper, or companion (the authors' code); it sets the defaults of the "
+        "reading flags (A-180)",
+    )
+    parser.add_argument(
+        "--set",
+        dest="readings",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="one reading on top of the profile (repeatable): "
+        + ", ".join(r.name for r in (*SOURCE_READINGS, *TRAINING_READINGS)),
+    )
+
+
+def _settings(args: argparse.Namespace, training: bool) -> dict[str, str]:
+    """The --set NAME=VALUE pairs of the training readings (``training``) or of the others."""
+    names = {reading.name for reading in TRAINING_READINGS}
+    overrides = {}
+    for item in args.readings:
+        name, sep, value = item.partition("=")
+        if not sep:
+            raise CliError(f"--set={item!r}: must be NAME=VALUE")
+        if (name.strip() in names) == training:
+            overrides[name.strip()] = value.strip()
+    return overrides
+
+
+def _profile(args: argparse.Namespace) -> dict[str, Any]:
+    """The profile's readings, then each --set, then each reading flag given, all checked (A-180)."""
+    overrides = _settings(args, training=False)
+    flags = {name: getattr(args, name) for name in CHOICES if getattr(args, name, None) is not None}
+    consensus = {"consensus": flags.pop("consensus")} if "consensus" in flags else {}
+    return profile(args.profile, overrides | flags) | consensus
 
 
 def _chosen_options(args: argparse.Namespace) -> dict[str, Any]:
-    return {name: getattr(args, name) for name in _MISSION_OPTIONS}
+    chosen = {"l": args.l, "max_steps": args.max_steps, "allow_fixed_outcome": args.allow_fixed_outcome}
+    return chosen | _profile(args)
 
 
 POLICIES = ("bm", "extended", "dedicated")
@@ -189,8 +238,11 @@ def _paper_row(paper: tuple[float, float, float]) -> dict[str, float]:
 def _print_evaluation(title: str, result: Evaluation, args: argparse.Namespace) -> None:
     if args.json:
         settings = {name: getattr(args, name) for name in ("rooms", "agents", "policy", "seed", "l")}
-        options = {"reading": args.reading, "consensus": args.consensus, "max_steps": args.max_steps}
-        print(json.dumps(settings | options | _labelled(result)))
+        chosen = MissionOptions(**_profile(args))
+        options = {"reading": chosen.reading, "consensus": chosen.consensus, "max_steps": args.max_steps}
+        changed = {k: v for k, v in chosen.changed_readings().items() if k != "reading"}
+        readings = {"profile": args.profile} | ({"readings": changed} if changed else {})
+        print(json.dumps(settings | options | readings | _labelled(result)))
         return
     low, high = result.success_interval
     print(
@@ -227,15 +279,25 @@ def _train(args: argparse.Namespace, folder: Path) -> None:
         file=sys.stderr,
     )
     started = time.perf_counter()
+    readings = _training_readings(args)  # A-160, A-161
     with _progress_bar(budget * len(SCENARIOS), "training", unit=unit) as bar:
         results = train_scenarios(  # ticks after every episode batch of every scenario
-            None if options else budget, args.seed, progress=lambda done: bar.update(done - bar.n), **options
+            None if options else budget,
+            args.seed,
+            progress=lambda done: bar.update(done - bar.n),
+            **options,
+            **readings,
         )
     save_policies(results, folder, force=args.force)
     print(f"trained in {time.perf_counter() - started:.0f} s", file=sys.stderr)
 
 
 FIGURES = ("fig2_training_reward.png", "fig3_success_rate.png")
+
+
+def _training_readings(args: argparse.Namespace) -> dict[str, Any]:
+    """The training profile's TrainingConfig keywords with every --set applied (A-160, A-161, A-180)."""
+    return training_profile(args.profile, _settings(args, training=True))
 
 
 def _cmd_train(args: argparse.Namespace) -> int:
@@ -259,9 +321,15 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         def advance(label: str) -> None:
             bar.update(1)
 
-        engine: Literal["fast", "reference"] = "reference" if args.reference else "fast"
+        readings = _profile(args)
+        fast = not args.reference and twin_runs(MissionOptions(**readings))  # else the twin would refuse
         rows = table_one(
-            policies, missions=args.missions, seed=args.eval_seed, engine=engine, progress=advance
+            policies,
+            missions=args.missions,
+            seed=args.eval_seed,
+            engine="fast" if fast else "reference",
+            progress=advance,
+            **readings,
         )
     seconds = time.perf_counter() - started
     if args.json:
@@ -276,7 +344,13 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         )
     else:
         l = MissionOptions().l
-        print(f"Table I — {args.missions} missions per row, l = {l}, evaluation seed {args.eval_seed}")
+        chosen = "".join(f", {k}={v}" for k, v in MissionOptions(**readings).changed_readings().items())
+        profile_note = "" if args.profile == "paper" else f", profile {args.profile}"
+        print(
+            f"Table I — {args.missions} missions per row, l = {l}, evaluation seed {args.eval_seed}"
+            + profile_note
+            + chosen
+        )
         print(format_table(rows))
         print(f"({seconds:.1f} s)")
     try:
@@ -377,6 +451,7 @@ def _training_options(parser: argparse.ArgumentParser) -> None:
     budget.add_argument("--episodes", type=int, help="budget in episodes instead of agent transitions")
     parser.add_argument("--seed", type=int, default=TRAINING_SEED, help="training seed (default 0)")
     parser.add_argument("--force", action="store_true", help="replace an existing policy set")
+    _profile_options(parser)  # one --profile / --set for training and (reproduce) evaluation
 
 
 def main(argv: Sequence[str] | None = None) -> int:

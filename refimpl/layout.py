@@ -7,6 +7,7 @@ agent's sub-environment and index within it (A-010: 0-based).
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -54,8 +55,11 @@ class Layout:
         return check_int("n_rooms", n_rooms, minimum=1), check_int("n_agents", n_agents, minimum=1)
 
     @classmethod
-    def of(cls, n_rooms: int, n_agents: int, pse_rooms: int) -> Layout:
-        """The layout of Eqs. (5), (8) and (9) for these sizes (each an int >= 1, and r >= η)."""
+    def of(
+        cls, n_rooms: int, n_agents: int, pse_rooms: int, model_readings: Mapping[str, str] | None = None
+    ) -> Layout:
+        """The layout of Eqs. (5), (8) and (9) for these sizes (each an int >= 1, and r >= η); the
+        sub-environment models take ``model_readings`` (A-180), the paper's by default."""
         n_rooms, n_agents = cls.check_sizes(n_rooms, n_agents)
         pse_rooms = check_int("pse_rooms", pse_rooms, minimum=1)
         blocks = tuple(partition_states(n_rooms, pse_rooms))  # Eq. (5)
@@ -66,7 +70,7 @@ class Layout:
             n_agents=n_agents,
             pse_rooms=pse_rooms,
             blocks=blocks,
-            models=tuple(FireSearch(len(block)) for block in blocks),
+            models=tuple(FireSearch(len(block), **(model_readings or {})) for block in blocks),
             D=_frozen(D),
             initial_counts=_frozen(counts_from_matrix(D)),
             subenv=_frozen(np.argmax(D, axis=1)),  # i mod eta

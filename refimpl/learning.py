@@ -1,6 +1,6 @@
 """§II-B: independent learners — one Q-network per agent, trained by Q-learning with experience replay.
 
-Eq. (2), §II-B: every agent i learns its own policy π_i. Training follows [1] as the note describes it:
+Eq. (2), §II-B: every agent i learns its own policy π_i. Training follows [1] (docs/case-study-model.md):
 an episode places the fire in one room, chosen uniformly; every agent starts at home with the initial
 belief; each step every active agent picks an ε-greedy action from its own network, receives the reward of
 [1] for its belief and location, scouts (or ends), updates its belief, and the scouting agents agree on a
@@ -59,9 +59,10 @@ DEFAULT_TRANSITIONS = 300_000  # the budget when neither transitions nor episode
 
 @dataclass(frozen=True)
 class TrainingConfig:
-    """Hyper-parameters of the independent learners' training, §II-B, as [1] runs it (note, "The
-    Q-network and training of [1]"; A-080 – A-082), and two training readings. The budget is
-    ``transitions`` or ``episodes``, at most one of them; with neither, 300,000 agent transitions (A-170).
+    """Hyper-parameters of the independent learners' training, §II-B, as [1] runs it
+    (docs/case-study-model.md, "Q-network and training"; A-080 – A-082), and two training readings. The
+    budget is ``transitions`` or ``episodes``, at most one of them; with neither, 300,000 agent transitions
+    (A-170).
 
     - ``replay`` (A-160): ``"ring"`` (default): every ``replay_every`` episodes each network takes
       ``updates_per_replay`` gradient steps, each on a fresh minibatch of ``batch_size`` transitions drawn
@@ -184,7 +185,8 @@ def q_target(
     gamma: float,
 ) -> np.ndarray:
     """Training targets of [1] for a minibatch: Q(s, ·) with the taken action's entry replaced by
-    (1 − β) Q(s, a) + β (r + γ max Q(s', ·)), the bootstrap term dropped at ``end`` (§II-B; note)."""
+    (1 − β) Q(s, a) + β (r + γ max Q(s', ·)), the bootstrap term dropped at ``end`` (§II-B;
+    docs/case-study-model.md)."""
     targets = q.copy()
     rows = np.arange(len(actions))
     bootstrap = np.where(ended, 0.0, gamma * q_next.max(axis=1))
@@ -207,7 +209,7 @@ class TrainingResult:
         return int(self.episode_rewards.size)
 
 
-class _Episode:
+class Episode:
     """One training episode of the PSE (or of a whole building, for dedicated policies)."""
 
     def __init__(self, model: FireSearch, n_agents: int, fire_room: int) -> None:
@@ -231,8 +233,8 @@ def _choose(
     return int(np.argmax(network(x)))
 
 
-def _run_episode(
-    episode: _Episode,
+def run_episode(
+    episode: Episode,
     networks: tuple[QNetwork, ...],
     memories: list[ReplayMemory],
     epsilon: float,
@@ -395,8 +397,8 @@ def train(
     learners = Learners.start(config, seed)
     while learners.within_budget:
         (episode_rng,) = learners.episode_generators(1)
-        episode = _Episode(learners.model, config.n_agents, int(episode_rng.integers(config.n_rooms)))
-        total, count = _run_episode(
+        episode = Episode(learners.model, config.n_agents, int(episode_rng.integers(config.n_rooms)))
+        total, count = run_episode(
             episode, learners.networks, learners.memories, learners.epsilon, config, episode_rng
         )
         if learners.book(total, count):

@@ -12,22 +12,24 @@ One mission, step by step, written for reading next to the paper:
 5. the scouting agents of each sub-environment agree on a belief (consensus, §II-C, A-063);
 6. an agent that has taken ``max_steps`` steps retires as if it had ended (A-064).
 
-The mission ends when no agent is active; it succeeds when the most confident agent names the fire's
-room (A-062). Randomness: the fire's room, one uniform number per (step, agent) and, with message loss,
-the deliveries of every (step, receiver, sender) are drawn up front from the mission's generator, so a
-mission is a pure function of its seed, and the trace (the realised observations and deliveries) replays
-it exactly without any generator.
+The mission ends when no agent is active; it succeeds when the most confident agent names the fire's room
+(A-062). The readings of the sources (A-180, :mod:`refimpl.readings`) are options too, the paper
+profile's by default; a mission whose Eq. (12) holds before its first step is refused unless
+``allow_fixed_outcome`` (A-192). Randomness: the fire's room, one uniform number per (step, agent) and,
+with message loss, the deliveries of every (step, receiver, sender) are drawn up front from the mission's
+generator, so a mission is a pure function of its seed, and the trace (the realised observations and
+deliveries) replays it exactly without any generator.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from typing import Any, cast
+from typing import Any
 
 import numpy as np
 
 from ._validation import check_int, fail
-from .completion import mission_complete, record_end
+from .completion import coordination_applies, fixed_outcome, mission_complete, record_end
 from .consensus import average_consensus, novelty_biased_consensus
 from .distribution import counts_from_matrix
 from .firesearch import END
@@ -35,6 +37,7 @@ from .layout import Layout
 from .options import MissionOptions
 from .policies import DecisionRule, assign_team, decide
 from .records import NOT_ACTING, MissionRecord, StepRecord
+from .success import claim
 
 __all__ = ["Mission", "replay_mission", "run_mission"]
 
@@ -68,11 +71,20 @@ class Mission:
     ) -> None:
         n_rooms, n_agents = Layout.check_sizes(n_rooms, n_agents)
         self.options = MissionOptions.of(options, **keywords)
-        self.layout = Layout.of(n_rooms, n_agents, self.options.pse_rooms)  # Eqs. (5), (8)-(9)
-        self.D = self.layout.D.copy()
+        self.layout = Layout.of(n_rooms, n_agents, self.options.pse_rooms, self.options.model_readings)
+        self.D = self.layout.D.copy()  # Eqs. (5), (8)-(9)
+        self.coordinated = coordination_applies(self.layout.eta, self.options.single)  # A-191
         self.rules: tuple[DecisionRule, ...] | None = (
             None if team is None else assign_team(team, self.options.pse_rooms, self.layout.local.tolist())
         )
+        fixed = fixed_outcome(
+            self.layout.initial_counts,
+            self.options.l,
+            reading=self.options.reading,
+            single=self.options.single,
+        )
+        if fixed is not None and not self.options.allow_fixed_outcome:
+            raise ValueError(fixed)  # A-192
         self.fire_room, self._uniforms, self._replayed, self._received = self._randomness(rng, replay)
         self.true_states = self.layout.true_states(self.fire_room)
         self.locations = [self.layout.model_of(i).home for i in range(n_agents)]
@@ -92,7 +104,11 @@ class Mission:
         if rng is not None:
             if not isinstance(rng, np.random.Generator):
                 fail("rng", rng, "must be a numpy.random.Generator", TypeError)
-            fire_room = int(rng.integers(n_rooms))  # uniform over the building's rooms (A-065)
+            if self.options.fire == "subenvironment":  # a uniform sub-environment, then a room (A-065)
+                block = self.layout.blocks[int(rng.integers(self.layout.eta))]
+                fire_room = block.start + int(rng.integers(len(block)))
+            else:
+                fire_room = int(rng.integers(n_rooms))  # uniform over the building's rooms (A-065)
             uniforms = rng.random((self.options.max_steps, n_agents))
             received = rng.random(links) >= loss if loss > 0.0 else None  # drawn last (A-067)
             return fire_room, uniforms, None, received
@@ -147,15 +163,21 @@ class Mission:
             self._check_given(actions, active)
         elif self.rules is None:
             fail("actions", actions, "are required: this mission has no team to choose them")
-        complete = mission_complete(
-            self.counts, options.l, reading=options.reading, initial_counts=layout.initial_counts
-        )  # Eq. (12), on the D communicated at the end of the previous step (A-061)
+        same_step = options.timing == "same-step"  # A-190
+        count_out = options.step_cap == "count-out"  # A-193
+        complete = self._complete()  # Eq. (12), on the D communicated at the end of the previous step (A-061)
         executed = np.full(layout.n_agents, NOT_ACTING, dtype=np.int64)
-        for i in active.tolist():
+        order = sorted(active, key=lambda i: (layout.subenv[i], layout.local[i])) if same_step else active
+        for i in (int(k) for k in order):
+            if same_step:
+                complete = self._complete()  # the D as the agents before i in this step left it
             if complete:
                 executed[i] = END
             else:
                 executed[i] = self._decide(i) if actions is None else actions[i]
+            capped_now = count_out and self.steps_taken[i] + 1 >= options.max_steps
+            if same_step and (executed[i] == END or capped_now):
+                self.D = record_end(self.D, int(i))  # counted out of D at once (A-190, A-193)
 
         observations = np.full(layout.n_agents, NOT_ACTING, dtype=np.int64)
         for i in active[executed[active] != END]:
@@ -177,6 +199,13 @@ class Mission:
         self.trace.append(record)
         return record
 
+    def _complete(self) -> bool:
+        """Eq. (12) on the current D, where it applies at all (A-005, A-191)."""
+        options = self.options
+        return self.coordinated and mission_complete(
+            self.counts, options.l, reading=options.reading, initial_counts=self.layout.initial_counts
+        )
+
     def _check_given(self, actions: Mapping[int, int], active: np.ndarray) -> None:
         if not isinstance(actions, Mapping):
             fail("actions", actions, "must map every active agent's index to its action", TypeError)
@@ -190,8 +219,9 @@ class Mission:
 
     def _decide(self, i: int) -> int:
         layout = self.layout
+        assert self.rules is not None  # step() asks for actions when the mission has no team
         return decide(
-            cast(tuple[DecisionRule, ...], self.rules)[i],  # step() asks for actions when there is no team
+            self.rules[i],
             layout.model_of(i),
             self.locations[i],
             self.beliefs[i],
@@ -207,7 +237,8 @@ class Mission:
                 fail("replay observations", self._replayed.shape, f"has no row for step {self.t + 1}")
             return int(self._replayed[self.t, i])
         w = self.layout.subenv[i]
-        u = cast(np.ndarray, self._uniforms)[self.t, i]  # drawn whenever nothing is replayed
+        assert self._uniforms is not None  # a fresh mission (not a replay) drew them
+        u = self._uniforms[self.t, i]
         return self.layout.models[w].sample_observation(self.true_states[w], action, u)
 
     def _delivered(self) -> np.ndarray | None:
@@ -233,18 +264,22 @@ class Mission:
             if received is not None:
                 heard = received[np.ix_(members, members)] | np.eye(members.size, dtype=bool)
             if self.options.consensus == "nb":
-                components = np.array([1 + self.locations[i] for i in members])
+                shift = 0 if self.options.alignment == "shifted" else 1  # A-188
+                components = np.array([shift + self.locations[i] for i in members])
+                on_one = self.options.all_on_one  # A-189
                 if received is None:  # everyone heard everyone: one common belief
-                    agreed = [novelty_biased_consensus(stacked, components)] * members.size
+                    agreed = [novelty_biased_consensus(stacked, components, all_on_one=on_one)] * members.size
                 else:
                     agreed = [
-                        novelty_biased_consensus(stacked[heard[row]], components[heard[row]])
+                        novelty_biased_consensus(
+                            stacked[heard[row]], components[heard[row]], all_on_one=on_one
+                        )
                         for row in range(members.size)
                     ]
             else:
                 adjacency = heard & ~np.eye(members.size, dtype=bool)
                 gain = min(0.05, 0.5 / (members.size - 1))  # gain x degree < 1 for any team (A-063)
-                agreed = average_consensus(stacked, adjacency, gain=gain).beliefs
+                agreed = list(average_consensus(stacked, adjacency, gain=gain).beliefs)
             for row, i in enumerate(members):
                 self.beliefs[i] = np.array(agreed[row])
 
@@ -256,17 +291,13 @@ class Mission:
         return MissionRecord.of(self.layout, self.options, self.fire_room, self._claim(), self.trace)
 
     def _claim(self) -> tuple[int | None, int | None]:
-        """The most confident agent names the fire's room in its sub-environment; all others are `u`.
-        A belief led by `u` claims no room (confidence 0); ties go to the lowest agent index (A-062)."""
-        best, best_confidence = None, 0.0
-        for i in range(self.layout.n_agents):
-            confidence = self.layout.model_of(i).confidence(self.beliefs[i])
-            if confidence > best_confidence:
-                best, best_confidence = i, confidence
-        if best is None:
-            return None, None
-        room = self.layout.model_of(best).claimed_room(self.beliefs[best])
-        return best, self.layout.blocks[self.layout.subenv[best]].start + room
+        """The room the team names under the success reading (A-062, A-187; :func:`refimpl.success.claim`):
+        by default the most confident agent's, a `u`-led belief claiming none, ties to the lowest index."""
+        layout = self.layout
+        starts = layout.starts.tolist()
+        rule = self.options.success_rule
+        subenv, local = layout.subenv.tolist(), layout.local.tolist()
+        return claim(rule, layout.models, starts, subenv, local, self.beliefs, self.fire_room)
 
 
 def run_mission(

@@ -1,13 +1,14 @@
 """The options of a mission (§III over §IV): one frozen, checked value with the defaults.
 
 Every entry point of a mission — :class:`refimpl.mission.Mission`, :func:`refimpl.mission.run_mission`,
-:func:`refimpl.evaluation.evaluate`, the twins of :mod:`refimpl.fast`, the PettingZoo environment and the
+:func:`refimpl.evaluation.evaluate`, the twins of ``refimpl.fast``, the PettingZoo environment and the
 command line — takes these options as keywords (or as one ``options=`` object) and builds a
 :class:`MissionOptions`, which checks them once.
 
 A *reading* is an option whose allowed values are the readings of an open passage of the paper; they
 are listed in :data:`CHOICES`, so a study can enumerate them. Adding one is one field below plus its
-entry in :data:`CHOICES`.
+entry in :data:`CHOICES`. The readings of the sources (A-180) — their companion values, register ids and
+the ``paper`` / ``companion`` profiles — are tabled in :mod:`refimpl.readings`.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ import numpy as np
 
 from ._validation import check_int, fail
 from .completion import READINGS, Reading
+from .readings import READINGS as SOURCE_READINGS
 
 __all__ = ["CHOICES", "CONSENSUS_RULES", "Consensus", "MissionOptions"]
 
@@ -29,6 +31,7 @@ CONSENSUS_RULES: tuple[Consensus, ...] = ("nb", "average", "none")
 CHOICES: Mapping[str, tuple[str, ...]] = {
     "reading": READINGS,  # Eq. (12), §III-C (A-005)
     "consensus": CONSENSUS_RULES,  # §II-C inside a sub-environment (A-063)
+    **{r.name: r.values for r in SOURCE_READINGS if r.name != "reading"},  # A-180 …
 }
 """The readings among the options: option name → its allowed values, the default first."""
 
@@ -52,6 +55,23 @@ class MissionOptions:
     consensus: Consensus = "nb"
     message_loss: float = 0.0
     keep_beliefs: bool = field(default=True, metadata=_NOT_IN_VECTORS)
+    # The readings of the sources (A-180; refimpl.readings): the paper profile's value first.
+    timing: str = field(default="next-step", metadata=_NOT_IN_VECTORS)  # A-190
+    single: str = field(default="coordinated", metadata=_NOT_IN_VECTORS)  # A-191
+    alignment: str = field(default="room", metadata=_NOT_IN_VECTORS)  # A-188
+    all_on_one: str = field(default="mean", metadata=_NOT_IN_VECTORS)  # A-189
+    success_rule: str = field(default="confident", metadata=_NOT_IN_VECTORS)  # A-187
+    step_cap: str = field(default="retire", metadata=_NOT_IN_VECTORS)  # A-193
+    fire: str = field(default="building", metadata=_NOT_IN_VECTORS)  # A-065
+    spread: str = field(default="sample", metadata=_NOT_IN_VECTORS)  # A-194
+    drift: str = field(default="fraction", metadata=_NOT_IN_VECTORS)  # A-183
+    rank_ties: str = field(default="anchored", metadata=_NOT_IN_VECTORS)  # A-184
+    home_tours: str = field(default="spread", metadata=_NOT_IN_VECTORS)  # A-181
+    end_tour: str = field(default="none", metadata=_NOT_IN_VECTORS)  # A-182
+    bm_ties: str = field(default="lowest", metadata=_NOT_IN_VECTORS)  # A-185
+    model_20: str = field(default="general", metadata=_NOT_IN_VECTORS)  # A-186
+    allow_fixed_outcome: bool = field(default=False, metadata=_NOT_IN_VECTORS)
+    """Run a mission whose Eq. (12) holds before the first step; refused otherwise (A-192)."""
 
     def __post_init__(self) -> None:
         for name in ("pse_rooms", "l", "max_steps"):
@@ -68,6 +88,18 @@ class MissionOptions:
         if not isinstance(self.keep_beliefs, (bool, np.bool_)):
             fail("keep_beliefs", self.keep_beliefs, "must be True or False", TypeError)
         object.__setattr__(self, "keep_beliefs", bool(self.keep_beliefs))
+        if not isinstance(self.allow_fixed_outcome, (bool, np.bool_)):
+            fail("allow_fixed_outcome", self.allow_fixed_outcome, "must be True or False", TypeError)
+        object.__setattr__(self, "allow_fixed_outcome", bool(self.allow_fixed_outcome))
+
+    @property
+    def model_readings(self) -> dict[str, str]:
+        """The readings that are fields of :class:`refimpl.firesearch.FireSearch` (A-180)."""
+        return {r.name: getattr(self, r.name) for r in SOURCE_READINGS if r.scope == "model"}
+
+    def changed_readings(self) -> dict[str, str]:
+        """The readings of the sources (``reading`` included) that differ from the paper profile."""
+        return {r.name: getattr(self, r.name) for r in SOURCE_READINGS if getattr(self, r.name) != r.paper}
 
     @classmethod
     def of(cls, options: MissionOptions | None = None, /, **keywords: Any) -> MissionOptions:

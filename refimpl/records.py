@@ -1,6 +1,6 @@
 """What a mission leaves behind (§III over §IV): the record of each global step and of the whole mission.
 
-The reference loop (:mod:`refimpl.mission`) and its twin (:mod:`refimpl.fast.mission`) build their
+The reference loop (:mod:`refimpl.mission`) and its twin (``refimpl.fast.mission``) build their
 records here, through :meth:`MissionRecord.of`; equal records mean identical missions.
 """
 
@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .options import MissionOptions
+from .readings import READINGS as SOURCE_READINGS
 
 if TYPE_CHECKING:
     from .layout import Layout
@@ -76,6 +77,9 @@ class MissionRecord:
         options = self.options.as_dict()
         message_loss = options.pop("message_loss")
         del options["keep_beliefs"]  # visible in the trace
+        readings = {k: v for k, v in self.options.changed_readings().items() if k != "reading"}
+        for name in (*(r.name for r in SOURCE_READINGS if r.name != "reading"), "allow_fixed_outcome"):
+            del options[name]  # the readings of the sources (A-180) are listed below when changed
         return {
             "n_rooms": self.n_rooms,
             "n_agents": self.n_agents,
@@ -92,7 +96,7 @@ class MissionRecord:
                 for s in self.trace
             ],
             "message_loss": message_loss,
-        }
+        } | ({"readings": readings} if readings else {})
 
     @property
     def success(self) -> bool:

@@ -10,7 +10,7 @@ from hypothesis.stateful import RuleBasedStateMachine, initialize, invariant, pr
 
 from refimpl.baselines import Greedy
 from refimpl.completion import READINGS
-from refimpl.fast.mission import _Missions, _scenario
+from refimpl.fast.mission import BatchedMissions, batched_scenario
 from refimpl.firesearch import END
 from refimpl.mission import Mission, replay_mission, run_mission
 from refimpl.options import CONSENSUS_RULES, MissionOptions
@@ -62,14 +62,15 @@ class MissionMachine(RuleBasedStateMachine):
             consensus=consensus,
             max_steps=max_steps,
             message_loss=message_loss,
+            allow_fixed_outcome=True,  # the machine explores degenerate layouts too (A-192)
         )
         self.mission = Mission(
             n_rooms, n_agents, self.team, rng=np.random.default_rng(seed), options=self.options
         )
         self.twin = None
         if message_loss == 0.0:
-            scenario = _scenario(n_rooms, n_agents, self.team, {"options": self.options})
-            self.twin = _Missions(scenario, [np.random.default_rng(seed)])
+            scenario = batched_scenario(n_rooms, n_agents, self.team, {"options": self.options})
+            self.twin = BatchedMissions(scenario, [np.random.default_rng(seed)])
         self.ended = np.zeros(n_agents, dtype=bool)
         self.seed, self.caller_chose = seed, False
 
@@ -223,7 +224,8 @@ def test_a_policy_of_another_pse_is_refused_at_construction(mission_pse):
 
 def test_rules_without_a_pse_take_the_missions():
     """BM and plain callables carry no Δ_S of their own: the mission's applies (A-120)."""
-    m = Mission(25, 8, [Greedy(), random_q_function(5, 0)], rng=np.random.default_rng(0), pse_rooms=5)
+    team = [Greedy(), random_q_function(5, 0)]
+    m = Mission(25, 8, team, rng=np.random.default_rng(0), pse_rooms=5, allow_fixed_outcome=True)  # A-192
     assert m.rules[5].pse_rooms == 5 and m.layout.eta == 5  # agent 5: the second of sub-environment 0
 
 

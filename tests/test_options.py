@@ -7,6 +7,7 @@ import pytest
 
 from refimpl.completion import READINGS
 from refimpl.options import CHOICES, CONSENSUS_RULES, MissionOptions
+from refimpl.readings import READINGS as SOURCE_READINGS
 
 
 def test_defaults_are_the_papers_table_one_settings():
@@ -22,7 +23,8 @@ def test_defaults_are_the_papers_table_one_settings():
 
 def test_every_reading_is_a_field_with_its_default_first():
     names = MissionOptions.names()
-    assert CHOICES == {"reading": READINGS, "consensus": CONSENSUS_RULES}
+    assert {"reading": READINGS, "consensus": CONSENSUS_RULES}.items() <= CHOICES.items()
+    assert set(CHOICES) == {"consensus", *(r.name for r in SOURCE_READINGS)}  # the readings
     for name, allowed in CHOICES.items():
         assert name in names
         assert getattr(MissionOptions(), name) == allowed[0]

@@ -15,7 +15,7 @@ the reference's bit for bit (A-090); the reference never imports this package.
 
 from .consensus import novelty_biased_consensus_batched
 from .learning import train_batched
-from .mission import evaluate_batched, run_mission_batched
+from .mission import evaluate_batched, run_mission_batched, twin_runs
 from .model import (
     belief_update_batched,
     greedy_action_batched,
@@ -34,4 +34,5 @@ __all__ = [
     "run_mission_batched",
     "sample_observation_batched",
     "train_batched",
+    "twin_runs",
 ]

@@ -16,6 +16,7 @@ import numpy as np
 
 from .._validation import fail
 from ..baselines import Greedy
+from ..completion import fixed_outcome
 from ..consensus import average_consensus
 from ..evaluation import Evaluation, mission_generators, summarise
 from ..firesearch import END, FireSearch
@@ -34,7 +35,7 @@ from .kernels import (
     sample_observation_rows,
 )
 
-__all__ = ["BATCHED", "evaluate_batched", "run_mission_batched"]
+__all__ = ["BATCHED", "TWIN_READINGS", "evaluate_batched", "run_mission_batched", "twin_runs"]
 
 FOCUS_WEIGHT = 0.8  # the default of novelty_biased_consensus, which the reference loop uses
 
@@ -120,16 +121,34 @@ class _Scenario:
     rules: tuple[DecisionRule, ...]
 
 
-def _scenario(n_rooms: Any, n_agents: Any, team: Any, options: dict[str, Any]) -> _Scenario:
+def batched_scenario(n_rooms: Any, n_agents: Any, team: Any, options: dict[str, Any]) -> _Scenario:
     """Check the arguments as :class:`refimpl.mission.Mission` does and lay out the scenario."""
     n_rooms, n_agents = Layout.check_sizes(n_rooms, n_agents)
     chosen = MissionOptions.of(options.pop("options", None), **options)
     if chosen.message_loss != 0.0:
         rule = "must be 0 in the twin: message loss runs in the reference loop (refimpl.mission.run_mission)"
         fail("message_loss", chosen.message_loss, rule)
+    for name, value in chosen.changed_readings().items():
+        if name != "reading" and value not in TWIN_READINGS.get(name, ()):
+            fail(name, value, "is a reading the vectorised twin does not run: use refimpl.mission")
     layout = Layout.of(n_rooms, n_agents, chosen.pse_rooms)
     rules = assign_team(team, chosen.pse_rooms, layout.local.tolist())
+    fixed = fixed_outcome(layout.initial_counts, chosen.l, reading=chosen.reading)
+    if fixed is not None and not chosen.allow_fixed_outcome:
+        raise ValueError(fixed)  # as the reference loop (A-192)
     return _Scenario(chosen, layout, rules)
+
+
+TWIN_READINGS: dict[str, tuple[str, ...]] = {}
+"""The readings of the sources (A-180) the twin runs beyond the paper profile's values: none yet."""
+
+
+def twin_runs(options: MissionOptions) -> bool:
+    """Whether the twin runs these options' readings (A-180); otherwise it refuses, naming one."""
+    return all(
+        name == "reading" or value in TWIN_READINGS.get(name, ())
+        for name, value in options.changed_readings().items()
+    )
 
 
 def _groups(scenario: _Scenario) -> list[_Group]:
@@ -154,7 +173,7 @@ def _groups(scenario: _Scenario) -> list[_Group]:
 # --- many missions, one step at a time ----------------------------------------------------------------
 
 
-class _Missions:
+class BatchedMissions:
     """The state of M missions of one scenario, advanced one global step at a time (the twin of
     :class:`refimpl.mission.Mission`, same order of operations: decide, observe and update, record the
     ends, agree, cap)."""
@@ -384,7 +403,7 @@ def run_mission_batched(
             fail(name, options[name], rule, TypeError)
     if isinstance(rngs, (str, bytes)) or not isinstance(rngs, Sequence):
         fail("rngs", rngs, "must be a sequence of numpy.random.Generator", TypeError)
-    missions = _Missions(_scenario(n_rooms, n_agents, team, options), rngs)
+    missions = BatchedMissions(batched_scenario(n_rooms, n_agents, team, options), rngs)
     while missions.active.any():
         missions.step()
     return missions.records()

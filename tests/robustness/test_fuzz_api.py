@@ -39,6 +39,7 @@ from refimpl import (
     plotting,
     policy_store,
     pomdp,
+    readings,
     subenvironments,
     sweeps,
 )
@@ -76,7 +77,9 @@ def net():
     return QNetwork.init(4, 3, (5,), rng=np.random.default_rng(0))
 
 
-RECORD = run_mission(12, 4, [Greedy()], rng=np.random.default_rng(1), pse_rooms=5, max_steps=4)
+RECORD = run_mission(
+    12, 4, [Greedy()], rng=np.random.default_rng(1), pse_rooms=5, max_steps=4, allow_fixed_outcome=True
+)
 
 
 MODEL = FireSearch(3)
@@ -254,6 +257,7 @@ CASES = {
             "n_agents": 2,
             "team": [Greedy()],
             "pse_rooms": 3,
+            "l": 1,  # N_w(0) = [1, 1]: l = 2 would be a fixed outcome
             "replay": (4, np.zeros((3, 2), int)),
         },
         {"n_rooms", "n_agents", "pse_rooms"},
@@ -431,6 +435,15 @@ CASES["check_probability_vector"] = Case(
     lambda value: _validation.check_probability_vector("p", value), lambda: {"value": [0.5, 0.5]}
 )
 CASES["Greedy"] = Case(Greedy, dict)
+CASES["coordination_applies"] = Case(
+    completion.coordination_applies, lambda: {"eta": 2, "single": "uncoordinated"}
+)
+CASES["fixed_outcome"] = Case(
+    completion.fixed_outcome,
+    lambda: {"initial_counts": [3, 2], "l": 2, "reading": "half", "single": "coordinated"},
+)
+CASES["profile"] = Case(readings.profile, lambda: {"name": "companion", "overrides": {}})
+CASES["training_profile"] = Case(readings.training_profile, lambda: {"name": "companion", "overrides": {}})
 CASES["MissionOptions"] = Case(
     MissionOptions,
     lambda: {
@@ -453,7 +466,7 @@ except ImportError:  # the pettingzoo extra is absent
 if FireSearchParallelEnv is not None:
 
     def env_step(a0, a1, a2):
-        env = FireSearchParallelEnv(12, 3, pse_rooms=5)
+        env = FireSearchParallelEnv(12, 3, pse_rooms=5, l=1)  # N_w(0) = [1, 1, 1]
         env.reset(seed=0)
         return env.step({"agent_0": a0, "agent_1": a1, "agent_2": a2})
 
@@ -463,7 +476,9 @@ if FireSearchParallelEnv is not None:
         {"n_rooms", "n_agents", "pse_rooms", "max_steps"},
     )
     CASES["FireSearchParallelEnv.reset"] = Case(
-        lambda seed, options: FireSearchParallelEnv(12, 3, pse_rooms=5).reset(seed=seed, options=options),
+        lambda seed, options: FireSearchParallelEnv(12, 3, pse_rooms=5, l=1).reset(
+            seed=seed, options=options
+        ),
         lambda: {"seed": 0, "options": {}},
     )
     CASES["FireSearchParallelEnv.step"] = Case(env_step, lambda: {"a0": 1, "a1": 2, "a2": END})
@@ -692,6 +707,13 @@ EXEMPT = {
     "ReplayMemory": "part of a training run's state, built only by train(), fuzzed",
     "q_target": "a training kernel fed only by train() with checked arrays; train is fuzzed",
     "decide": "mission plumbing exported for the twin (issue 13 §2 stops exporting it)",
+    "twin_runs": "the twin's own decision which rules it batches (issue 13 §2), fuzzed through table_one",
+    "Reading": "a record of one selectable reading (a NamedTuple of the readings table)",
+    **dict.fromkeys(
+        ["tour_row_20", "claim"],
+        "new with the readings (issue 11), reached through run_mission's readings; not fuzzed yet (an "
+        "open gap, reported)",
+    ),
     "Consensus": "a typing Literal of the consensus rule names, not callable code",
     "memory_capacity": "a one-line reading of a TrainingConfig, which is fuzzed",
     "assign_team": "the mission's team check, fuzzed through run_mission and Mission (team and pse_rooms)",
