@@ -37,6 +37,7 @@ from .policies import QPolicy
 from .policy_store import SHIPPED, load_policies, save_policies, scenario_label
 from .readings import PROFILES, TRAINING_READINGS, profile, training_profile
 from .readings import READINGS as SOURCE_READINGS
+from .sensitivity.command import register as register_sensitivity
 
 __all__ = ["main"]
 
@@ -427,6 +428,7 @@ def build_parser() -> argparse.ArgumentParser:
     train_parser.set_defaults(handler=_cmd_train)
 
     register_conformance(sub)
+    register_sensitivity(sub)
     return parser
 
 

@@ -1,0 +1,158 @@
+"""The sensitivity study's report (§IV-A): Markdown tables, the iteration gap and the heat map."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import NamedTuple
+
+import numpy as np
+
+from ..experiments import PAPER_TABLE_I
+from .study import Study
+
+__all__ = ["Gap", "format_study", "iteration_gap", "study_json", "write_heatmap"]
+
+
+class Gap(NamedTuple):
+    """How much of Table I's iteration gap to the paper a variant closes (A-225): over the ``rows`` it
+    was evaluated on, ``change`` = Σ Δ mean iterations, ``gap`` = Σ (paper's − paper-profile mean)."""
+
+    variant: str
+    rows: int
+    change: float
+    gap: float
+    share: float
+
+
+def iteration_gap(study: Study) -> list[Gap]:
+    """One :class:`Gap` per variant other than ``paper`` with at least one evaluated row (A-225)."""
+    gaps = []
+    for label in study.variants[1:]:
+        change = gap = 0.0
+        rows = 0
+        for effect in study.effects:
+            if effect.variant != label or effect.status != "run":
+                continue
+            base = study.effect("paper", effect.row)
+            change += effect.d_iterations[0]
+            gap += PAPER_TABLE_I[(effect.rooms, effect.agents, effect.policy)][1] - base.iterations_mean
+            rows += 1
+        if rows:
+            gaps.append(Gap(label, rows, change, gap, change / gap if gap else math.nan))
+    return gaps
+
+
+def _signed(value: tuple[float, float, float], scale: float, digits: int) -> str:
+    mean, low, high = (scale * x for x in value)
+    return f"{mean:+.{digits}f} [{low:+.{digits}f}, {high:+.{digits}f}]"
+
+
+def format_study(study: Study) -> str:
+    """The study as Markdown tables: Table I under the profiles, the effects (``*`` marks an interval that
+    excludes zero), the readings not evaluated, the iteration gap, and extended vs dedicated."""
+    per_row = study.missions * len(study.seeds)
+    seeds = ", ".join(map(str, study.seeds))
+    lines = [f"Sensitivity of Table I — {per_row} missions per row (seeds {seeds} × {study.missions}), "
+             f"l = {study.l}; Δ = variant − paper profile, paired, 95 % interval", ""]  # fmt: skip
+    profiles = [label for label in ("paper", "companion") if label in study.variants]
+    head = "| row | paper (article) |" + "".join(f" {p} profile |" for p in profiles)
+    lines += ["### Table I under the profiles", "", head, "|---|---|" + "---|" * len(profiles)]
+    for row in study.rows:
+        first = study.effect("paper", row)
+        article = PAPER_TABLE_I[(first.rooms, first.agents, first.policy)]
+        cells = [f"{article[0]:.0f} %, {article[1]:.2f} ± {article[2]:.2f}"]
+        for label in profiles:
+            e = study.effect(label, row)
+            cells.append(
+                f"{100 * e.success_rate:.1f} %, {e.iterations_mean:.2f} ± {e.iterations_std:.2f}"
+                if e.status == "run"
+                else e.status
+            )
+        lines.append(f"| {row} | " + " | ".join(cells) + " |")
+    lines += ["", "### Effects", "", "| variant | row | engine | success | Δ success (points) | iterations "
+              "| Δ iterations |", "|---|---|---|---|---|---|---|"]  # fmt: skip
+    skipped: dict[tuple[str, str], list[str]] = {}
+    for e in study.effects:
+        if e.variant == "paper":
+            continue
+        if e.status != "run":
+            skipped.setdefault((e.variant, f"{e.status}: {e.note}"), []).append(e.row)
+            continue
+        ds = _signed(e.d_success, 100, 1) + (" *" if e.success_significant else "")
+        di = _signed(e.d_iterations, 1, 2) + (" *" if e.iterations_significant else "")
+        lines.append(
+            f"| {e.variant} | {e.row} | {e.engine} | {100 * e.success_rate:.1f} % | {ds} "
+            f"| {e.iterations_mean:.2f} | {di} |"
+        )
+    if skipped:
+        lines += ["", "Not evaluated:"]
+        lines += [f"- {variant} ({'; '.join(rows)}): {why}" for (variant, why), rows in skipped.items()]
+    lines += ["", "### Iteration gap to the paper", "", "| variant | rows | Σ Δ iterations | Σ gap | share |",
+              "|---|---|---|---|---|"]  # fmt: skip
+    for g in iteration_gap(study):
+        lines.append(f"| {g.variant} | {g.rows} | {g.change:+.2f} | {g.gap:+.2f} | {100 * g.share:.0f} % |")
+    if study.contrasts:
+        lines += ["", "### Extended vs dedicated (paired)", "", "| building | variant | extended | dedicated "
+                  "| Δ success (points) | Δ iterations |", "|---|---|---|---|---|---|"]  # fmt: skip
+        for c in study.contrasts:
+            ds = _signed(c.d_success, 100, 1) + (" *" if c.d_success[1] > 0 or c.d_success[2] < 0 else "")
+            di = _signed(c.d_iterations, 1, 2) + (
+                " *" if c.d_iterations[1] > 0 or c.d_iterations[2] < 0 else ""
+            )
+            lines.append(
+                f"| {c.rooms}L x {c.agents}A | {c.variant} | {100 * c.extended:.1f} % "
+                f"| {100 * c.dedicated:.1f} % | {ds} | {di} |"
+            )
+    return "\n".join(lines)
+
+
+def write_heatmap(study: Study, path: Path) -> Path:
+    """A heat map of the effects (variants × rows): Δ success in points and Δ mean iterations, the
+    significant cells annotated, the unevaluated ones grey (``plot`` extra)."""
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError as exc:
+        raise ImportError("the heat map needs matplotlib: pip install 'refimpl[plot]'") from exc
+    labels = [label for label in study.variants if label != "paper"]
+    rows = study.rows
+    fig, axes = plt.subplots(1, 2, figsize=(16, 0.42 * len(labels) + 3), constrained_layout=True)
+    for ax, (title, attribute, scale, digits) in zip(
+        axes, (("Δ success [points]", "d_success", 100, 0), ("Δ mean iterations", "d_iterations", 1, 1)),
+        strict=True,
+    ):  # fmt: skip
+        values = np.full((len(labels), len(rows)), np.nan)
+        marked = np.zeros(values.shape, dtype=bool)
+        for i, label in enumerate(labels):
+            for j, row in enumerate(rows):
+                e = study.effect(label, row)
+                if e.status == "run":
+                    values[i, j] = scale * getattr(e, attribute)[0]
+                    marked[i, j] = getattr(e, attribute.replace("d_", "") + "_significant")
+        bound = float(np.nanmax(np.abs(values))) if np.isfinite(values).any() else 1.0
+        colours = plt.get_cmap("RdBu_r").with_extremes(bad="0.75")  # grey: not evaluated
+        image = ax.imshow(
+            np.ma.masked_invalid(values), cmap=colours, vmin=-bound or -1, vmax=bound or 1, aspect="auto"
+        )
+        for i, j in zip(*np.nonzero(marked), strict=True):
+            ax.text(j, i, f"{values[i, j]:+.{digits}f}", ha="center", va="center", fontsize=7)
+        ax.set_xticks(range(len(rows)), rows, rotation=60, ha="right", fontsize=8)
+        ax.set_yticks(range(len(labels)), labels, fontsize=8)
+        ax.set_title(f"{title} vs paper profile (numbers: 95 % interval excludes 0)", fontsize=10)
+        fig.colorbar(image, ax=ax, shrink=0.8)
+    per_row = study.missions * len(study.seeds)
+    fig.suptitle(f"Sensitivity of Table I to the readings — {per_row} paired missions per row; grey: not "
+                 "evaluated (reward readings need retrained weights)")  # fmt: skip
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def study_json(study: Study) -> dict[str, object]:
+    """The study as a JSON-ready dict, with its iteration gaps."""
+    return study.to_dict() | {"iteration_gap": [gap._asdict() for gap in iteration_gap(study)]}

@@ -1,0 +1,408 @@
+"""The sensitivity study of Table I (§IV-A): variants, paired missions, effects (A-220).
+
+Table I is evaluated under the ``paper`` profile, under every other value of each reading of
+``refimpl.readings.READINGS`` changed alone, and under the ``companion`` profile. Every variant of a
+row runs the same missions — mission k of evaluation seed s on the generator ``mission_generators(s, M)[k]``
+— so a row's change is a paired difference per mission (A-220), summarised by its mean and a 95 % interval
+(A-221). A reading that changes the reward acts on a learned policy only through weights trained under it:
+without such weights only BM's rows are evaluated for it (A-222). The tasks (one per row and variant) run
+through :func:`refimpl.sweeps.sweep`, i.e. on local processes or on any executor such as a Dask cluster's.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from concurrent.futures import Executor
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from typing import Any, cast
+
+import numpy as np
+
+from .._validation import check_int, fail
+from ..completion import Reading as Eq12Reading
+from ..completion import Single, fixed_outcome
+from ..distribution import agent_counts
+from ..evaluation import Z_95, mission_generators
+from ..experiments import SCENARIOS, _rows_for
+from ..fast import run_mission_batched, twin_runs
+from ..mission import run_mission
+from ..options import MissionOptions
+from ..policy_store import StoredPolicy
+from ..readings import PROFILES, READINGS, Reading, profile
+from ..subenvironments import partition_states
+from ..sweeps import sweep
+
+__all__ = [
+    "MISSIONS",
+    "SEEDS",
+    "Contrast",
+    "Effect",
+    "Study",
+    "Variant",
+    "dask_executor",
+    "sensitivity",
+    "variants",
+]
+
+SEEDS = (0, 1, 2, 3)  # evaluation seeds of the default study: 4 × 250 = 1,000 missions per row (A-226)
+MISSIONS = 250  # missions per seed
+_BY_NAME = {reading.name: reading for reading in READINGS}
+
+
+@dataclass(frozen=True)
+class Variant:
+    """A set of readings to evaluate Table I under: ``label`` is ``"paper"``, ``"NAME=VALUE"`` (one
+    reading changed) or ``"companion"``; ``readings`` holds every reading's value."""
+
+    label: str
+    readings: Mapping[str, str]
+
+    @property
+    def changed(self) -> tuple[Reading, ...]:
+        """The readings that differ from the paper profile."""
+        return tuple(r for r in READINGS if self.readings[r.name] != r.paper)
+
+    @property
+    def retrain(self) -> bool:
+        """Whether some changed reading changes the reward (it then needs retrained weights, A-222)."""
+        return any(r.retrain for r in self.changed)
+
+
+def variants(names: Sequence[str] | None = None, *, companion: bool = True) -> list[Variant]:
+    """``paper``, then every non-default value of each reading in ``names`` (default: all, in
+    ``READINGS`` order) changed alone, then, if ``companion``, ``companion-eval`` (the companion's
+    readings except those of the reward, which need retraining, A-222) and ``companion``."""
+    chosen = [r.name for r in READINGS] if names is None else list(names)
+    for name in chosen:
+        if name not in _BY_NAME:
+            fail("readings", name, f"must be reading names among {', '.join(_BY_NAME)}")
+    out = [Variant("paper", profile("paper"))]
+    for name in dict.fromkeys(chosen):
+        for value in _BY_NAME[name].values[1:]:
+            out.append(Variant(f"{name}={value}", profile("paper", {name: value})))
+    if companion:
+        inert = {r.name: r.paper for r in READINGS if r.retrain}  # A-222
+        out.append(Variant("companion-eval", profile("companion", inert)))
+        out.append(Variant("companion", profile("companion")))
+    return out
+
+
+@dataclass(frozen=True)
+class _Task:
+    """One row of Table I under one variant: the missions of every seed, in (seed, index) order."""
+
+    rooms: int
+    agents: int
+    team: tuple[Any, ...]
+    pse_rooms: int
+    l: int
+    readings: tuple[tuple[str, str], ...]  # the mission readings that differ from the paper profile
+    seeds: tuple[int, ...]
+    missions: int
+    engine: str
+
+
+def _mission_options(task: _Task) -> dict[str, Any]:
+    """The options of :func:`refimpl.mission.run_mission` for a task: its readings are option fields."""
+    return {"pse_rooms": task.pse_rooms, "l": task.l, "keep_beliefs": False} | dict(task.readings)
+
+
+def _run_task(task: _Task) -> tuple[np.ndarray, np.ndarray]:
+    """(success, iterations) of every mission of ``task``, by the twin or by the reference loop."""
+    rngs = [rng for seed in task.seeds for rng in mission_generators(seed, task.missions)]
+    options = _mission_options(task)
+    if task.engine == "fast":
+        records = run_mission_batched(task.rooms, task.agents, list(task.team), rngs, **options)
+    else:
+        records = [run_mission(task.rooms, task.agents, list(task.team), rng=rng, **options) for rng in rngs]
+    success = np.array([record.success for record in records], dtype=bool)
+    return success, np.array([record.iterations for record in records], dtype=np.int64)
+
+
+def _interval(differences: np.ndarray) -> tuple[float, float, float]:
+    """Mean of paired differences and its 95 % normal interval, mean ± z·s/√n (A-221)."""
+    mean = float(differences.mean())
+    if differences.size < 2:
+        return mean, mean, mean
+    half = Z_95 * float(differences.std(ddof=1)) / math.sqrt(differences.size)
+    return mean, mean - half, mean + half
+
+
+@dataclass(frozen=True)
+class Effect:
+    """One row of Table I under one variant, and its paired change from the paper profile.
+
+    ``status`` is ``"run"``, ``"needs retrained weights"`` (a reward reading on a learned row, A-222) or
+    ``"fixed outcome"`` (Eq. (12) holds before the first step, A-192; ``note`` says why). ``engine`` is
+    ``"fast"`` (the twin), ``"reference"`` (the plain loop, where the twin does not run the readings) or
+    ``"summary"`` (a reading of how the figures are computed: the paper profile's missions, A-223).
+    Success figures are rates; ``d_success`` and ``d_iterations`` are (mean, low, high) of the paired
+    difference, success in rate units.
+    """
+
+    rooms: int
+    agents: int
+    policy: str
+    variant: str
+    status: str
+    engine: str = ""
+    note: str = ""
+    missions: int = 0
+    success_rate: float = math.nan
+    iterations_mean: float = math.nan
+    iterations_std: float = math.nan
+    d_success: tuple[float, float, float] = (math.nan, math.nan, math.nan)
+    d_iterations: tuple[float, float, float] = (math.nan, math.nan, math.nan)
+
+    @property
+    def row(self) -> str:
+        return f"{self.rooms}L x {self.agents}A, {self.policy}"
+
+    @property
+    def success_significant(self) -> bool:
+        """The success interval excludes zero."""
+        return self.status == "run" and (self.d_success[1] > 0 or self.d_success[2] < 0)
+
+    @property
+    def iterations_significant(self) -> bool:
+        """The iterations interval excludes zero."""
+        return self.status == "run" and (self.d_iterations[1] > 0 or self.d_iterations[2] < 0)
+
+    def to_dict(self) -> dict[str, Any]:
+        out = {name: getattr(self, name) for name in self.__dataclass_fields__}
+        out["d_success"], out["d_iterations"] = list(self.d_success), list(self.d_iterations)
+        out["success_significant"] = self.success_significant
+        out["iterations_significant"] = self.iterations_significant
+        return {k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in out.items()}
+
+
+@dataclass(frozen=True)
+class Contrast:
+    """Extended minus dedicated policy in one building under one variant, paired per mission (§IV-A,
+    A-220): both success rates, and (mean, low, high) of the differences in success and iterations."""
+
+    rooms: int
+    agents: int
+    variant: str
+    extended: float
+    dedicated: float
+    d_success: tuple[float, float, float]
+    d_iterations: tuple[float, float, float]
+
+    def to_dict(self) -> dict[str, Any]:
+        out = {name: getattr(self, name) for name in self.__dataclass_fields__}
+        return out | {"d_success": list(self.d_success), "d_iterations": list(self.d_iterations)}
+
+
+@dataclass(frozen=True)
+class Study:
+    """A sensitivity study: its design and one :class:`Effect` per (variant, row), variants outermost."""
+
+    seeds: tuple[int, ...]
+    missions: int
+    l: int
+    variants: tuple[str, ...]
+    effects: tuple[Effect, ...]
+    contrasts: tuple[Contrast, ...] = ()
+    trained: tuple[str, ...] = field(default=())
+
+    def effect(self, variant: str, row: str) -> Effect:
+        """The effect of ``variant`` on ``row`` (e.g. ``"18L x 5A, BM"``)."""
+        for effect in self.effects:
+            if effect.variant == variant and effect.row == row:
+                return effect
+        fail("row", (variant, row), "is not a (variant, row) of this study")
+
+    @property
+    def rows(self) -> tuple[str, ...]:
+        return tuple(dict.fromkeys(effect.row for effect in self.effects))
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "seeds": list(self.seeds),
+            "missions_per_seed": self.missions,
+            "missions_per_row": self.missions * len(self.seeds),
+            "l": self.l,
+            "variants": list(self.variants),
+            "trained": list(self.trained),
+            "effects": [effect.to_dict() for effect in self.effects],
+            "contrasts": [contrast.to_dict() for contrast in self.contrasts],
+        }
+
+
+def _fixed(rooms: int, agents: int, pse_rooms: int, l: int, readings: Mapping[str, str]) -> str | None:
+    counts = agent_counts(agents, len(partition_states(rooms, pse_rooms)))
+    reading, single = cast(Eq12Reading, readings["reading"]), cast(Single, readings["single"])
+    return fixed_outcome(counts, l, reading=reading, single=single)
+
+
+def _summarise(
+    rooms: int, agents: int, policy: str, variant: Variant, engine: str, ours: Any, base: Any
+) -> Effect:
+    success, iterations = ours
+    ddof = 0 if variant.readings["spread"] == "population" else 1  # A-066, A-194
+    std = float(iterations.std(ddof=ddof)) if iterations.size > 1 else 0.0
+    return Effect(
+        rooms,
+        agents,
+        policy,
+        variant.label,
+        "run",
+        engine,
+        missions=int(success.size),
+        success_rate=float(success.mean()),
+        iterations_mean=float(iterations.mean()),
+        iterations_std=std,
+        d_success=_interval(success.astype(np.float64) - base[0]),
+        d_iterations=_interval(iterations.astype(np.float64) - base[1]),
+    )
+
+
+def sensitivity(
+    policies: Mapping[str, StoredPolicy],
+    *,
+    seeds: Sequence[int] = SEEDS,
+    missions: int = MISSIONS,
+    readings: Sequence[str] | None = None,
+    companion: bool = True,
+    l: int = 2,
+    scenarios: Sequence[tuple[int, int]] = SCENARIOS,
+    trained: Mapping[str, Mapping[str, StoredPolicy]] | None = None,
+    executor: Executor | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> Study:
+    """Table I under each variant of :func:`variants` (``readings``, ``companion``) and its paired change
+    from the ``paper`` profile per row, §IV-A (A-220–A-223).
+
+    Each row runs ``missions`` missions for each evaluation seed of ``seeds``, the same ones under every
+    variant. ``trained`` maps a variant label (``"end_tour=added"``, ``"companion"``) to a policy set
+    trained under it, used for that variant's learned rows; without one, a variant that changes the reward
+    leaves the learned rows unevaluated (A-222). Tasks run through :func:`refimpl.sweeps.sweep` on
+    ``executor`` (default: local processes); ``progress(done, total)`` is called as each task finishes.
+    """
+    seeds = tuple(check_int("seeds", seed, minimum=0) for seed in seeds)
+    if not seeds or len(set(seeds)) != len(seeds):
+        fail("seeds", seeds, "must be one or more distinct evaluation seeds")
+    missions = check_int("missions", missions, minimum=1)
+    l = check_int("l", l, minimum=1)
+    chosen = variants(readings, companion=companion)
+    trained = dict(trained or {})
+    for label in trained:
+        if label not in [v.label for v in chosen]:
+            fail("trained", label, f"must name variants of this study ({', '.join(v.label for v in chosen)})")
+
+    plan: list[tuple[Variant, int, int, str, Any]] = []  # (variant, rooms, agents, policy, task or why)
+    tasks: dict[_Task, int] = {}
+    for variant in chosen:
+        rows = _study_rows(policies, scenarios)
+        extra = _study_rows(trained[variant.label], scenarios) if variant.label in trained else None
+        mission = tuple(
+            (r.name, variant.readings[r.name])
+            for r in READINGS
+            if r.scope != "summary" and variant.readings[r.name] != r.paper
+        )
+        engine = "fast" if twin_runs(MissionOptions.of(**dict(mission))) else "reference"
+        for k, (rooms, agents, name, team, pse_rooms) in enumerate(rows):
+            learned = name != "BM"
+            if extra is not None and learned:
+                team = extra[k][3]
+            reason = _fixed(rooms, agents, pse_rooms, l, variant.readings)
+            if reason is not None:
+                plan.append((variant, rooms, agents, name, ("fixed outcome", reason)))
+            elif variant.retrain and learned and extra is None:
+                why = ", ".join(r.name for r in variant.changed if r.retrain)
+                note = f"{why} changes the reward: evaluate with weights trained under it (trained=)"
+                plan.append((variant, rooms, agents, name, ("needs retrained weights", note)))
+            else:
+                task = _Task(rooms, agents, tuple(team), pse_rooms, l, mission, seeds, missions, engine)
+                plan.append((variant, rooms, agents, name, tasks.setdefault(task, len(tasks))))
+    task_list = list(tasks)
+    done = iter(range(1, len(task_list) + 1))
+    report = None if progress is None else (lambda _: progress(next(done), len(task_list)))
+    results = sweep(_run_task, task_list, executor=executor, progress=report)
+
+    base: dict[tuple[int, int, str], tuple[np.ndarray, ...]] = {}
+    for variant, rooms, agents, name, key in plan:
+        if variant.label == "paper" and isinstance(key, int):
+            base[(rooms, agents, name)] = tuple(x.astype(np.float64) for x in results[key])
+    effects: list[Effect] = []
+    for variant, rooms, agents, name, key in plan:
+        if not isinstance(key, int):
+            effects.append(Effect(rooms, agents, name, variant.label, key[0], note=key[1]))
+            continue
+        used = task_list[key].engine
+        if all(r.scope == "summary" for r in variant.changed) and variant.changed:
+            used = "summary"
+        paired = base.get((rooms, agents, name))
+        if paired is None:
+            why = "the paper profile's outcome is fixed here (A-192): no missions to pair with"
+            effects.append(Effect(rooms, agents, name, variant.label, "fixed outcome", note=why))
+            continue
+        effects.append(_summarise(rooms, agents, name, variant, used, results[key], paired))
+    contrasts = tuple(
+        _contrast(variant.label, rooms, agents, results[extended], results[dedicated])
+        for variant, rooms, agents, extended, dedicated in _pairs(plan)
+        if variant.label in PROFILES or variant.label == "companion-eval"
+    )
+    labels = tuple(v.label for v in chosen)
+    return Study(seeds, missions, l, labels, tuple(effects), contrasts, tuple(trained))
+
+
+def _pairs(
+    plan: Sequence[tuple[Variant, int, int, str, Any]],
+) -> Iterator[tuple[Variant, int, int, int, int]]:
+    """(variant, rooms, agents, extended task, dedicated task) for each building with both rows run."""
+    keys = {
+        (v.label, rooms, agents, name): key for v, rooms, agents, name, key in plan if isinstance(key, int)
+    }
+    for variant, rooms, agents, name, key in plan:
+        if isinstance(key, int) and name.endswith(" extended"):
+            dedicated = keys.get((variant.label, rooms, agents, f"{rooms}Lx{agents}A"))
+            if dedicated is not None:
+                yield variant, rooms, agents, key, dedicated
+
+
+def _contrast(variant: str, rooms: int, agents: int, extended: Any, dedicated: Any) -> Contrast:
+    return Contrast(
+        rooms,
+        agents,
+        variant,
+        float(extended[0].mean()),
+        float(dedicated[0].mean()),
+        _interval(extended[0].astype(np.float64) - dedicated[0]),
+        _interval(extended[1].astype(np.float64) - dedicated[1]),
+    )
+
+
+def _study_rows(
+    policies: Mapping[str, StoredPolicy], scenarios: Sequence[tuple[int, int]]
+) -> list[tuple[int, int, str, Sequence[Any], int]]:
+    """(rooms, agents, policy name, team, PSE rooms) of every row of Table I, in its order."""
+    return [
+        (rooms, agents, name, team, pse_rooms)
+        for rooms, agents in scenarios
+        for name, team, pse_rooms in _rows_for(rooms, agents, dict(policies))
+    ]
+
+
+@contextmanager
+def dask_executor(scheduler: str | None, workers: int | None = None) -> Iterator[Executor | None]:
+    """The executor for a study's sweep: None (local processes) when ``scheduler`` is None, else a Dask
+    ``Client``'s executor — on a new ``LocalCluster`` of ``workers`` processes for ``"local"``, or on the
+    scheduler at the address given (``dask`` extra)."""
+    if scheduler is None:
+        yield None
+        return
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError as exc:
+        raise ImportError("a Dask scheduler needs dask.distributed: pip install 'refimpl[dask]'") from exc
+    if scheduler == "local":
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, dashboard_address=None)
+        with cluster, Client(cluster) as client:
+            yield client.get_executor()
+    else:
+        with Client(scheduler) as client:
+            yield client.get_executor()
