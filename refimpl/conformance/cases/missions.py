@@ -207,6 +207,11 @@ TABLE: dict[str, tuple[Row, ...]] = {
             ("fire-room-beyond", "the fire is in a room 0 … n_rooms - 1",
              ve("fire_room", "must be < n_rooms = 4"),
              dict(REPLAY, fire_room=4)),
+            ("fixed-outcome-l-above-team", "Eq. (12) as printed holds before step 1 when l > N_w(0) (A-192)",
+             ve("l", "holds before the first step"), dict(REPLAY, l=3)),
+            ("fixed-outcome-small-block", "8 rooms as 4 + 4 with 3 agents: N(0) = (2, 1) < l = 2 (A-192)",
+             ve("l", "holds before the first step"),
+             dict(REPLAY, n_rooms=8, n_agents=3, observations=[[2, 2, 2]])),
         ),
     ),
 }
