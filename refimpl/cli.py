@@ -45,6 +45,7 @@ from .policy_store import (
 )
 from .readings import PROFILES, TRAINING_READINGS, profile, training_profile
 from .readings import READINGS as SOURCE_READINGS
+from .sensitivity.command import register as register_sensitivity
 
 __all__ = ["main"]
 
@@ -442,6 +443,7 @@ def build_parser() -> argparse.ArgumentParser:
     train_parser.set_defaults(handler=_cmd_train)
 
     register_conformance(sub)
+    register_sensitivity(sub)
     return parser
 
 
