@@ -728,8 +728,8 @@ EXEMPT_PACKAGES = {
     "refimpl.fast.kernels": "unchecked kernels, package-internal (issue 13 §2): callers check first",
     "refimpl.fast.checks": "the fast twin's input checks, fuzzed through every fast function that uses them",
     "refimpl.paper": "the paper's index as data and its lookups, held against the docs by its own test",
-    "refimpl.sensitivity": "the sensitivity study (issue 11), landed after this table: not fuzzed yet (an open "
-    "gap, reported); its CLI errors are one line through the same main()",
+    "refimpl.sensitivity": "the sensitivity study (issue 11), landed after this table: not fuzzed yet "
+    "(an open gap, reported); its CLI errors are one line through the same main()",
 }
 
 
