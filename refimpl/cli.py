@@ -194,7 +194,7 @@ def _team(policy: str, rooms: int, agents: int, weights: Path) -> tuple[list[obj
     return [QPolicy(network, pse_rooms) for network in stored[label].networks], pse_rooms
 
 
-def _progress_bar(total: int, description: str, unit: str = "row") -> Any:
+def progress_bar(total: int, description: str, unit: str = "row") -> Any:
     """A progress bar on stderr: tqdm's when stderr is a terminal and the ``progress`` extra is installed;
     plain lines (no carriage returns) when stderr is not a terminal (a log); else a silent stand-in."""
     if not sys.stderr.isatty():
@@ -281,7 +281,7 @@ def _train(args: argparse.Namespace, folder: Path) -> None:
     )
     started = time.perf_counter()
     readings = _training_readings(args)  # A-160, A-161
-    with _progress_bar(budget * len(SCENARIOS), "training", unit=unit) as bar:
+    with progress_bar(budget * len(SCENARIOS), "training", unit=unit) as bar:
         results = train_scenarios(  # ticks after every episode batch of every scenario
             None if options else budget,
             args.seed,
@@ -317,7 +317,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     require_scenarios(policies, [scenario_label(*s) for s in SCENARIOS], str(Path(weights) / "manifest.json"))
     started = time.perf_counter()
     n_rows = sum(2 if s == PSE else 3 for s in SCENARIOS)
-    with _progress_bar(n_rows, "Table I", unit="rows") as bar:
+    with progress_bar(n_rows, "Table I", unit="rows") as bar:
 
         def advance(label: str) -> None:
             bar.update(1)

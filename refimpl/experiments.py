@@ -171,7 +171,7 @@ class TableRow:
     paper: tuple[float, float, float]
 
 
-def _rows_for(
+def table_rows_for(
     rooms: int, agents: int, policies: dict[str, StoredPolicy]
 ) -> list[tuple[str, Sequence[object], int]]:
     """(policy name, team, PSE rooms) for the teams of one building, in Table I's order."""
@@ -209,7 +209,7 @@ def table_one(
     run = engines[engine]
     rows = []
     for rooms, agents in scenarios:
-        for name, team, pse_rooms in _rows_for(rooms, agents, policies):
+        for name, team, pse_rooms in table_rows_for(rooms, agents, policies):
             if progress is not None:
                 progress(f"{rooms}L x {agents}A, {name}")
             result = run(rooms, agents, team, missions=missions, seed=seed, pse_rooms=pse_rooms, **options)

@@ -9,7 +9,7 @@ import pytest
 
 from refimpl.cli import main
 from refimpl.evaluation import Z_95, evaluate
-from refimpl.experiments import _rows_for
+from refimpl.experiments import table_rows_for
 from refimpl.policy_store import load_policies
 from refimpl.readings import PROFILES, READINGS
 from refimpl.sensitivity import (
@@ -42,7 +42,7 @@ def study(policies):
 
 def _pooled(policies, name, **options):
     """success and iterations of every mission of SMALL, by the reference loop, one seed after another."""
-    (team, pse_rooms) = next((t, p) for n, t, p in _rows_for(18, 5, policies) if n == name)
+    (team, pse_rooms) = next((t, p) for n, t, p in table_rows_for(18, 5, policies) if n == name)
     results = [
         evaluate(18, 5, team, missions=SMALL["missions"], seed=seed, pse_rooms=pse_rooms, **options)
         for seed in SMALL["seeds"]

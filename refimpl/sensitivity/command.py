@@ -97,7 +97,7 @@ def register(subparsers: Any) -> None:
 
 
 def _cmd_sensitivity(args: argparse.Namespace) -> int:
-    from ..cli import _progress_bar  # the command line's optional tqdm bar
+    from ..cli import progress_bar  # the command line's optional tqdm bar
 
     policies = load_policies(args.weights)
     trained = {label: load_policies(folder) for label, folder in args.trained}
@@ -105,7 +105,7 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
     started = time.perf_counter()
     with (
         dask_executor(args.scheduler, args.workers) as executor,
-        _progress_bar(0, "sensitivity", "task") as bar,
+        progress_bar(0, "sensitivity", "task") as bar,
     ):
         study = sensitivity(
             policies,

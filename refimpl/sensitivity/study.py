@@ -25,7 +25,7 @@ from ..completion import Reading as Eq12Reading
 from ..completion import Single, fixed_outcome
 from ..distribution import agent_counts
 from ..evaluation import Z_95, mission_generators
-from ..experiments import SCENARIOS, _rows_for
+from ..experiments import SCENARIOS, table_rows_for
 from ..fast import run_mission_batched, twin_runs
 from ..mission import run_mission
 from ..options import MissionOptions
@@ -383,7 +383,7 @@ def _study_rows(
     return [
         (rooms, agents, name, team, pse_rooms)
         for rooms, agents in scenarios
-        for name, team, pse_rooms in _rows_for(rooms, agents, dict(policies))
+        for name, team, pse_rooms in table_rows_for(rooms, agents, dict(policies))
     ]
 
 
