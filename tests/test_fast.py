@@ -298,7 +298,7 @@ def test_novelty_biased_rejects_bad_beliefs():
 # --- the mission twin ---------------------------------------------------------------------------------------
 
 
-def _scouting_network(pse_rooms: int, seed: int, hidden: tuple[int, ...] = (8,)) -> QNetwork:
+def scouting_network(pse_rooms: int, seed: int, hidden: tuple[int, ...] = (8,)) -> QNetwork:
     """A random QNetwork of the PSE's shape whose ``end`` output is pushed down, so missions run on."""
     net = QNetwork.init(2 * (pse_rooms + 1), pse_rooms + 1, hidden, rng=np.random.default_rng(seed))
     layers = [(W, b.copy()) for W, b in net.layers]
@@ -327,8 +327,8 @@ def scenarios(draw):
     seed = draw(st.integers(0, 2**16))
     members = {
         "greedy": lambda: Greedy(),
-        "net": lambda: _scouting_network(pse_rooms, seed),
-        "net.forward": lambda: QPolicy(_scouting_network(pse_rooms, seed + 1, (6, 5)).forward, pse_rooms),
+        "net": lambda: scouting_network(pse_rooms, seed),
+        "net.forward": lambda: QPolicy(scouting_network(pse_rooms, seed + 1, (6, 5)).forward, pse_rooms),
         "callable": lambda: lambda x: x[: pse_rooms + 1] - x[pse_rooms + 1 :],
         "rule": lambda: _LowestRoom(),
     }
@@ -357,7 +357,7 @@ def test_run_mission_batched_records_equal_the_reference_loop(scenario, seed, co
 
 
 def test_run_mission_batched_equal_on_table_one_scenarios():
-    net = _scouting_network(10, 3, (16, 16))
+    net = scouting_network(10, 3, (16, 16))
     for n_rooms, n_agents in [(10, 3), (18, 5), (20, 6), (25, 8)]:
         for team, pse in [([net], 10), ([Greedy()], n_rooms)]:
             rngs = mission_generators(11, 8)
@@ -369,7 +369,7 @@ def test_run_mission_batched_equal_on_table_one_scenarios():
 
 
 def test_evaluate_batched_equals_evaluate():
-    team = [_scouting_network(10, 5)]
+    team = [scouting_network(10, 5)]
     assert evaluate_batched(18, 5, team, missions=12, seed=4) == evaluate(18, 5, team, missions=12, seed=4)
 
 
@@ -378,7 +378,7 @@ def test_run_mission_batched_of_no_generators():
 
 
 def test_run_mission_batched_reports_the_policy_error_of_the_reference():
-    wrong_shape = _scouting_network(10, 1)  # 22 inputs, but the PSE below has 3 rooms
+    wrong_shape = scouting_network(10, 1)  # 22 inputs, but the PSE below has 3 rooms
     with pytest.raises(PolicyError) as reference:
         run_mission(7, 9, [Greedy(), wrong_shape], rng=mission_generators(2, 1)[0], pse_rooms=3)
     with pytest.raises(PolicyError, match=r"^mission 0: agent 3 at step 1: its policy failed: x=") as twin:

@@ -12,7 +12,7 @@ from refimpl.fast import run_mission_batched, twin_runs
 from refimpl.mission import Mission, run_mission
 from refimpl.options import MissionOptions
 from refimpl.readings import PROFILES, READINGS
-from tests.test_fast import _scouting_network
+from tests.test_fast import scouting_network
 
 SEEDS = range(12)
 
@@ -36,7 +36,7 @@ def test_same_step_timing_changes_missions_only_from_their_first_end():
 
 
 def test_uncoordinated_single_environment_only_drops_the_coordinated_end():
-    team = [_scouting_network(10, 3)]
+    team = [scouting_network(10, 3)]
     paper, free = _runs(10, 3, team), _runs(10, 3, team, single="uncoordinated")
     assert any(a != b for a, b in zip(paper, free, strict=True))
     for a, b in zip(paper, free, strict=True):
@@ -59,7 +59,7 @@ def test_nb_readings_change_nothing_without_nb(name, value):
 
 
 def test_success_rule_changes_only_the_claim():
-    team = [_scouting_network(10, 3)]
+    team = [scouting_network(10, 3)]
     for value in ("unanimous", "unanimous-u", "scaled", "by-script"):
         for a, b in zip(_runs(18, 5, team), _runs(18, 5, team, success_rule=value), strict=True):
             assert a.trace == b.trace and a.fire_room == b.fire_room
@@ -95,7 +95,7 @@ def test_population_spread_changes_only_the_spread():
 @pytest.mark.parametrize("name", ["rank_ties", "home_tours", "end_tour", "model_20", "bm_ties"])
 def test_reward_readings_leave_a_learned_policy_alone(name):
     reading = next(r for r in READINGS if r.name == name)
-    team = [_scouting_network(10, 3)]
+    team = [scouting_network(10, 3)]
     a, b = _runs(20, 6, team), _runs(20, 6, team, **{name: reading.companion})
     assert [r.trace for r in a] == [r.trace for r in b]
 
@@ -127,7 +127,7 @@ def test_the_twin_refuses_a_reading_it_does_not_run():
 
 
 def test_a_fixed_outcome_is_refused_in_both_loops_unless_asked():
-    team = [_scouting_network(10, 3)]
+    team = [scouting_network(10, 3)]
     for run in (
         lambda **o: run_mission(15, 3, team, rng=np.random.default_rng(0), **o),
         lambda **o: run_mission_batched(15, 3, team, mission_generators(0, 2), **o),

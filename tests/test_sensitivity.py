@@ -21,7 +21,7 @@ from refimpl.sensitivity import (
     variants,
     write_heatmap,
 )
-from refimpl.sensitivity.study import _interval
+from refimpl.sensitivity.study import paired_interval
 
 BUILDING = ((18, 5),)  # three rows: dedicated, extended, BM
 SMALL = {"seeds": (0, 1), "missions": 6, "scenarios": BUILDING}
@@ -118,10 +118,10 @@ def test_a_fixed_outcome_is_reported_not_run(policies):
 
 
 def test_interval_of_paired_differences():
-    mean, low, high = _interval(np.array([1.0, 0.0, 1.0, 0.0]))
+    mean, low, high = paired_interval(np.array([1.0, 0.0, 1.0, 0.0]))
     half = Z_95 * np.std([1, 0, 1, 0], ddof=1) / 2
     assert (mean, low, high) == pytest.approx((0.5, 0.5 - half, 0.5 + half))
-    assert _interval(np.zeros(5)) == (0.0, 0.0, 0.0)
+    assert paired_interval(np.zeros(5)) == (0.0, 0.0, 0.0)
 
 
 def test_marks_only_intervals_that_exclude_zero():

@@ -121,7 +121,7 @@ def _run_task(task: _Task) -> tuple[np.ndarray, np.ndarray]:
     return success, np.array([record.iterations for record in records], dtype=np.int64)
 
 
-def _interval(differences: np.ndarray) -> tuple[float, float, float]:
+def paired_interval(differences: np.ndarray) -> tuple[float, float, float]:
     """Mean of paired differences and its 95 % normal interval, mean ± z·s/√n (A-221)."""
     mean = float(differences.mean())
     if differences.size < 2:
@@ -255,8 +255,8 @@ def _summarise(
         success_rate=float(success.mean()),
         iterations_mean=float(iterations.mean()),
         iterations_std=std,
-        d_success=_interval(success.astype(np.float64) - base[0]),
-        d_iterations=_interval(iterations.astype(np.float64) - base[1]),
+        d_success=paired_interval(success.astype(np.float64) - base[0]),
+        d_iterations=paired_interval(iterations.astype(np.float64) - base[1]),
     )
 
 
@@ -371,8 +371,8 @@ def _contrast(variant: str, rooms: int, agents: int, extended: Any, dedicated: A
         variant,
         float(extended[0].mean()),
         float(dedicated[0].mean()),
-        _interval(extended[0].astype(np.float64) - dedicated[0]),
-        _interval(extended[1].astype(np.float64) - dedicated[1]),
+        paired_interval(extended[0].astype(np.float64) - dedicated[0]),
+        paired_interval(extended[1].astype(np.float64) - dedicated[1]),
     )
 
 
