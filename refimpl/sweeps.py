@@ -14,7 +14,7 @@ import signal
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from concurrent.futures import Executor, ProcessPoolExecutor
 from dataclasses import dataclass, field
-from typing import Any, TypeVar
+from typing import Any, TypeVar, cast
 
 from ._validation import check_int, fail
 from .evaluation import Evaluation
@@ -78,11 +78,32 @@ def interruptible_pool(
     try:
         yield pool
     except BaseException:
-        for process in list((pool._processes or {}).values()):  # no public way before Python 3.14
-            process.terminate()
-        pool.shutdown(wait=False, cancel_futures=True)
+        _stop(pool)
         raise
     pool.shutdown()
+
+
+def _stop(pool: ProcessPoolExecutor) -> None:
+    """Terminate the pool's workers and let its manager thread finish, so that the interpreter can exit.
+
+    A worker terminated while it sends a result leaves half a message in the result pipe; the pool's
+    manager thread would wait for the rest for ever, and the interpreter waits for that thread at exit.
+    Once the workers are gone, the parent's own end is the pipe's last writer: closing it turns the wait
+    into an end of file, which the manager treats as a broken pool and cleans up. There is no public way
+    to do either before Python 3.14, hence the private attributes.
+    """
+    processes = list((pool._processes or {}).values())
+    results = pool._result_queue
+    for process in processes:
+        process.terminate()
+    for process in processes:
+        process.join(5.0)
+        if process.exitcode is None:  # still starting, or ignoring SIGTERM
+            process.kill()
+            process.join()
+    if results is not None:
+        cast(Any, results)._writer.close()
+    pool.shutdown(wait=False, cancel_futures=True)
 
 
 @dataclass(frozen=True)

@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
 from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -112,3 +116,40 @@ def test_sweep_reports_each_result_in_task_order():
     with ThreadPoolExecutor(2) as pool:
         results = sweep(abs, [-3, 1, -2, 5], executor=pool, progress=seen.append)
     assert results == seen == [3, 1, 2, 5]
+
+
+HALF_SENT = """
+import struct, sys, time
+from concurrent.futures import wait
+from refimpl.sweeps import interruptible_pool
+
+def half_sent(_):
+    # A worker stopped part-way through sending its result: the length of a long message, then nothing.
+    caller = sys._getframe(1)
+    while "result_queue" not in caller.f_locals:
+        caller = caller.f_back
+    caller.f_locals["result_queue"]._writer._send(struct.pack("!i", 1 << 20))
+    time.sleep(600)
+
+if __name__ == "__main__":
+    try:
+        with interruptible_pool(1) as pool:
+            future = pool.submit(half_sent, 0)
+            time.sleep(2.0)  # the header is in the pipe, and the manager thread reads the rest
+            raise KeyboardInterrupt
+    except KeyboardInterrupt:
+        print("stopped")
+"""
+
+
+def test_an_interrupted_pool_exits_although_a_worker_died_mid_result(tmp_path):
+    """The hang a Ctrl-C once met (A-154): a worker terminated while it sent its result left the pool's
+    manager thread waiting for the rest, and the interpreter waiting for that thread at exit."""
+    script = tmp_path / "half_sent.py"
+    script.write_text(HALF_SENT)
+    root = Path(__file__).resolve().parents[1]
+    env = os.environ | {"PYTHONPATH": str(root)}
+    done = subprocess.run(
+        [sys.executable, str(script)], capture_output=True, text=True, env=env, timeout=60, check=False
+    )
+    assert done.returncode == 0 and done.stdout.strip() == "stopped", done.stderr
