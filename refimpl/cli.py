@@ -43,7 +43,14 @@ from .policy_store import (
     save_policies,
     scenario_label,
 )
-from .readings import PROFILES, TRAINING_READINGS, profile, training_profile
+from .readings import (
+    PROFILES,
+    TRAINED_MODEL_READINGS,
+    TRAINING_READINGS,
+    profile,
+    training_profile,
+    untrained_readings,
+)
 from .readings import READINGS as SOURCE_READINGS
 from .sensitivity.command import register as register_sensitivity
 
@@ -149,21 +156,41 @@ def _profile_options(parser: argparse.ArgumentParser) -> None:
         default=[],
         metavar="NAME=VALUE",
         help="one reading on top of the profile (repeatable): "
-        + ", ".join(r.name for r in (*SOURCE_READINGS, *TRAINING_READINGS)),
+        + ", ".join(r.name for r in (*SOURCE_READINGS, *TRAINING_READINGS))
+        + "; training takes the training readings and "
+        + ", ".join(r.name for r in TRAINED_MODEL_READINGS),
     )
 
 
+_TRAINING_ONLY = {reading.name for reading in TRAINING_READINGS}
+_TRAINED = _TRAINING_ONLY | {reading.name for reading in TRAINED_MODEL_READINGS}
+
+
 def _settings(args: argparse.Namespace, training: bool) -> dict[str, str]:
-    """The --set NAME=VALUE pairs of the training readings (``training``) or of the others."""
-    names = {reading.name for reading in TRAINING_READINGS}
-    overrides = {}
+    """The --set NAME=VALUE pairs for training (``training``) or for evaluation. ``train`` hands every pair
+    to training (which refuses a reading it does not take); ``reproduce --train`` gives training the
+    training readings and the model readings the learners see (A-241), evaluation all but the training
+    readings; without training, a training reading is refused (never ignored)."""
+    pairs = {}
     for item in args.readings:
         name, sep, value = item.partition("=")
         if not sep:
             raise CliError(f"--set={item!r}: must be NAME=VALUE")
-        if (name.strip() in names) == training:
-            overrides[name.strip()] = value.strip()
-    return overrides
+        pairs[name.strip()] = value.strip()
+    if training:
+        evaluates = args.command == "reproduce"
+        return {name: value for name, value in pairs.items() if name in _TRAINED or not evaluates}
+    for name, value in pairs.items():
+        if name in _TRAINING_ONLY and not getattr(args, "train", False):
+            raise CliError(f"--set={name}={value}: a training reading: give it to train or reproduce --train")
+    return {name: value for name, value in pairs.items() if name not in _TRAINING_ONLY}
+
+
+def _note_weights(configs: Sequence[Any], args: argparse.Namespace) -> None:
+    """Say on stderr when the learned policies were trained under other reward readings (A-222, A-241)."""
+    note = untrained_readings(configs, _profile(args))
+    if note is not None:
+        print(f"note: {note}", file=sys.stderr)
 
 
 def _profile(args: argparse.Namespace) -> dict[str, Any]:
@@ -182,16 +209,17 @@ def _chosen_options(args: argparse.Namespace) -> dict[str, Any]:
 POLICIES = ("bm", "extended", "dedicated")
 
 
-def _team(policy: str, rooms: int, agents: int, weights: Path) -> tuple[list[object], int]:
-    """The decision rules and the PSE size for a named policy."""
+def _team(policy: str, rooms: int, agents: int, weights: Path) -> tuple[list[object], int, list[Any]]:
+    """The decision rules, the PSE size and the training configs of the weights for a named policy."""
     if policy == "bm":
-        return [Greedy()], rooms
+        return [Greedy()], rooms, []
     stored = load_policies(weights)
     label = scenario_label(*PSE) if policy == "extended" else scenario_label(rooms, agents)
     if label not in stored:
         raise CliError(f"--policy={policy!r}: no trained {label} team in {weights} (have {sorted(stored)})")
     pse_rooms = PSE[0] if policy == "extended" else rooms
-    return [QPolicy(network, pse_rooms) for network in stored[label].networks], pse_rooms
+    rules: list[object] = [QPolicy(network, pse_rooms) for network in stored[label].networks]
+    return rules, pse_rooms, [stored[label].config]
 
 
 def progress_bar(total: int, description: str, unit: str = "row") -> Any:
@@ -256,7 +284,8 @@ def _print_evaluation(title: str, result: Evaluation, args: argparse.Namespace) 
 def _cmd_evaluate(args: argparse.Namespace) -> int:
     if args.policy not in POLICIES:
         raise CliError(f"--policy={args.policy!r}: must be one of {', '.join(POLICIES)}")
-    team, pse_rooms = _team(args.policy, args.rooms, args.agents, args.weights)
+    team, pse_rooms, configs = _team(args.policy, args.rooms, args.agents, args.weights)
+    _note_weights(configs, args)
     result = evaluate(
         args.rooms,
         args.agents,
@@ -297,7 +326,8 @@ FIGURES = ("fig2_training_reward.png", "fig3_success_rate.png")
 
 
 def _training_readings(args: argparse.Namespace) -> dict[str, Any]:
-    """The training profile's TrainingConfig keywords with every --set applied (A-160, A-161, A-180)."""
+    """The training profile's TrainingConfig keywords with every --set applied (A-160, A-161, A-240,
+    A-241)."""
     return training_profile(args.profile, _settings(args, training=True))
 
 
@@ -315,6 +345,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         _train(args, weights)
     policies = load_policies(weights)
     require_scenarios(policies, [scenario_label(*s) for s in SCENARIOS], str(Path(weights) / "manifest.json"))
+    _note_weights([policies[scenario_label(*s)].config for s in SCENARIOS], args)
     started = time.perf_counter()
     n_rows = sum(2 if s == PSE else 3 for s in SCENARIOS)
     with progress_bar(n_rows, "Table I", unit="rows") as bar:

@@ -19,8 +19,8 @@ from typing import Any, Literal
 from ._validation import fail
 from .baselines import Greedy
 from .evaluation import Evaluation, evaluate
-from .fast import evaluate_batched, train_batched
-from .learning import TrainingConfig, TrainingResult
+from .fast import evaluate_batched, train_batched, twin_trains
+from .learning import TrainingConfig, TrainingResult, train
 from .policies import QPolicy
 from .policy_store import StoredPolicy, scenario_label
 from .sweeps import interruptible_pool, sweep
@@ -73,20 +73,23 @@ def _units(config: TrainingConfig) -> int:
 
 
 def _train_one(task: tuple[TrainingConfig, int, int]) -> TrainingResult:
-    """One scenario's training with the fastest exact trainer, the vectorised twin (byte-identical to
-    :func:`refimpl.learning.train`); reports its progress after each episode batch when asked."""
+    """One scenario's training with the fastest exact trainer: the vectorised twin (byte-identical to
+    :func:`refimpl.learning.train`), or the reference where the twin does not run a model reading (A-241);
+    reports its progress after each episode batch (reference: each episode) when asked."""
     config, seed, index = task
+    twin = twin_trains(config)
+    trainer = train_batched if twin else train
     if _REPORTS is None:
-        return train_batched(config, seed)
-    batches = 0
+        return trainer(config, seed)
+    batches, episodes_per_tick = 0, config.replay_every if twin else 1
 
     def report(transitions: int) -> None:
         nonlocal batches
         batches += 1
-        done = transitions if config.transitions is not None else batches * config.replay_every
+        done = transitions if config.transitions is not None else batches * episodes_per_tick
         _REPORTS.put((index, min(done, _units(config))))
 
-    return train_batched(config, seed, progress=report)
+    return trainer(config, seed, progress=report)
 
 
 def train_scenarios(

@@ -8,11 +8,12 @@ novelty-biased belief (§II-C). The transition (input, action, reward, next inpu
 replay memory. Every ``replay_every`` episodes each network takes ``updates_per_replay`` gradient steps on
 minibatches (the replay regime is a reading, A-160) with the target of [1]
 
-    target = (1 − β) Q(s, a) + β (r + γ max_a' Q(s', a')),     (r alone when a = end)
+    target = (1 − β) Q(s, a) + β (r + γ max_a' Q(s', a')),     (the bootstrap γ max dropped at a = end)
 
-and ε decays by ``epsilon_decay`` down to ``epsilon_min``. The same network predicts Q(s', ·) (no target
-network, A-081); s' is the next input after the step's consensus, or, as a reading, before it (A-161).
-The Eq. (12) coordinated end is not part of training (A-082).
+or, as a reading, r alone at ``end`` (A-240), and ε decays by ``epsilon_decay`` down to ``epsilon_min``.
+The same network predicts Q(s', ·) (no target network, A-081); s' is the next input after the step's
+consensus, or, as a reading, before it (A-161). The Eq. (12) coordinated end is not part of training
+(A-082). The learners' model is ``FireSearch(n_rooms)`` with the config's model readings (A-241).
 
 The budget is a number of agent transitions (or, if asked, of episodes), the same for every scenario
 (A-080): larger buildings with
@@ -31,11 +32,13 @@ import numpy as np
 
 from ._validation import check_int, fail
 from .consensus import novelty_biased_consensus
-from .firesearch import END, FireSearch
+from .firesearch import DRIFTS, END, END_TOURS, HOME_TOURS, MODELS_20, RANK_TIES, FireSearch
 from .qnet import Adam, QNetwork, train_step
 
 __all__ = [
     "COMPANION_REPLAY",
+    "END_TARGETS",
+    "MODEL_READINGS",
     "NEXT_STATES",
     "REPLAYS",
     "Learners",
@@ -51,7 +54,19 @@ REPLAYS = ("ring", "history")
 """The replay regimes (A-160): the readings of :attr:`TrainingConfig.replay`."""
 NEXT_STATES = ("consensus", "own")
 """Where s' of the Q target is taken (A-161): the readings of :attr:`TrainingConfig.next_state`."""
-_READINGS = {"replay": REPLAYS, "next_state": NEXT_STATES}
+END_TARGETS = ("blended", "reward")
+"""The Q target of a transition whose action is ``end`` (A-240): the readings of
+:attr:`TrainingConfig.end_target`."""
+MODEL_READINGS: dict[str, tuple[str, ...]] = {
+    "drift": DRIFTS,
+    "rank_ties": RANK_TIES,
+    "home_tours": HOME_TOURS,
+    "end_tour": END_TOURS,
+    "model_20": MODELS_20,
+}
+"""The readings of :class:`refimpl.firesearch.FireSearch` a learner sees (its belief updates and its
+reward), fields of :class:`TrainingConfig` too (A-241); ``bm_ties`` acts on BM only."""
+_READINGS = {"replay": REPLAYS, "next_state": NEXT_STATES, "end_target": END_TARGETS, **MODEL_READINGS}
 
 
 DEFAULT_TRANSITIONS = 300_000  # the budget when neither transitions nor episodes is given (A-080)
@@ -60,9 +75,9 @@ DEFAULT_TRANSITIONS = 300_000  # the budget when neither transitions nor episode
 @dataclass(frozen=True)
 class TrainingConfig:
     """Hyper-parameters of the independent learners' training, §II-B, as [1] runs it
-    (docs/case-study-model.md, "Q-network and training"; A-080 – A-082), and two training readings. The
-    budget is ``transitions`` or ``episodes``, at most one of them; with neither, 300,000 agent transitions
-    (A-170).
+    (docs/case-study-model.md, "Q-network and training"; A-080 – A-082), three training readings and the
+    model readings the learners see. The budget is ``transitions`` or ``episodes``, at most one of them;
+    with neither, 300,000 agent transitions (A-170).
 
     - ``replay`` (A-160): ``"ring"`` (default): every ``replay_every`` episodes each network takes
       ``updates_per_replay`` gradient steps, each on a fresh minibatch of ``batch_size`` transitions drawn
@@ -74,9 +89,15 @@ class TrainingConfig:
       with ``batch_size=256, updates_per_replay=512`` (:data:`COMPANION_REPLAY`).
     - ``next_state`` (A-161): the s' of the Q target: ``"consensus"`` (default): the agent's input after
       the step's NB consensus; ``"own"`` (the companion code): after its own Bayes update, before consensus.
+    - ``end_target`` (A-240): the target of a transition whose action is ``end``: ``"blended"`` (default)
+      (1 − β) Q(s, end) + β r, the bootstrap dropped; ``"reward"`` (the companion code): r alone.
+    - ``drift``, ``rank_ties``, ``home_tours``, ``end_tour``, ``model_20`` (A-183, A-184, A-181, A-182,
+      A-186; :data:`MODEL_READINGS`): the learners' model is ``FireSearch(n_rooms, **model_readings)``
+      (:attr:`model`), so its belief updates and its reward R(b, a) follow them (A-241).
 
-    The defaults are the readings the shipped weights were trained with; :meth:`to_dict` lists a reading
-    only when it differs from its default, so the shipped manifest is unchanged.
+    The defaults are the readings the shipped weights were trained with (the ``paper`` profile);
+    :meth:`to_dict` lists a reading only when it differs from its default, so the shipped manifest is
+    unchanged and a manifest says what its weights were trained under.
     """
 
     n_rooms: int = 10
@@ -97,6 +118,12 @@ class TrainingConfig:
     max_steps: int = 150  # per agent per episode
     replay: str = "ring"  # A-160
     next_state: str = "consensus"  # A-161
+    end_target: str = "blended"  # A-240
+    drift: str = "fraction"  # A-183 …
+    rank_ties: str = "anchored"  # A-184
+    home_tours: str = "spread"  # A-181
+    end_tour: str = "none"  # A-182
+    model_20: str = "general"  # … A-186: the model readings of the learners (A-241)
 
     def __post_init__(self) -> None:
         for name in ("n_rooms", "n_agents", "replay_every", "updates_per_replay"):
@@ -133,6 +160,16 @@ class TrainingConfig:
             if data[name] == readings[0]:
                 del data[name]
         return data
+
+    @property
+    def model_readings(self) -> dict[str, str]:
+        """The learners' model readings, by name (A-241)."""
+        return {name: getattr(self, name) for name in MODEL_READINGS}
+
+    @property
+    def model(self) -> FireSearch:
+        """The learners' model: ``FireSearch(n_rooms)`` with :attr:`model_readings` (A-241)."""
+        return FireSearch(self.n_rooms, **self.model_readings)
 
 
 COMPANION_REPLAY: dict[str, Any] = {"replay": "history", "batch_size": 256, "updates_per_replay": 512}
@@ -183,14 +220,18 @@ def q_target(
     ended: np.ndarray,
     beta: float,
     gamma: float,
+    end_target: str = "blended",
 ) -> np.ndarray:
     """Training targets of [1] for a minibatch: Q(s, ·) with the taken action's entry replaced by
     (1 − β) Q(s, a) + β (r + γ max Q(s', ·)), the bootstrap term dropped at ``end`` (§II-B;
-    docs/case-study-model.md)."""
+    docs/case-study-model.md); under ``end_target="reward"`` an ``end`` entry is r alone (A-240)."""
+    if end_target not in END_TARGETS:
+        fail("end_target", end_target, f"must be one of {', '.join(map(repr, END_TARGETS))}")
     targets = q.copy()
     rows = np.arange(len(actions))
     bootstrap = np.where(ended, 0.0, gamma * q_next.max(axis=1))
-    targets[rows, actions] = (1.0 - beta) * q[rows, actions] + beta * (rewards + bootstrap)
+    taken = (1.0 - beta) * q[rows, actions] + beta * (rewards + bootstrap)
+    targets[rows, actions] = np.where(ended, rewards, taken) if end_target == "reward" else taken
     return targets
 
 
@@ -287,6 +328,7 @@ def _targets(
         memory.ended[batch],
         config.beta,
         config.gamma,
+        config.end_target,
     )
 
 
@@ -332,7 +374,7 @@ class Learners:
         seed = check_int("seed", seed, minimum=0)
         init_seed, episode_seeds, replay_seed = np.random.SeedSequence(seed).spawn(3)
         init_rng = np.random.default_rng(init_seed)
-        model = FireSearch(config.n_rooms)
+        model = config.model
         n_inputs = 2 * (config.n_rooms + 1)
         networks = tuple(
             QNetwork.init(n_inputs, model.n_actions, config.hidden, rng=init_rng)

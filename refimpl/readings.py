@@ -5,13 +5,15 @@ the authors' companion code of [1] plays (the ``companion`` profile), its regist
 acts: ``"model"`` (a field of :class:`refimpl.firesearch.FireSearch`), ``"mission"`` (an option of the
 mission loop), ``"summary"`` (how Table I's figures are computed). ``retrain`` is True when the reading
 changes the reward, so that a learned policy sees it only through weights trained under it (BM sees it
-at once). A study enumerates :data:`READINGS` and applies a profile or single readings with
-:func:`profile`; see docs/case-study-model.md, "Readings and profiles".
+at once). Training takes the ``retrain`` readings and ``drift`` as fields of
+:class:`refimpl.learning.TrainingConfig` (A-241) beside its own readings (:data:`TRAINING_READINGS`),
+with its profiles (:data:`TRAINING_PROFILES`). A study enumerates :data:`READINGS` and applies a profile
+or single readings with :func:`profile`; see docs/case-study-model.md, "Readings and profiles".
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from typing import Any, Literal, NamedTuple
 
 from ._validation import fail
@@ -19,7 +21,7 @@ from .completion import READINGS as EQ12_READINGS
 from .completion import SINGLE, TIMINGS
 from .consensus import ALL_ON_ONE
 from .firesearch import BM_TIES, DRIFTS, END_TOURS, HOME_TOURS, MODELS_20, RANK_TIES
-from .learning import COMPANION_REPLAY, NEXT_STATES, REPLAYS
+from .learning import COMPANION_REPLAY, END_TARGETS, MODEL_READINGS, NEXT_STATES, REPLAYS, TrainingConfig
 from .success import SUCCESS_RULES
 
 __all__ = [
@@ -29,7 +31,9 @@ __all__ = [
     "TRAINING_READINGS",
     "Reading",
     "profile",
+    "trained_under",
     "training_profile",
+    "untrained_readings",
 ]
 
 Scope = Literal["model", "mission", "summary", "training"]
@@ -79,23 +83,33 @@ PROFILES: dict[str, dict[str, str]] = {
 TRAINING_READINGS: tuple[Reading, ...] = (
     Reading("replay", REPLAYS, "history", "A-160", "training", True, "replay regime"),
     Reading("next_state", NEXT_STATES, "own", "A-161", "training", True, "s′ of the Q target"),
+    Reading("end_target", END_TARGETS, "reward", "A-240", "training", True, "the Q target at end"),
 )
-"""Readings of :class:`refimpl.learning.TrainingConfig` (the train engineer's fields, A-160, A-161)."""
+"""Readings of :class:`refimpl.learning.TrainingConfig` alone (A-160, A-161, A-240)."""
+
+TRAINED_MODEL_READINGS: tuple[Reading, ...] = tuple(r for r in READINGS if r.name in MODEL_READINGS)
+"""The model readings a learner sees (its belief updates and its reward), fields of
+:class:`refimpl.learning.TrainingConfig` too: every ``retrain`` reading and ``drift`` (A-241)."""
 
 TRAINING_PROFILES: dict[str, dict[str, Any]] = {
-    "paper": {reading.name: reading.paper for reading in TRAINING_READINGS},
-    "companion": {"next_state": "own", **COMPANION_REPLAY},  # 256 samples, 512 full-batch steps
+    "paper": {reading.name: reading.paper for reading in (*TRAINING_READINGS, *TRAINED_MODEL_READINGS)},
+    "companion": {
+        "next_state": "own",
+        "end_target": "reward",
+        **COMPANION_REPLAY,  # 256 samples, 512 full-batch steps
+        **{reading.name: reading.companion for reading in TRAINED_MODEL_READINGS},
+    },
 }
 
 
 def training_profile(name: str = "paper", overrides: Mapping[str, str] | None = None) -> dict[str, Any]:
     """The :class:`refimpl.learning.TrainingConfig` keywords of training profile ``name`` with
-    ``overrides`` (reading name → value) applied, each checked. The reward readings of :data:`READINGS`
-    do not reach training (TrainingConfig has no model readings yet)."""
+    ``overrides`` (reading name → value: a training reading, or a model reading the learners see) applied,
+    each checked (A-160, A-161, A-240, A-241)."""
     if name not in TRAINING_PROFILES:
         fail("profile", name, f"must be one of {', '.join(TRAINING_PROFILES)}")
     chosen = dict(TRAINING_PROFILES[name])
-    by_name = {reading.name: reading for reading in TRAINING_READINGS}
+    by_name = {reading.name: reading for reading in (*TRAINING_READINGS, *TRAINED_MODEL_READINGS)}
     for reading, value in _checked_overrides(overrides).items():
         if reading not in by_name:
             fail("reading name", reading, f"must be one of {', '.join(by_name)} for training")
@@ -103,6 +117,37 @@ def training_profile(name: str = "paper", overrides: Mapping[str, str] | None = 
             fail(reading, value, f"must be one of {by_name[reading].values}")
         chosen[reading] = value
     return chosen
+
+
+def trained_under(configs: Iterable[TrainingConfig]) -> dict[str, str]:
+    """The reward readings (``retrain``) the weights of ``configs`` were trained under, by name; a reading
+    on which the configs differ reads ``"a/b"`` (A-241)."""
+    if isinstance(configs, (str, bytes)) or not isinstance(configs, Iterable):
+        fail("configs", configs, "must be an iterable of TrainingConfig objects", TypeError)
+    values: dict[str, set[str]] = {r.name: set() for r in READINGS if r.retrain}
+    for config in configs:
+        if not isinstance(config, TrainingConfig):
+            fail("configs", config, "must hold TrainingConfig objects", TypeError)
+        for name, seen in values.items():
+            seen.add(getattr(config, name))
+    return {name: "/".join(sorted(seen)) for name, seen in values.items() if seen}
+
+
+def untrained_readings(configs: Iterable[TrainingConfig], chosen: Mapping[str, str]) -> str | None:
+    """None when the weights of ``configs`` were trained under the reward readings of ``chosen`` (an
+    evaluation's readings, e.g. :func:`profile`'s); else one line saying which differ (A-222, A-241)."""
+    if not isinstance(chosen, Mapping):
+        fail("chosen", chosen, "must be a mapping of reading names to values", TypeError)
+    trained = trained_under(configs)
+    differ = [name for name, value in trained.items() if name in chosen and chosen[name] != value]
+    if not differ:
+        return None
+    was = ", ".join(f"{name}={trained[name]}" for name in differ)
+    now = ", ".join(f"{name}={chosen[name]}" for name in differ)
+    return (
+        f"the learned policies were trained under {was}, not under this evaluation's {now}: their rows "
+        "show those weights (A-222, A-241; train under these readings with refimpl train --profile/--set)"
+    )
 
 
 def check_reading(name: Any, value: Any) -> str:

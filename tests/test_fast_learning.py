@@ -2,8 +2,9 @@
 
 import pytest
 
-from refimpl.fast.learning import train_batched
-from refimpl.learning import TrainingConfig, train
+from refimpl.fast.learning import train_batched, twin_trains
+from refimpl.fast.mission import TWIN_READINGS
+from refimpl.learning import MODEL_READINGS, TrainingConfig, train
 
 
 @pytest.mark.parametrize(
@@ -63,8 +64,20 @@ def test_twin_with_an_episode_budget():
             batch_size=3,
             next_state="own",
         ),
+        TrainingConfig(n_rooms=5, n_agents=3, transitions=1_500, hidden=(8,), end_target="reward"),
+        TrainingConfig(
+            n_rooms=4,
+            n_agents=2,
+            transitions=1_000,
+            hidden=(8,),
+            replay="history",
+            batch_size=32,
+            updates_per_replay=4,
+            end_target="reward",
+            next_state="own",
+        ),
     ],
-    ids=["own-next-state", "history-replay", "history-one-row"],
+    ids=["own-next-state", "history-replay", "history-one-row", "end-target", "end-target-history"],
 )
 def test_twin_equals_reference_under_the_training_readings(config):
     reference, twin = train(config, 3), train_batched(config, 3)
@@ -79,3 +92,43 @@ def test_twin_ticks_progress_once_per_episode_batch():
     seen = []
     result = train_batched(config, 0, progress=seen.append)
     assert len(seen) == 3 and seen == sorted(seen) and seen[-1] == result.transitions
+
+
+# a size where each model reading acts (A-241), and the reading's companion value
+_MODEL_CASES = [
+    ("drift", "per-room", 6, 3),
+    ("rank_ties", "chained", 10, 3),
+    ("home_tours", "companion", 10, 3),
+    ("end_tour", "added", 10, 3),
+    ("model_20", "companion", 20, 6),
+]
+
+
+@pytest.mark.parametrize(("name", "value", "rooms", "agents"), _MODEL_CASES, ids=[c[0] for c in _MODEL_CASES])
+def test_twin_equals_reference_under_a_model_reading_or_refuses_it(name, value, rooms, agents):
+    """A-241: where the kernels run a model reading (``TWIN_READINGS``) the twin trains bitwise equal to
+    the reference under it; where they do not yet, it refuses by the reading's name, never ignores it."""
+    assert value in MODEL_READINGS[name][1:]
+    config = TrainingConfig(n_rooms=rooms, n_agents=agents, transitions=1_200, hidden=(8,), **{name: value})
+    if value not in TWIN_READINGS.get(name, ()):
+        assert not twin_trains(config)
+        with pytest.raises(ValueError, match=rf"{name}='{value}': is a model reading the training twin"):
+            train_batched(config, 5)
+        return
+    assert twin_trains(config)
+    reference, twin = train(config, 5), train_batched(config, 5)
+    assert [n.to_bytes() for n in twin.networks] == [n.to_bytes() for n in reference.networks]
+    assert twin.episode_rewards.tobytes() == reference.episode_rewards.tobytes()
+
+
+def test_twin_equals_reference_under_the_companion_training_profile():
+    """Every companion training reading at once, at a reduced replay (A-160, A-161, A-240, A-241)."""
+    from refimpl.readings import training_profile
+
+    chosen = training_profile("companion") | {"batch_size": 32, "updates_per_replay": 4}
+    config = TrainingConfig(n_rooms=10, n_agents=3, transitions=1_500, hidden=(8,), **chosen)
+    if not twin_trains(config):
+        pytest.skip("the kernels do not run every companion model reading yet (twinmodel)")
+    reference, twin = train(config, 6), train_batched(config, 6)
+    assert [n.to_bytes() for n in twin.networks] == [n.to_bytes() for n in reference.networks]
+    assert twin.episode_rewards.tobytes() == reference.episode_rewards.tobytes()

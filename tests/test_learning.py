@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from refimpl.learning import DEFAULT_TRANSITIONS, ReplayMemory, TrainingConfig, q_target, train
+from refimpl.firesearch import FireSearch
+from refimpl.learning import DEFAULT_TRANSITIONS, Learners, ReplayMemory, TrainingConfig, q_target, train
 
 SMALL = TrainingConfig(n_rooms=4, n_agents=2, transitions=600, hidden=(8,), batch_size=16, memory_size=200)
 
@@ -85,14 +86,15 @@ def test_an_episode_budget_trains_exactly_that_many_episodes():
     assert result.episodes == 23
 
 
-def _one_episode(config, seed=4):
-    """The memories after the first episode of a training run (the networks untouched)."""
-    from refimpl.learning import Episode, Learners, run_episode
+def _one_episode(config, seed=4, episodes=1):
+    """The memories after the first ``episodes`` episodes of a training run, all actions random (ε = 1,
+    the networks untouched), and the last episode's (team reward, transitions)."""
+    from refimpl.learning import Episode, run_episode
 
     learners = Learners.start(config, seed)
-    (rng,) = learners.episode_generators(1)
-    episode = Episode(learners.model, config.n_agents, int(rng.integers(config.n_rooms)))
-    total = run_episode(episode, learners.networks, learners.memories, 1.0, config, rng)
+    for rng in learners.episode_generators(episodes):
+        episode = Episode(learners.model, config.n_agents, int(rng.integers(config.n_rooms)))
+        total = run_episode(episode, learners.networks, learners.memories, 1.0, config, rng)
     return learners.memories, total
 
 
@@ -171,3 +173,94 @@ def test_one_budget_at_most_and_transitions_by_default():
     assert (by_episodes.transitions, by_episodes.episodes) == (None, 50)
     with pytest.raises(ValueError, match=r"episodes=5: give one budget, not also transitions=1000"):
         TrainingConfig(transitions=1000, episodes=5)
+
+
+def test_q_target_at_end_is_the_reward_alone_under_the_companion_reading():
+    """A-240: ``end_target="reward"`` sets an ended row's taken entry to r; every other entry is the same."""
+    q = np.array([[1.0, 2.0, 3.0], [0.0, -1.0, 5.0], [4.0, 1.0, 0.5]])
+    q_next = np.array([[10.0, 0.0, 0.0], [4.0, 8.0, 2.0], [1.0, 1.0, 1.0]])
+    args = (q, q_next, np.array([1, 0, 0]), np.array([100.0, -50.0, 7.0]), np.array([False, True, True]))
+    blended, reward = q_target(*args, 0.98, 0.001), q_target(*args, 0.98, 0.001, "reward")
+    assert reward[1, 0] == -50.0 and reward[2, 0] == 7.0  # r alone, not 0.02 Q + 0.98 r
+    assert blended[1, 0] == pytest.approx(-49.0) and blended[2, 0] == pytest.approx(0.08 + 6.86)
+    changed = blended != reward
+    assert changed.tolist() == [[False] * 3, [True, False, False], [True, False, False]]
+    with pytest.raises(ValueError, match=r"end_target='bootstrap': must be one of 'blended', 'reward'"):
+        q_target(*args, 0.98, 0.001, "bootstrap")
+
+
+def test_end_target_reading_changes_only_the_targets_of_end_transitions():
+    """A-240: on the same memory and network, only the taken entry of a transition ending in ``end``
+    changes; the play before the first replay is the same, the trained networks differ."""
+    from refimpl.learning import _targets
+
+    base = TrainingConfig(n_rooms=5, n_agents=3, transitions=None, episodes=30, hidden=(8,))
+    companion = TrainingConfig(**{**base.to_dict(), "hidden": (8,), "end_target": "reward"})
+    memories, _ = _one_episode(base, episodes=30)
+    network = Learners.start(base, 4).networks[0]
+    memory = memories[0]
+    batch = np.arange(memory.size)
+    blended, reward = _targets(network, memory, batch, base), _targets(network, memory, batch, companion)
+    ends = np.flatnonzero(memory.ended[: memory.size])
+    assert ends.size > 0
+    expected = np.zeros(blended.shape, dtype=bool)
+    expected[ends, memory.actions[ends]] = True
+    assert np.array_equal(blended != reward, expected)
+    assert np.array_equal(reward[ends, memory.actions[ends]], memory.rewards[ends])
+    a, b = train(base, 2), train(companion, 2)
+    assert a.episode_rewards[:10].tobytes() == b.episode_rewards[:10].tobytes()
+    assert [n.to_bytes() for n in a.networks] != [n.to_bytes() for n in b.networks]
+
+
+# (rooms, agents, episodes) where each model reading acts within the first random episodes
+_ACTS = {
+    ("drift", "per-room"): (6, 3, 3),
+    ("rank_ties", "chained"): (10, 3, 100),
+    ("home_tours", "companion"): (10, 3, 3),
+    ("end_tour", "added"): (10, 3, 3),
+    ("model_20", "companion"): (20, 6, 3),
+}
+
+
+@pytest.mark.parametrize(("name", "value"), list(_ACTS), ids=[f"{n}={v}" for n, v in _ACTS])
+def test_a_model_reading_reaches_the_learners_and_changes_what_it_should(name, value):
+    """A-241: the learners' model carries the reading; with random actions the same transitions are
+    played, and a reward reading changes the stored rewards only, ``drift`` the beliefs (so the inputs,
+    and through them some rewards) only."""
+    rooms, agents, episodes = _ACTS[(name, value)]
+    base = TrainingConfig(n_rooms=rooms, n_agents=agents, hidden=(8,))
+    config = TrainingConfig(n_rooms=rooms, n_agents=agents, hidden=(8,), **{name: value})
+    assert Learners.start(config, 0).model == FireSearch(rooms, **{name: value})
+    assert config.to_dict()[name] == value and name not in base.to_dict()
+    before, _ = _one_episode(base, episodes=episodes)
+    after, _ = _one_episode(config, episodes=episodes)
+    changed = set()
+    for a, b in zip(before, after, strict=True):
+        assert a.size == b.size
+        for field in ("inputs", "next_inputs", "actions", "rewards", "ended"):
+            if getattr(a, field)[: a.size].tobytes() != getattr(b, field)[: b.size].tobytes():
+                changed.add(field)
+    assert changed == ({"inputs", "next_inputs", "rewards"} if name == "drift" else {"rewards"})
+
+
+def test_the_twenty_room_model_is_inert_below_twenty_rooms():
+    base = TrainingConfig(n_rooms=10, n_agents=3, transitions=800, hidden=(8,))
+    config = TrainingConfig(n_rooms=10, n_agents=3, transitions=800, hidden=(8,), model_20="companion")
+    a, b = train(base, 1), train(config, 1)
+    assert [n.to_bytes() for n in a.networks] == [n.to_bytes() for n in b.networks]
+
+
+def test_every_reading_round_trips_through_a_manifest(tmp_path):
+    """A-241: a policy set trained under non-default readings records them, and reads back equal."""
+    from refimpl.policy_store import load_policies, save_policies
+
+    readings = {"end_target": "reward", "end_tour": "added", "drift": "per-room", "rank_ties": "chained"}
+    config = TrainingConfig(n_rooms=4, n_agents=2, transitions=None, episodes=10, hidden=(4,), **readings)
+    save_policies([train(config, 0)], tmp_path / "set")
+    manifest = (tmp_path / "set" / "manifest.json").read_text()
+    assert all(f'"{name}": "{value}"' in manifest for name, value in readings.items())
+    assert "home_tours" not in manifest  # a default is not listed
+    assert load_policies(tmp_path / "set")["4Lx2A"].config == config
+    (tmp_path / "set" / "manifest.json").write_text(manifest.replace('"chained"', '"chain"'))
+    with pytest.raises(ValueError, match=r"config: rank_ties='chain': must be one of"):
+        load_policies(tmp_path / "set")

@@ -1,20 +1,67 @@
-"""The readings on the command line and in training (A-160, A-161, A-180, A-192)."""
+"""The readings on the command line and in training (A-160, A-161, A-180, A-192, A-240, A-241)."""
 
 import pytest
 
 from refimpl.cli import main
-from refimpl.learning import NEXT_STATES, REPLAYS, TrainingConfig
-from refimpl.readings import TRAINING_READINGS, training_profile
+from refimpl.firesearch import FireSearch
+from refimpl.learning import END_TARGETS, MODEL_READINGS, NEXT_STATES, REPLAYS, TrainingConfig
+from refimpl.readings import (
+    READINGS,
+    TRAINED_MODEL_READINGS,
+    TRAINING_READINGS,
+    profile,
+    trained_under,
+    training_profile,
+    untrained_readings,
+)
 
 
 def test_training_readings_match_the_trainer_and_reach_its_config():
-    assert {r.name: r.values for r in TRAINING_READINGS} == {"replay": REPLAYS, "next_state": NEXT_STATES}
+    assert {r.name: r.values for r in TRAINING_READINGS} == {
+        "replay": REPLAYS,
+        "next_state": NEXT_STATES,
+        "end_target": END_TARGETS,
+    }
     companion = TrainingConfig(**training_profile("companion"))
     assert (companion.replay, companion.next_state, companion.batch_size) == ("history", "own", 256)
+    assert companion.end_target == "reward"
     assert TrainingConfig(**training_profile("paper")) == TrainingConfig()
     assert TrainingConfig(**training_profile("paper", {"next_state": "own"})).next_state == "own"
     with pytest.raises(ValueError, match="for training"):
-        training_profile("paper", {"drift": "per-room"})
+        training_profile("paper", {"alignment": "shifted"})
+    with pytest.raises(ValueError, match=r"drift='per-rooms': must be one of"):
+        training_profile("paper", {"drift": "per-rooms"})
+
+
+def test_the_learners_model_readings_are_the_reward_readings_and_drift():
+    """A-241: training takes every reading that changes R(b, a) and the drift, with their values."""
+    expected = {r.name for r in READINGS if r.scope == "model" and (r.retrain or r.name == "drift")}
+    assert {r.name for r in TRAINED_MODEL_READINGS} == set(MODEL_READINGS) == expected
+    assert all(MODEL_READINGS[r.name] == r.values for r in TRAINED_MODEL_READINGS)
+    companion = TrainingConfig(**training_profile("companion"))
+    assert companion.model_readings == {r.name: r.companion for r in TRAINED_MODEL_READINGS}
+    assert companion.model == FireSearch(10, **companion.model_readings)
+    paper = TrainingConfig(**training_profile("paper", {"end_tour": "added"}))
+    assert paper.model_readings == {r.name: r.paper for r in TRAINED_MODEL_READINGS} | {"end_tour": "added"}
+
+
+def test_an_evaluation_under_other_reward_readings_says_so():
+    """A-241: weights trained under the paper reward, evaluated under the companion's: one line naming
+    the readings; under the same readings, or a reading that is not the reward's, nothing."""
+    shipped = [TrainingConfig(), TrainingConfig(n_rooms=18, n_agents=5)]
+    assert trained_under(shipped)["end_tour"] == "none"
+    assert untrained_readings(shipped, profile("paper")) is None
+    other = profile("paper", {"drift": "per-room", "alignment": "shifted"})
+    assert untrained_readings(shipped, other) is None
+    note = untrained_readings(shipped, profile("companion"))
+    assert note is not None and "\n" not in note
+    assert "rank_ties=anchored" in note and "rank_ties=chained" in note and "drift" not in note
+    companion = [TrainingConfig(**training_profile("companion"))]
+    assert untrained_readings(companion, profile("companion")) is None
+    mixed = [TrainingConfig(), TrainingConfig(end_tour="added")]
+    assert "end_tour=added/none" in untrained_readings(mixed, profile("companion"))
+    with pytest.raises(TypeError, match="configs"):
+        trained_under([{"end_tour": "added"}])
 
 
 def test_cli_set_reaches_evaluate_and_a_fixed_outcome_exits_2(capsys):
@@ -30,3 +77,41 @@ def test_cli_set_reaches_evaluate_and_a_fixed_outcome_exits_2(capsys):
     assert main([*extended, "--reading", "half"]) == 0
     assert main(["train", "--set", "replay=sideways", "--episodes", "1", "--out", "unused"]) == 2
     assert "replay='sideways'" in capsys.readouterr().err
+
+
+def test_cli_training_readings_are_never_ignored(capsys, tmp_path):
+    """A-241: train refuses a reading it does not take; an evaluation refuses a training reading."""
+    assert main(["train", "--set", "alignment=shifted", "--episodes", "1", "--out", str(tmp_path / "a")]) == 2
+    assert "alignment" in capsys.readouterr().err and not (tmp_path / "a").exists()
+    evaluate = ["evaluate", "--rooms", "10", "--agents", "3", "--missions", "2"]
+    assert main([*evaluate, "--set", "end_target=reward"]) == 2
+    assert "end_target=reward: a training reading" in capsys.readouterr().err
+    assert main(["reproduce", "--set", "replay=history", "--out", str(tmp_path / "b")]) == 2
+
+
+def test_cli_evaluate_says_when_the_weights_were_trained_under_other_reward_readings(capsys):
+    extended = ["evaluate", "--rooms", "20", "--agents", "6", "--policy", "extended", "--missions", "2"]
+    assert main([*extended, "--profile", "companion"]) == 0
+    err = capsys.readouterr().err
+    assert err.count("note: ") == 1 and "end_tour=none" in err and "end_tour=added" in err
+    assert main([*extended, "--set", "drift=per-room"]) == 0
+    assert "note: " not in capsys.readouterr().err
+    bm = ["evaluate", "--rooms", "10", "--agents", "3", "--profile", "companion", "--missions", "2"]
+    assert main(bm) == 0
+    assert "note: " not in capsys.readouterr().err  # BM computes the reward itself: no weights
+
+
+def test_cli_train_under_the_companion_profile_records_its_readings(tmp_path):
+    """`refimpl train --profile companion` trains under every companion training reading, the reward's
+    included, and the manifest says so; --set changes one of them (A-241)."""
+    folder = tmp_path / "companion"
+    argv = ["train", "--profile", "companion", "--episodes", "2", "--out", str(folder)]
+    assert main([*argv, "--set", "end_target=blended"]) == 0
+    from refimpl.policy_store import load_policies
+
+    configs = [stored.config for stored in load_policies(folder).values()]
+    expected = training_profile("companion", {"end_target": "blended"})
+    assert configs and all(
+        all(getattr(config, name) == value for name, value in expected.items()) for config in configs
+    )
+    assert untrained_readings(configs, profile("companion")) is None

@@ -98,6 +98,12 @@ def test_a_reward_reading_leaves_learned_rows_to_retrained_weights(policies, stu
     effect = given.effect("end_tour=added", "18L x 5A, 18Lx5A")
     assert effect.status == "run" and effect.d_success[0] == 0.0  # the reward does not act on fixed weights
     assert "end_tour=added" in given.trained
+    # the set given was trained under end_tour=none (its manifest): the study says so
+    assert "trained under end_tour=none" in effect.note and "A-241" in effect.note
+    assert not given.effect("end_tour=added", "18L x 5A, BM").note
+    assert not given.effect("paper", "18L x 5A, 18Lx5A").note
+    report = format_study(given)
+    assert "Evaluated with weights trained under other reward readings:\n- end_tour=added (" in report
 
 
 def test_a_summary_reading_changes_only_the_spread(study):

@@ -14,7 +14,7 @@ the reference's bit for bit (A-090); the reference never imports this package.
 """
 
 from .consensus import novelty_biased_consensus_batched
-from .learning import train_batched
+from .learning import train_batched, twin_trains
 from .mission import evaluate_batched, run_mission_batched, twin_runs
 from .model import (
     belief_update_batched,
@@ -35,4 +35,5 @@ __all__ = [
     "sample_observation_batched",
     "train_batched",
     "twin_runs",
+    "twin_trains",
 ]

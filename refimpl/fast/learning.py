@@ -9,9 +9,11 @@ together: their parameters and Adam moments are stacked, so one matrix product o
 operation serves every agent. Every batched operation repeats the reference's floating-point operations
 per element, in the same order (:mod:`refimpl.fast.kernels`, A-090): matrix products as per-agent BLAS
 calls of the reference's shapes, elementwise operations unchanged by stacking, reductions along the same
-axes. So the trained networks are byte-identical to :func:`learning.train`'s;
-``tests/test_fast_learning.py`` checks it. The inputs are built here and valid by construction, so the
-unchecked kernels are called directly.
+axes. So the trained networks are byte-identical to :func:`learning.train`'s under every training reading;
+``tests/test_fast_learning.py`` checks it. The learners' model readings (A-241) reach the kernels with the
+model; a model reading the kernels do not run yet (:data:`refimpl.fast.mission.TWIN_READINGS`) is refused
+by name, never ignored. The inputs are built here and valid by construction, so the unchecked kernels are
+called directly.
 """
 
 from __future__ import annotations
@@ -20,8 +22,9 @@ from collections.abc import Callable
 
 import numpy as np
 
+from .._validation import fail
 from ..firesearch import END
-from ..learning import Learners, TrainingConfig, TrainingResult, memory_capacity
+from ..learning import MODEL_READINGS, Learners, TrainingConfig, TrainingResult, memory_capacity
 from ..qnet import Adam, QNetwork
 from .kernels import (
     belief_update_rows,
@@ -30,8 +33,9 @@ from .kernels import (
     reward_rows,
     sample_observation_rows,
 )
+from .mission import TWIN_READINGS
 
-__all__ = ["train_batched"]
+__all__ = ["train_batched", "twin_trains"]
 
 _ALIGN = 8  # float64 entries per 64 bytes: every stacked parameter array starts on a 64-byte boundary
 
@@ -214,7 +218,8 @@ def _targets(
     targets = q.copy()
     k, b = np.indices(actions.shape)
     bootstrap = np.where(ended, 0.0, config.gamma * q_next.max(axis=2))
-    targets[k, b, actions] = (1.0 - config.beta) * q[k, b, actions] + config.beta * (rewards + bootstrap)
+    taken = (1.0 - config.beta) * q[k, b, actions] + config.beta * (rewards + bootstrap)
+    targets[k, b, actions] = np.where(ended, rewards, taken) if config.end_target == "reward" else taken
     return targets
 
 
@@ -371,14 +376,32 @@ def _take(learners: Learners, group: _Group, memories: _Memories) -> bool:
     return due
 
 
+def _untwinned(config: TrainingConfig) -> dict[str, str]:
+    return {
+        name: getattr(config, name)
+        for name, allowed in MODEL_READINGS.items()
+        if getattr(config, name) != allowed[0] and getattr(config, name) not in TWIN_READINGS.get(name, ())
+    }
+
+
+def twin_trains(config: TrainingConfig) -> bool:
+    """Whether :func:`train_batched` runs ``config``'s model readings (A-241); otherwise it refuses."""
+    if not isinstance(config, TrainingConfig):
+        fail("config", config, "must be a TrainingConfig", TypeError)
+    return not _untwinned(config)
+
+
 def train_batched(
     config: TrainingConfig, seed: int, *, progress: Callable[[int], None] | None = None
 ) -> TrainingResult:
     """:func:`refimpl.learning.train`, vectorised over the episodes between two replays; same result.
 
     ``progress`` is called with the number of transitions done after each group of ``replay_every``
-    episodes (an episode batch).
+    episodes (an episode batch). A model reading the kernels do not run raises ``ValueError`` naming it.
     """
+    if isinstance(config, TrainingConfig) and not twin_trains(config):
+        name, value = next(iter(_untwinned(config).items()))
+        fail(name, value, "is a model reading the training twin does not run: use learning.train")
     learners = Learners.start(config, seed)
     team = _Team(learners.networks, learners.optimizers[0])
     memories = _Memories(config.n_agents, memory_capacity(config), learners.networks[0].n_inputs)

@@ -73,7 +73,10 @@ def format_study(study: Study) -> str:
     lines += ["", "### Effects", "", "| variant | row | engine | success | Δ success (points) | iterations "
               "| Δ iterations |", "|---|---|---|---|---|---|---|"]  # fmt: skip
     skipped: dict[tuple[str, str], list[str]] = {}
+    untrained: dict[tuple[str, str], list[str]] = {}  # run on weights of other reward readings
     for e in study.effects:
+        if e.status == "run" and e.note:
+            untrained.setdefault((e.variant, e.note), []).append(e.row)
         if e.variant == "paper":
             continue
         if e.status != "run":
@@ -88,6 +91,9 @@ def format_study(study: Study) -> str:
     if skipped:
         lines += ["", "Not evaluated:"]
         lines += [f"- {variant} ({'; '.join(rows)}): {why}" for (variant, why), rows in skipped.items()]
+    if untrained:
+        lines += ["", "Evaluated with weights trained under other reward readings:"]
+        lines += [f"- {variant} ({'; '.join(rows)}): {why}" for (variant, why), rows in untrained.items()]
     lines += ["", "### Iteration gap to the paper", "", "| variant | rows | Σ Δ iterations | Σ gap | share |",
               "|---|---|---|---|---|"]  # fmt: skip
     for g in iteration_gap(study):

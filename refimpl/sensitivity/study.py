@@ -15,7 +15,7 @@ import math
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from concurrent.futures import Executor
 from contextlib import contextmanager
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, cast
 
 import numpy as np
@@ -30,7 +30,7 @@ from ..fast import run_mission_batched, twin_runs
 from ..mission import run_mission
 from ..options import MissionOptions
 from ..policy_store import StoredPolicy
-from ..readings import PROFILES, READINGS, Reading, profile
+from ..readings import PROFILES, READINGS, Reading, profile, untrained_readings
 from ..subenvironments import partition_states
 from ..sweeps import sweep
 
@@ -279,8 +279,10 @@ def sensitivity(
     Each row runs ``missions`` missions for each evaluation seed of ``seeds``, the same ones under every
     variant. ``trained`` maps a variant label (``"end_tour=added"``, ``"companion"``) to a policy set
     trained under it, used for that variant's learned rows; without one, a variant that changes the reward
-    leaves the learned rows unevaluated (A-222). Tasks run through :func:`refimpl.sweeps.sweep` on
-    ``executor`` (default: local processes); ``progress(done, total)`` is called as each task finishes.
+    leaves the learned rows unevaluated (A-222). A learned row whose weights' manifest records other reward
+    readings than the variant's is run, its ``note`` saying so (A-241). Tasks run through
+    :func:`refimpl.sweeps.sweep` on ``executor`` (default: local processes); ``progress(done, total)`` is
+    called as each task finishes.
     """
     seeds = tuple(check_int("seeds", seed, minimum=0) for seed in seeds)
     if not seeds or len(set(seeds)) != len(seeds):
@@ -295,9 +297,11 @@ def sensitivity(
 
     plan: list[tuple[Variant, int, int, str, Any]] = []  # (variant, rooms, agents, policy, task or why)
     tasks: dict[_Task, int] = {}
+    notes: dict[tuple[str, int, int, str], str] = {}  # learned rows run on weights of another reward
     for variant in chosen:
         rows = _study_rows(policies, scenarios)
         extra = _study_rows(trained[variant.label], scenarios) if variant.label in trained else None
+        used_set = trained.get(variant.label, policies)
         mission = tuple(
             (r.name, variant.readings[r.name])
             for r in READINGS
@@ -318,6 +322,10 @@ def sensitivity(
             else:
                 task = _Task(rooms, agents, tuple(team), pse_rooms, l, mission, seeds, missions, engine)
                 plan.append((variant, rooms, agents, name, tasks.setdefault(task, len(tasks))))
+                weights = [used_set[name.removesuffix(" extended")].config] if learned else []
+                untrained = untrained_readings(weights, variant.readings)
+                if untrained is not None:
+                    notes[(variant.label, rooms, agents, name)] = untrained
     task_list = list(tasks)
     done = iter(range(1, len(task_list) + 1))
     report = None if progress is None else (lambda _: progress(next(done), len(task_list)))
@@ -340,7 +348,9 @@ def sensitivity(
             why = "the paper profile's outcome is fixed here (A-192): no missions to pair with"
             effects.append(Effect(rooms, agents, name, variant.label, "fixed outcome", note=why))
             continue
-        effects.append(_summarise(rooms, agents, name, variant, used, results[key], paired))
+        effect = _summarise(rooms, agents, name, variant, used, results[key], paired)
+        untrained = notes.get((variant.label, rooms, agents, name))
+        effects.append(effect if untrained is None else replace(effect, note=untrained))
     contrasts = tuple(
         _contrast(variant.label, rooms, agents, results[extended], results[dedicated])
         for variant, rooms, agents, extended, dedicated in _pairs(plan)

@@ -444,6 +444,12 @@ CASES["fixed_outcome"] = Case(
 )
 CASES["profile"] = Case(readings.profile, lambda: {"name": "companion", "overrides": {}})
 CASES["training_profile"] = Case(readings.training_profile, lambda: {"name": "companion", "overrides": {}})
+CASES["trained_under"] = Case(readings.trained_under, lambda: {"configs": [TrainingConfig()]})
+CASES["untrained_readings"] = Case(
+    readings.untrained_readings,
+    lambda: {"configs": [TrainingConfig()], "chosen": readings.profile("companion")},
+)
+CASES["twin_trains"] = Case(fast.twin_trains, lambda: {"config": TrainingConfig(end_tour="added")})
 CASES["MissionOptions"] = Case(
     MissionOptions,
     lambda: {
