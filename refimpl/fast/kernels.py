@@ -38,6 +38,7 @@ from ..firesearch import (
     U_LEADS,
     U_SPREAD,
     U_STAY,
+    FireSearch,
     K,
 )
 from ..qnet import QNetwork
@@ -65,7 +66,7 @@ _RANK_VALUES = np.array([[case.other, *case.ranks, *[case.other] * (K - len(case
 
 
 def belief_update_rows(
-    n_rooms: int, b: np.ndarray, actions: np.ndarray, observations: np.ndarray
+    model: FireSearch, b: np.ndarray, actions: np.ndarray, observations: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
     """Unchecked batch Bayes filter; returns the new beliefs and the normalisers (0 = impossible).
 
@@ -73,7 +74,7 @@ def belief_update_rows(
     the order of the factors does not matter); no (B, S) likelihood array is built.
     """
     scouts, ends = np.flatnonzero(actions != END), np.flatnonzero(actions == END)
-    joint = b + (U_SPREAD / n_rooms) * b[:, :1]  # the prediction for scouts …
+    joint = b + (U_SPREAD / model.n_rooms) * b[:, :1]  # the prediction for scouts …
     joint[scouts, 0] = U_STAY * b[scouts, 0]
     joint[ends] = b[ends]  # … while `end` keeps the belief
     looked_at = joint[scouts, actions[scouts]]
@@ -100,8 +101,9 @@ def input_vector_rows(n_rooms: int, locations: np.ndarray, b: np.ndarray, size: 
 
 
 def reward_rows(
-    n_rooms: int, b: np.ndarray, locations: np.ndarray, agents: np.ndarray, team: np.ndarray
+    model: FireSearch, b: np.ndarray, locations: np.ndarray, agents: np.ndarray, team: np.ndarray
 ) -> np.ndarray:
+    n_rooms = model.n_rooms
     case = _reward_case(b)
     rewards = np.empty(b.shape)
     rewards[:, 0] = _END_VALUES[case]

@@ -288,7 +288,7 @@ class _Group:
 def _play_group(group: _Group, team: _Team, epsilon: float, config: TrainingConfig) -> None:
     """Play every episode of the group to its end: the reference's ``run_episode``, batched over the
     acting agents of all episodes, the draws from each episode's generator in the reference's order."""
-    model, m, n = group.model, group.m, group.model.n_rooms
+    model, m = group.model, group.m
     n_actions, rng_random = model.n_actions, [rng.random for rng in group.rngs]
     rng_integers = [rng.integers for rng in group.rngs]
     while True:
@@ -312,14 +312,14 @@ def _play_group(group: _Group, team: _Team, epsilon: float, config: TrainingConf
                     uniforms.append(random())
             at += count
         a = np.array(actions, dtype=np.int64)
-        rewards = reward_rows(n, group.beliefs[rows], group.locations[rows], agents, group.team[rows])
+        rewards = reward_rows(model, group.beliefs[rows], group.locations[rows], agents, group.team[rows])
         r = rewards[np.arange(rows.size), a]
 
         scouting = np.flatnonzero(a != END)
         scouts, scout_actions = rows[scouting], a[scouting]
         o = sample_observation_rows(group.true_states[scouts // m], scout_actions, np.array(uniforms))
         group.locations[scouts] = scout_actions - 1
-        group.beliefs[scouts] = belief_update_rows(n, group.beliefs[scouts], scout_actions, o)[0]
+        group.beliefs[scouts] = belief_update_rows(model, group.beliefs[scouts], scout_actions, o)[0]
         if config.next_state == "own":  # A-161: s' before consensus
             x_next = group.inputs(rows)
         scouting_rows = np.zeros(group.active.shape, dtype=bool)

@@ -55,7 +55,7 @@ def _greedy_rows(
     n_local: np.ndarray,
 ) -> Rows:
     """BM (§IV-A) per row: the argmax of the reward, ties to the lowest index (A-041)."""
-    rewards = reward_rows(model.n_rooms, beliefs, locations, local, n_local)
+    rewards = reward_rows(model, beliefs, locations, local, n_local)
     return np.argmax(rewards, axis=1), np.zeros(0, dtype=np.int64)
 
 
@@ -300,7 +300,7 @@ class BatchedMissions:
         self.locations[missions, agents] = chosen - 1
         # Sampled observations always have positive probability (every scout likelihood is > 0).
         self.beliefs[g][missions, k], _ = belief_update_rows(
-            group.model.n_rooms, self.beliefs[g][missions, k], chosen, observed
+            group.model, self.beliefs[g][missions, k], chosen, observed
         )
 
     def _agree(self, observed: np.ndarray) -> None:

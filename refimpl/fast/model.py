@@ -35,7 +35,7 @@ def belief_update_batched(model: FireSearch, beliefs: Any, actions: Any, observa
     b = check_beliefs("beliefs", beliefs, 2, model.n_states)
     actions = check_indices("actions", actions, len(b), model.n_rooms, "0 = end, 1+k = scout room k")
     observations = check_indices("observations", observations, len(b), UNKNOWN, "0 video … 3 unknown")
-    updated, totals = belief_update_rows(model.n_rooms, b, actions, observations)
+    updated, totals = belief_update_rows(model, b, actions, observations)
     for i in np.flatnonzero(totals == 0.0)[:1]:
         fail(
             f"observations[{int(i)}]",
@@ -83,7 +83,7 @@ def reward_batched(model: FireSearch, beliefs: Any, locations: Any, agent: Any, 
     b = check_beliefs("beliefs", beliefs, 2, model.n_states)
     locations = check_indices("locations", locations, len(b), model.home, "rooms 0 … Δ−1, home Δ")
     agents, team = check_agents(agent, n_agents, len(b))
-    return reward_rows(model.n_rooms, b, locations, agents, team)
+    return reward_rows(model, b, locations, agents, team)
 
 
 def greedy_action_batched(
