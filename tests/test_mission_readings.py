@@ -120,7 +120,8 @@ def test_records_carry_the_changed_readings_and_replay():
     assert replay_mission(record, [Greedy()]) == record
 
 
-def test_the_twin_refuses_a_reading_it_does_not_run():
+def test_the_twin_refuses_a_reading_it_does_not_run(monkeypatch):
+    monkeypatch.setattr("refimpl.fast.mission.TWIN_READINGS", {})  # as if the twin ran none beyond paper
     assert twin_runs(MissionOptions()) and not twin_runs(MissionOptions(drift="per-room"))
     with pytest.raises(ValueError, match=r"drift=.per-room.*twin"):
         run_mission_batched(10, 3, [Greedy()], mission_generators(0, 2), drift="per-room")

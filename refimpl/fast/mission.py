@@ -29,6 +29,7 @@ from .kernels import (
     belief_update_rows,
     confidence_rows,
     forward_rows,
+    greedy_rows,
     input_vector_rows,
     novelty_biased_rows,
     reward_rows,
@@ -54,9 +55,10 @@ def _greedy_rows(
     local: np.ndarray,
     n_local: np.ndarray,
 ) -> Rows:
-    """BM (§IV-A) per row: the argmax of the reward, ties to the lowest index (A-041)."""
+    """BM (§IV-A) per row: the argmax of the reward under the model's readings, ties by ``bm_ties``
+    (A-041, A-185)."""
     rewards = reward_rows(model, beliefs, locations, local, n_local)
-    return np.argmax(rewards, axis=1), np.zeros(0, dtype=np.int64)
+    return greedy_rows(model, rewards), np.zeros(0, dtype=np.int64)
 
 
 def _qpolicy_rows(
@@ -131,7 +133,7 @@ def batched_scenario(n_rooms: Any, n_agents: Any, team: Any, options: dict[str, 
     for name, value in chosen.changed_readings().items():
         if name != "reading" and value not in TWIN_READINGS.get(name, ()):
             fail(name, value, "is a reading the vectorised twin does not run: use refimpl.mission")
-    layout = Layout.of(n_rooms, n_agents, chosen.pse_rooms)
+    layout = Layout.of(n_rooms, n_agents, chosen.pse_rooms, chosen.model_readings)
     rules = assign_team(team, chosen.pse_rooms, layout.local.tolist())
     fixed = fixed_outcome(layout.initial_counts, chosen.l, reading=chosen.reading)
     if fixed is not None and not chosen.allow_fixed_outcome:
@@ -139,8 +141,15 @@ def batched_scenario(n_rooms: Any, n_agents: Any, team: Any, options: dict[str, 
     return _Scenario(chosen, layout, rules)
 
 
-TWIN_READINGS: dict[str, tuple[str, ...]] = {}
-"""The readings of the sources (A-180) the twin runs beyond the paper profile's values: none yet."""
+TWIN_READINGS: dict[str, tuple[str, ...]] = {
+    "drift": ("per-room",),  # A-183; the model's readings run in refimpl.fast.kernels
+    "rank_ties": ("chained",),  # A-184
+    "home_tours": ("companion",),  # A-181
+    "end_tour": ("added",),  # A-182
+    "bm_ties": ("last",),  # A-185
+    "model_20": ("companion",),  # A-186
+}
+"""The readings of the sources (A-180) the twin runs beyond the paper profile's values."""
 
 
 def twin_runs(options: MissionOptions) -> bool:

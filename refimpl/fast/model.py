@@ -1,7 +1,9 @@
 """The fire-search model of §IV, row by row: the checked twins of :class:`refimpl.firesearch.FireSearch`.
 
 Each function takes B rows and returns, row by row, bitwise what the reference method returns for one
-(A-090, see :mod:`refimpl.fast.kernels`).
+(A-090, see :mod:`refimpl.fast.kernels`), under the model's readings (A-180 …: ``drift``, ``rank_ties``,
+``home_tours``, ``end_tour``, ``bm_ties``, ``model_20``). No function here has a reference that refuses a
+reading (only :meth:`FireSearch.to_pomdp` does, A-183), so none refuses one.
 """
 
 from __future__ import annotations
@@ -14,7 +16,13 @@ from .._validation import check_int, check_real_array, fail
 from ..firesearch import UNKNOWN, FireSearch
 from ..policies import check_model
 from .checks import check_agents, check_beliefs, check_indices
-from .kernels import belief_update_rows, input_vector_rows, reward_rows, sample_observation_rows
+from .kernels import (
+    belief_update_rows,
+    greedy_rows,
+    input_vector_rows,
+    reward_rows,
+    sample_observation_rows,
+)
 
 __all__ = [
     "belief_update_batched",
@@ -28,8 +36,9 @@ __all__ = [
 def belief_update_batched(model: FireSearch, beliefs: Any, actions: Any, observations: Any) -> np.ndarray:
     """:meth:`FireSearch.belief_update` for each row: B beliefs (B, S), actions and observations (B,).
 
-    Bayes filter of §II-A with the model's drift (A-030, A-032); ``end`` (action 0) keeps the belief
-    (A-033). A row whose observation has probability 0 raises ``ValueError`` naming the row (A-023).
+    Bayes filter of §II-A with the model's drift (A-030, A-032; ``drift="per-room"``, A-183); ``end``
+    (action 0) keeps the belief (A-033). A row whose observation has probability 0 raises ``ValueError``
+    naming the row (A-023).
     """
     model = check_model(model)
     b = check_beliefs("beliefs", beliefs, 2, model.n_states)
@@ -75,9 +84,10 @@ def input_vector_batched(model: FireSearch, locations: Any, beliefs: Any, size: 
 def reward_batched(model: FireSearch, beliefs: Any, locations: Any, agent: Any, n_agents: Any) -> np.ndarray:
     """:meth:`FireSearch.reward` for each row, shape (B, Δ+1): ``end`` first, then scout room k at 1+k.
 
-    The reward, K = 3: dense ranks with the 1e-4 tolerance (A-034), the case by ``u`` leading
-    and by the largest / second largest ratio (A-035 … A-037), the own-room penalty (A-040) and the
-    tour term (A-038, A-039). ``agent`` and ``n_agents`` are ints or (B,) arrays.
+    The reward, K = 3: dense ranks with the 1e-4 tolerance (A-034; chained, A-184), the case by ``u``
+    leading and by the largest / second largest ratio (A-035 … A-037), the own-room penalty (A-040), the
+    tour term (A-038, A-039; home rows, A-181) and on ``end`` (A-182), or the 20-room model (A-186).
+    ``agent`` and ``n_agents`` are ints or (B,) arrays.
     """
     model = check_model(model)
     b = check_beliefs("beliefs", beliefs, 2, model.n_states)
@@ -89,5 +99,6 @@ def reward_batched(model: FireSearch, beliefs: Any, locations: Any, agent: Any, 
 def greedy_action_batched(
     model: FireSearch, beliefs: Any, locations: Any, agent: Any, n_agents: Any
 ) -> np.ndarray:
-    """BM (§IV-A) for each row: argmax of :func:`reward_batched`, ties to the lowest index (A-041)."""
-    return np.argmax(reward_batched(model, beliefs, locations, agent, n_agents), axis=1)
+    """BM (§IV-A) for each row: argmax of :func:`reward_batched`, ties to the lowest index (A-041) or to
+    the last maximal action under ``bm_ties="last"`` (A-185)."""
+    return greedy_rows(model, reward_batched(model, beliefs, locations, agent, n_agents))
