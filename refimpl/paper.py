@@ -279,6 +279,7 @@ INDEX: tuple[Entry, ...] = (
         ("refimpl.fast.mission.run_mission_batched", "refimpl.fast.learning.train_batched"),
         (
             "test_fast.py::test_run_mission_batched_records_equal_the_reference_loop",
+            "test_fast_model_readings.py::test_mission_twin_equals_the_reference_under_*",
             "test_fast_learning.py::test_twin_equals_reference",
         ),
         ambiguities=("A-090", "A-091", "A-092", "A-093", "A-094"),
