@@ -14,7 +14,7 @@ PATH = [[False, True, False], [True, False, True], [False, True, False]]
 COMPLETE = [[False, True, True], [True, False, True], [True, True, False]]
 PAIR, HALF = [[False, True], [True, False]], [[0.0, 0.5], [0.5, 0.0]]
 OWN, STOP, RULE = ("eq3-own-term",), ("eq3-own-term", "consensus-stop"), ("nb-rule",)
-NOTE = dict(beliefs=THREE, adjacency=COMPLETE, gain=0.05, tol=3e-5)
+AVERAGING = dict(beliefs=THREE, adjacency=COMPLETE, gain=0.05, tol=3e-5)
 
 # fmt: off
 TABLE: dict[str, tuple[Row, ...]] = {
@@ -42,9 +42,9 @@ TABLE: dict[str, tuple[Row, ...]] = {
         ),
     ),
     "average_consensus": (
-        Valid("complete-graph", "the note's gain 0.05 and tolerance 3e-5 on three agents",
-              dict(**NOTE, max_iter=10000), STOP),
-        Valid("max-iter", "three steps do not settle", dict(**NOTE, max_iter=3), STOP),
+        Valid("complete-graph", "the case study's gain 0.05 and tolerance 3e-5 on three agents (A-025–A-027)",
+              dict(**AVERAGING, max_iter=10000), STOP),
+        Valid("max-iter", "three steps do not settle", dict(**AVERAGING, max_iter=3), STOP),
         Valid("tol-zero-agreed", "agents that agree already settle after one step even with tol = 0",
               dict(beliefs=[[0.5, 0.5], [0.5, 0.5]], adjacency=PAIR, gain=0.25, tol=0.0, max_iter=5), STOP),
         Valid("two-components", "agents {0, 1} and {2} agree separately",
@@ -53,10 +53,10 @@ TABLE: dict[str, tuple[Row, ...]] = {
                    gain=0.2, tol=1e-6, max_iter=1000), STOP),
         *invalid(
             ("gain-too-large", "gain * max_degree < 1", ve("gain", "gain * max_degree must be < 1"),
-             dict(NOTE, gain=0.5, max_iter=10)),
-            ("gain-zero", "gain > 0", ve("gain", "must be > 0"), dict(NOTE, gain=0.0, max_iter=10)),
-            ("negative-tol", "tol >= 0", ve("tol", "must be >= 0"), dict(NOTE, tol=-1.0, max_iter=10)),
-            ("max-iter-zero", "max_iter >= 1", ve("max_iter", "must be >= 1"), dict(NOTE, max_iter=0)),
+             dict(AVERAGING, gain=0.5, max_iter=10)),
+            ("gain-zero", "gain > 0", ve("gain", "must be > 0"), dict(AVERAGING, gain=0.0, max_iter=10)),
+            ("negative-tol", "tol >= 0", ve("tol", "must be >= 0"), dict(AVERAGING, tol=-1.0, max_iter=10)),
+            ("max-iter-zero", "max_iter >= 1", ve("max_iter", "must be >= 1"), dict(AVERAGING, max_iter=0)),
         ),
     ),
     "novelty_biased_consensus": (
