@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 
 from refimpl.baselines import Greedy
 from refimpl.completion import READINGS
-from refimpl.consensus import novelty_biased_consensus
+from refimpl.consensus import ALL_ON_ONE, novelty_biased_consensus
 from refimpl.evaluation import evaluate, mission_generators
 from refimpl.fast import (
     belief_update_batched,
@@ -236,29 +236,47 @@ def test_novelty_biased_is_bitwise_the_reference_on_members(data):
             )
         )
     )
+    on_one = data.draw(st.lists(st.booleans(), min_size=rows, max_size=rows))  # every agent on one (A-189)
+    components[on_one] = components[on_one, :1]
     weight = data.draw(st.sampled_from([0.8, 0.5, 0.3]))
-    common = novelty_biased_consensus_batched(beliefs, components, members, focus_weight=weight)
+    all_on_one = data.draw(st.sampled_from(ALL_ON_ONE))
+    common = novelty_biased_consensus_batched(
+        beliefs, components, members, focus_weight=weight, all_on_one=all_on_one
+    )
     for r in range(rows):
         chosen = np.flatnonzero(members[r])
         if chosen.size == 0:
             expected = beliefs[r, 0]
         else:
             expected = novelty_biased_consensus(
-                beliefs[r, chosen], components[r, chosen], focus_weight=weight
+                beliefs[r, chosen], components[r, chosen], focus_weight=weight, all_on_one=all_on_one
             )
         assert common[r].tobytes() == expected.tobytes()
 
 
-def test_novelty_biased_many_members():
-    """Sixteen members cross numpy's 8-wide pairwise-sum blocks; still bitwise."""
+@pytest.mark.parametrize("all_on_one", ALL_ON_ONE)
+def test_novelty_biased_many_members(all_on_one):
+    """Sixteen members cross numpy's 8-wide pairwise-sum blocks; still bitwise (row 2: all on one)."""
     rng = np.random.default_rng(7)
-    beliefs = rng.random((2, 16, 6)) ** 2
+    beliefs = rng.random((3, 16, 6)) ** 2
     beliefs /= beliefs.sum(axis=2, keepdims=True)
-    components = rng.integers(-1, 6, size=(2, 16))
-    members = np.ones((2, 16), dtype=bool)
-    common = novelty_biased_consensus_batched(beliefs, components, members)
-    for r in range(2):
-        assert common[r].tobytes() == novelty_biased_consensus(beliefs[r], components[r]).tobytes()
+    components = rng.integers(-1, 6, size=(3, 16))
+    components[2] = 4
+    members = np.ones((3, 16), dtype=bool)
+    common = novelty_biased_consensus_batched(beliefs, components, members, all_on_one=all_on_one)
+    for r in range(3):
+        expected = novelty_biased_consensus(beliefs[r], components[r], all_on_one=all_on_one)
+        assert common[r].tobytes() == expected.tobytes()
+
+
+def test_novelty_biased_scaled_changes_the_all_on_one_component():
+    beliefs = np.array([[[0.5, 0.3, 0.2], [0.2, 0.6, 0.2]]])
+    components, members = np.array([[1, 1]]), np.ones((1, 2), dtype=bool)
+    mean = novelty_biased_consensus_batched(beliefs, components, members)
+    scaled = novelty_biased_consensus_batched(beliefs, components, members, all_on_one="scaled")
+    assert scaled[0, 1] < mean[0, 1]
+    with pytest.raises(ValueError, match=r"all_on_one='sum': must be one of \('mean', 'scaled'\)"):
+        novelty_biased_consensus_batched(beliefs, components, members, all_on_one="sum")
 
 
 @pytest.mark.parametrize(

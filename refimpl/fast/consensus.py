@@ -7,6 +7,7 @@ from typing import Any
 import numpy as np
 
 from .._validation import check_real_array, fail
+from ..consensus import ALL_ON_ONE
 from .checks import check_beliefs
 from .kernels import novelty_biased_rows
 
@@ -14,13 +15,14 @@ __all__ = ["novelty_biased_consensus_batched"]
 
 
 def novelty_biased_consensus_batched(
-    beliefs: Any, components: Any, members: Any, *, focus_weight: float = 0.8
+    beliefs: Any, components: Any, members: Any, *, focus_weight: float = 0.8, all_on_one: str = "mean"
 ) -> np.ndarray:
     """:func:`refimpl.consensus.novelty_biased_consensus` of each row's member agents, shape (B, S).
 
     §II-C, A-029: ``beliefs`` (B, N, S), ``components`` (B, N) with -1 for none, ``members`` (B, N) bool
     selects the agents that take part (in agent order). A row with one member returns that member's
-    belief; a row with no member returns its first agent's belief unchanged (A-091).
+    belief; a row with no member returns its first agent's belief unchanged (A-091). ``all_on_one`` is
+    the reference's reading of a component every member stands on (A-189).
     """
     b = check_beliefs("beliefs", beliefs, 3)
     n_rows, n_agents, n_states = b.shape
@@ -41,4 +43,6 @@ def novelty_biased_consensus_batched(
     w = float(check_real_array("focus_weight", focus_weight, ndim=0))
     if not 0.0 < w < 1.0:
         fail("focus_weight", focus_weight, "must lie in (0, 1)")
-    return novelty_biased_rows(b, on.astype(np.int64), taking_part, w)
+    if all_on_one not in ALL_ON_ONE:
+        fail("all_on_one", all_on_one, f"must be one of {ALL_ON_ONE}")
+    return novelty_biased_rows(b, on.astype(np.int64), taking_part, w, all_on_one)

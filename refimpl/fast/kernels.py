@@ -159,28 +159,35 @@ def _tour_rows(n_rooms: int, locations: np.ndarray, agents: np.ndarray, team: np
 # --- consensus and the claim ---------------------------------------------------------------------------
 
 
-def novelty_biased_rows(b: np.ndarray, on: np.ndarray, members: np.ndarray, w: float) -> np.ndarray:
-    """Unchecked NB rule; rows are grouped by their number of members m, so each group is an (m, S)
-    stack per row, laid out as the reference's ``np.stack`` of the members."""
+def novelty_biased_rows(
+    b: np.ndarray, on: np.ndarray, members: np.ndarray, w: float, all_on_one: str = "mean"
+) -> np.ndarray:
+    """Unchecked NB rule (§II-C, A-029; ``all_on_one`` as in the reference, A-189); rows are grouped by
+    their number of members m, so each group is an (m, S) stack per row, laid out as the reference's
+    ``np.stack`` of the members."""
     common = b[:, 0].copy()
     sizes = members.sum(axis=1)
     for m in np.unique(sizes[sizes >= 2]):
         rows = np.flatnonzero(sizes == m)
         picked = np.nonzero(members[rows])[1].reshape(len(rows), m)  # member columns, agent order
         stacks = b[rows[:, None], picked]  # (R, m, S), C-contiguous like np.stack
-        common[rows] = _nb_common(stacks, on[rows[:, None], picked], w)
+        common[rows] = _nb_common(stacks, on[rows[:, None], picked], w, all_on_one)
     single = np.flatnonzero(sizes == 1)
     common[single] = b[single, np.argmax(members[single], axis=1)]
     return common
 
 
-def _nb_common(stacks: np.ndarray, on: np.ndarray, w: float) -> np.ndarray:
+def _nb_common(stacks: np.ndarray, on: np.ndarray, w: float, all_on_one: str = "mean") -> np.ndarray:
     """NB common beliefs of R stacks of m ≥ 2 agents each, (R, m, S) → (R, S)."""
     n_rows, m, n_states = stacks.shape
-    common = np.ascontiguousarray(stacks.transpose(0, 2, 1)).mean(axis=2)  # = b[:, c].mean() per column
+    columns_of = np.ascontiguousarray(stacks.transpose(0, 2, 1))  # contiguous b[:, c] per row and column
+    common = columns_of.mean(axis=2)  # = b[:, c].mean() per column
     counts = np.zeros((n_rows, n_states), dtype=np.int64)
     placed = on >= 0
     np.add.at(counts, (np.nonzero(placed)[0], on[placed]), 1)
+    if all_on_one == "scaled":  # every member on c: (w / n_c) · b[:, c].sum(), as the reference (A-189)
+        row, c = np.nonzero(counts == m)
+        common[row, c] = (w / m) * columns_of[row, c].sum(axis=1)
     row, c = np.nonzero((counts >= 1) & (counts < m))
     if row.size:
         n_c = counts[row, c][:, None]
