@@ -3,7 +3,8 @@
 :func:`run_mission_batched` returns, mission by mission, the records of :func:`refimpl.mission.run_mission`
 (A-090): the twin keeps the loop's order of operations and draws each mission's randomness from its own
 generator as the loop does. Which decision rules it can evaluate in a batch is said once, in
-:data:`BATCHED`; every other rule is asked agent by agent, as the loop asks it.
+:data:`BATCHED`; every other rule is asked agent by agent, as the loop asks it. Which readings of the
+sources (A-180) it runs is said once, in :data:`TWIN_READINGS`; it refuses any other by name.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ import numpy as np
 
 from .._validation import fail
 from ..baselines import Greedy
-from ..completion import fixed_outcome
+from ..completion import coordination_applies, fixed_outcome
 from ..consensus import average_consensus
 from ..evaluation import Evaluation, mission_generators, summarise
 from ..firesearch import END, FireSearch
@@ -25,6 +26,7 @@ from ..options import MissionOptions
 from ..policies import DecisionRule, PolicyError, QPolicy, assign_team, decide
 from ..qnet import QNetwork
 from ..records import NOT_ACTING, MissionRecord, StepRecord
+from ..success import claim
 from .kernels import (
     belief_update_rows,
     confidence_rows,
@@ -133,14 +135,23 @@ def batched_scenario(n_rooms: Any, n_agents: Any, team: Any, options: dict[str, 
             fail(name, value, "is a reading the vectorised twin does not run: use refimpl.mission")
     layout = Layout.of(n_rooms, n_agents, chosen.pse_rooms)
     rules = assign_team(team, chosen.pse_rooms, layout.local.tolist())
-    fixed = fixed_outcome(layout.initial_counts, chosen.l, reading=chosen.reading)
+    fixed = fixed_outcome(layout.initial_counts, chosen.l, reading=chosen.reading, single=chosen.single)
     if fixed is not None and not chosen.allow_fixed_outcome:
         raise ValueError(fixed)  # as the reference loop (A-192)
     return _Scenario(chosen, layout, rules)
 
 
-TWIN_READINGS: dict[str, tuple[str, ...]] = {}
-"""The readings of the sources (A-180) the twin runs beyond the paper profile's values: none yet."""
+TWIN_READINGS: dict[str, tuple[str, ...]] = {
+    "timing": ("same-step",),  # A-190
+    "single": ("uncoordinated",),  # A-191
+    "alignment": ("shifted",),  # A-188
+    "all_on_one": ("scaled",),  # A-189
+    "success_rule": ("unanimous", "unanimous-u", "scaled", "by-script"),  # A-187
+    "step_cap": ("count-out",),  # A-193
+    "fire": ("subenvironment",),  # A-065
+    "spread": ("population",),  # A-194 (the records carry it to summarise)
+}
+"""The readings of the sources (A-180) the twin runs beyond the paper profile's values, by name."""
 
 
 def twin_runs(options: MissionOptions) -> bool:
@@ -180,7 +191,17 @@ class BatchedMissions:
 
     def __init__(self, scenario: _Scenario, rngs: Sequence[np.random.Generator]) -> None:
         self.scenario, self.groups = scenario, _groups(scenario)
-        self.order = np.argsort(np.concatenate([g.agents for g in self.groups])).tolist()
+        seats = sorted(
+            (int(a), g, k) for g, group in enumerate(self.groups) for k, a in enumerate(group.agents)
+        )
+        self.seats = [(g, k) for _, g, k in seats]  # agent i's group g and its position k there
+        layout = scenario.layout
+        self.coordinated = coordination_applies(layout.eta, scenario.options.single)  # A-191
+        # The reference's turn order within a step: ascending agent, or (sub-environment, local index)
+        # under same-step timing (A-190); a failure is reported for the earliest turn (A-092, A-235).
+        same_step = scenario.options.timing == "same-step"
+        self.turns = np.lexsort((layout.local, layout.subenv)) if same_step else np.arange(layout.n_agents)
+        self.turn_of = np.argsort(self.turns)
         self.fires, self.uniforms = _draw(scenario, rngs)
         starts = scenario.layout.starts
         fire_subenv = np.searchsorted(starts, self.fires, side="right") - 1
@@ -189,7 +210,6 @@ class BatchedMissions:
         shape = (len(rngs), scenario.layout.n_agents)
         self.active = np.ones(shape, dtype=bool)
         self.steps_taken = np.zeros(shape, dtype=np.int64)
-        layout = scenario.layout
         self.locations = np.tile(layout.sizes[layout.subenv], (len(rngs), 1))  # home h = Δ of each
         self.beliefs = [np.tile(g.model.initial_belief(), (len(rngs), len(g.agents), 1)) for g in self.groups]
         self.t = np.zeros(len(rngs), dtype=np.int64)
@@ -202,11 +222,14 @@ class BatchedMissions:
         overrides them as it does the rules'."""
         running = self.active.any(axis=1)
         actions = np.where(self.active, END, NOT_ACTING)
-        deciding = self.active & ~self._complete()[:, None]
-        if given is None:
-            self._decide(deciding, actions)
+        if self.scenario.options.timing == "same-step":
+            self._decide_in_turn(actions, given)
         else:
-            actions[deciding] = given[deciding]
+            deciding = self.active & ~self._complete(self._counts())[:, None]
+            if given is None:
+                self._decide(deciding, actions)
+            else:
+                actions[deciding] = given[deciding]
         observations = np.full(actions.shape, NOT_ACTING, dtype=np.int64)
         scouting = self.active & (actions != END)
         for g, group in enumerate(self.groups):
@@ -219,17 +242,21 @@ class BatchedMissions:
         self.t[running] += 1
         self._record(np.flatnonzero(running), actions, observations)
 
-    def _complete(self) -> np.ndarray:
-        """Eq. (12) per mission on the counts N_w of the active agents (A-005, A-061)."""
-        scenario = self.scenario
-        eta = scenario.layout.eta
-        cells = (np.arange(len(self.active))[:, None] * eta + scenario.layout.subenv)[self.active]
-        counts = np.bincount(cells, minlength=len(self.active) * eta).reshape(-1, eta)  # Eq. (10)
-        initial = scenario.layout.initial_counts
-        if scenario.options.reading == "equation":
-            return np.any(counts < scenario.options.l, axis=1)
-        if scenario.options.reading == "example":
-            return np.any(initial - counts >= scenario.options.l, axis=1)
+    def _counts(self) -> np.ndarray:
+        """N_w of Eq. (10) per mission, (M, η): the active agents of each sub-environment (A-094)."""
+        eta, subenv = self.scenario.layout.eta, self.scenario.layout.subenv
+        cells = (np.arange(len(self.active))[:, None] * eta + subenv)[self.active]
+        return np.bincount(cells, minlength=len(self.active) * eta).reshape(-1, eta)
+
+    def _complete(self, counts: np.ndarray) -> np.ndarray:
+        """Eq. (12) per mission on the counts N_w (A-005, A-061), where it applies at all (A-191)."""
+        options, initial = self.scenario.options, self.scenario.layout.initial_counts
+        if not self.coordinated:
+            return np.zeros(len(counts), dtype=bool)
+        if options.reading == "equation":
+            return np.any(counts < options.l, axis=1)
+        if options.reading == "example":
+            return np.any(initial - counts >= options.l, axis=1)
         return np.any(2 * counts < initial, axis=1)
 
     def _decide(self, deciding: np.ndarray, actions: np.ndarray) -> None:
@@ -247,8 +274,38 @@ class BatchedMissions:
                 chosen, failed = self._act(rules[agents[0]], group, g, missions, positions[k], agents)
                 actions[missions, agents] = chosen
                 failures.extend(failed)
+        self._raise_first(failures)
+
+    def _decide_in_turn(self, actions: np.ndarray, given: np.ndarray | None) -> None:
+        """Same-step timing (Eq. (12), §III-C, A-190): the agents decide one after another in
+        (sub-environment, local index) order, each on the D the agents before it left — an ``end``, and
+        under ``step_cap="count-out"`` an agent's last step (A-193), is counted at once. One turn at a
+        time, batched over the missions; a rule is asked only where the reference asks it, and a mission
+        whose rule failed takes no further turn (A-235)."""
+        options, subenv = self.scenario.options, self.scenario.layout.subenv
+        counts = self._counts()
+        last = (self.steps_taken + 1 >= options.max_steps) & (options.step_cap == "count-out")
+        failed = np.zeros(len(actions), dtype=bool)
+        failures: list[tuple[int, int, PolicyError]] = []
+        for i in self.turns.tolist():
+            taking = self.active[:, i] & ~failed
+            missions = np.flatnonzero(taking & ~self._complete(counts))
+            if missions.size and given is not None:
+                actions[missions, i] = given[missions, i]
+            elif missions.size:
+                g, k = self.seats[i]
+                repeat = np.full(missions.size, k), np.full(missions.size, i)
+                chosen, failed_here = self._act(self.scenario.rules[i], self.groups[g], g, missions, *repeat)
+                actions[missions, i] = chosen
+                failures.extend(failed_here)
+                failed[[m for m, _, _ in failed_here]] = True
+            counts[taking & ~failed & ((actions[:, i] == END) | last[:, i]), subenv[i]] -= 1
+        self._raise_first(failures)
+
+    def _raise_first(self, failures: list[tuple[int, int, PolicyError]]) -> None:
+        """The failure of the lowest mission, at its earliest turn, as the reference raises it (A-092)."""
         if failures:
-            m, _, error = min(failures, key=lambda f: (f[0], f[1]))
+            m, _, error = min(failures, key=lambda f: (f[0], int(self.turn_of[f[1]])))
             raise PolicyError(f"mission {m}: {error}") from error
 
     def _act(
@@ -314,9 +371,13 @@ class BatchedMissions:
                 continue
             slots, taking_part = group.slots[k], members[missions, k]
             stacks = self.beliefs[g][missions[:, None], slots]
-            if self.scenario.options.consensus == "nb":
-                components = 1 + self.locations[missions[:, None], group.agents[slots]]
-                common = novelty_biased_rows(stacks, components, taking_part, FOCUS_WEIGHT)
+            options = self.scenario.options
+            if options.consensus == "nb":
+                shift = 0 if options.alignment == "shifted" else 1  # A-188
+                components = shift + self.locations[missions[:, None], group.agents[slots]]
+                common = novelty_biased_rows(
+                    stacks, components, taking_part, FOCUS_WEIGHT, options.all_on_one
+                )
                 row, column = np.nonzero(taking_part)
                 self.beliefs[g][missions[row], slots[row, column]] = common[row]
             else:
@@ -335,26 +396,24 @@ class BatchedMissions:
 
     def _agent_beliefs(self, missions: np.ndarray) -> list[tuple[tuple[float, ...], ...]]:
         """Every agent's belief as tuples, in agent order, for each given mission (one ``tolist`` per
-        group; the groups' rows are put in agent order by ``self.order``)."""
+        group; the groups' rows are put in agent order by ``self.seats``)."""
         per_group = [self.beliefs[g][missions].tolist() for g in range(len(self.groups))]
-        out = []
-        for p in range(len(missions)):
-            rows = [row for group_rows in per_group for row in group_rows[p]]
-            out.append(tuple(tuple(rows[k]) for k in self.order))
-        return out
+        return [tuple(tuple(per_group[g][p][k]) for g, k in self.seats) for p in range(len(missions))]
 
     # -- outcome -------------------------------------------------------------------------------------------
     def records(self) -> list[MissionRecord]:
-        """Each finished mission's record; the claim as in the reference (A-062)."""
+        """Each finished mission's record; the claim as in the reference (A-062, A-187)."""
+        scenario = self.scenario
+        if scenario.options.success_rule != "confident":
+            return [self._record_of(m, self._claimed(m)) for m in range(len(self.fires))]
         confidence = np.zeros(self.active.shape)
         rooms = np.zeros(self.active.shape, dtype=np.int64)
         for g, group in enumerate(self.groups):
             beliefs = self.beliefs[g]
             confidence[:, group.agents] = confidence_rows(beliefs)
             rooms[:, group.agents] = np.argmax(beliefs[:, :, 1:], axis=2)
-        scenario = self.scenario
         out = []
-        for m, fire in enumerate(self.fires.tolist()):
+        for m in range(len(self.fires)):
             best = int(np.argmax(confidence[m]))
             claimant = best if confidence[m, best] > 0.0 else None
             claimed = (
@@ -362,19 +421,39 @@ class BatchedMissions:
                 if claimant is None
                 else int(scenario.layout.starts[scenario.layout.subenv[best]] + rooms[m, best])
             )
-            trace = self.traces[m]
-            out.append(MissionRecord.of(scenario.layout, scenario.options, fire, (claimant, claimed), trace))
+            out.append(self._record_of(m, (claimant, claimed)))
         return out
+
+    def _claimed(self, m: int) -> tuple[int | None, int | None]:
+        """Mission m's claim under a success rule other than ``"confident"``: the reference's own
+        :func:`refimpl.success.claim` on the agents' beliefs, in agent order (§IV-A, A-187)."""
+        layout = self.scenario.layout
+        beliefs = [self.beliefs[g][m, k] for g, k in self.seats]
+        starts, subenv, local = layout.starts.tolist(), layout.subenv.tolist(), layout.local.tolist()
+        rule = self.scenario.options.success_rule
+        return claim(rule, layout.models, starts, subenv, local, beliefs, int(self.fires[m]))
+
+    def _record_of(self, m: int, claimed: tuple[int | None, int | None]) -> MissionRecord:
+        scenario = self.scenario
+        return MissionRecord.of(
+            scenario.layout, scenario.options, int(self.fires[m]), claimed, self.traces[m]
+        )
 
 
 def _draw(scenario: _Scenario, rngs: Sequence[np.random.Generator]) -> tuple[np.ndarray, np.ndarray]:
-    """Per mission, exactly the reference's draws: the fire's room (A-065), then the (max_steps, r)
-    uniforms."""
+    """Per mission, exactly the reference's draws: the fire's room — uniform over the building, or under
+    ``fire="subenvironment"`` a uniform sub-environment, then a room of it (A-065) — then the
+    (max_steps, r) uniforms."""
     fires, uniforms = [], []
+    layout = scenario.layout
     for k, rng in enumerate(rngs):
         if not isinstance(rng, np.random.Generator):
             fail(f"rngs[{k}]", rng, "must be a numpy.random.Generator", TypeError)
-        fires.append(int(rng.integers(scenario.layout.n_rooms)))
+        if scenario.options.fire == "subenvironment":
+            block = layout.blocks[int(rng.integers(layout.eta))]
+            fires.append(block.start + int(rng.integers(len(block))))
+        else:
+            fires.append(int(rng.integers(layout.n_rooms)))
         uniforms.append(rng.random((scenario.options.max_steps, scenario.layout.n_agents)))
     empty = np.zeros((0, scenario.options.max_steps, scenario.layout.n_agents))
     return np.array(fires, dtype=np.int64), np.array(uniforms) if uniforms else empty
@@ -395,7 +474,7 @@ def run_mission_batched(
     ``run_mission(n_rooms, n_agents, team, rng=rngs[k], **options)``: each mission draws from
     its generator as the reference does. The rules in :data:`BATCHED` are evaluated in a batch; other
     rules are asked agent by agent. A failing policy raises ``PolicyError`` for the earliest step,
-    lowest mission and agent (A-092).
+    lowest mission and its first failing agent in the reference's turn order (A-092, A-235).
     """
     for name in ("rng", "replay"):
         if name in options:
