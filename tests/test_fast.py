@@ -22,12 +22,14 @@ from refimpl.fast import (
     sample_observation_batched,
 )
 from refimpl.fast.kernels import forward_rows
+from refimpl.fast.mission import TWIN_READINGS
 from refimpl.firesearch import END, UNKNOWN, FireSearch
 from refimpl.mission import run_mission
 from refimpl.options import CONSENSUS_RULES
 from refimpl.policies import PolicyError, QPolicy
 from refimpl.policy_store import load_policies
 from refimpl.qnet import QNetwork
+from refimpl.readings import READINGS as SOURCE_READINGS
 
 FAST = settings(max_examples=60, deadline=None)
 
@@ -359,10 +361,18 @@ def scenarios(draw):
         "keep_beliefs": draw(st.booleans()),
         "allow_fixed_outcome": True,  # degenerate layouts too: both loops must agree on them (A-192)
     }
+    for name, values in twin_values().items():  # every reading of the sources the twin runs (A-180)
+        options[name] = draw(st.sampled_from(values))
     return n_rooms, n_agents, [members[k]() for k in kinds], options
 
 
-@settings(max_examples=40, deadline=None)
+def twin_values() -> dict[str, tuple[str, ...]]:
+    """Per reading of the sources (``reading`` aside, drawn above), the values the twin runs: the paper
+    profile's and those of TWIN_READINGS, so the strategy grows with the table."""
+    return {r.name: (r.paper, *TWIN_READINGS.get(r.name, ())) for r in SOURCE_READINGS if r.name != "reading"}
+
+
+@settings(max_examples=200, deadline=None)
 @given(scenarios(), st.integers(0, 2**32 - 1), st.integers(1, 5))
 def test_run_mission_batched_records_equal_the_reference_loop(scenario, seed, count):
     n_rooms, n_agents, team, options = scenario
