@@ -155,8 +155,9 @@ TWIN_READINGS: dict[str, tuple[str, ...]] = {
 
 
 def twin_runs(options: MissionOptions) -> bool:
-    """Whether the twin runs these options' readings (A-180); otherwise it refuses, naming one."""
-    return all(
+    """Whether the twin runs these options: their readings (A-180) and no message loss; otherwise it
+    refuses, naming the reading or the option."""
+    return options.message_loss == 0.0 and all(
         name == "reading" or value in TWIN_READINGS.get(name, ())
         for name, value in options.changed_readings().items()
     )
