@@ -17,6 +17,7 @@ from refimpl.options import CONSENSUS_RULES, MissionOptions
 from refimpl.policies import PolicyError, QPolicy
 from refimpl.records import NOT_ACTING
 from refimpl.subenvironments import num_subenvironments
+from tests.test_fast import twin_values
 
 
 def random_q_function(pse_rooms, seed):
@@ -48,9 +49,21 @@ class MissionMachine(RuleBasedStateMachine):
         max_steps=st.integers(1, 12),
         message_loss=st.sampled_from([0.0, 0.0, 0.4]),
         seed=st.integers(0, 2**32 - 1),
+        readings=st.fixed_dictionaries({name: st.sampled_from(v) for name, v in twin_values().items()}),
     )
     def start(
-        self, pse_rooms, extra_rooms, extra_agents, kind, reading, l, consensus, max_steps, message_loss, seed
+        self,
+        pse_rooms,
+        extra_rooms,
+        extra_agents,
+        kind,
+        reading,
+        l,
+        consensus,
+        max_steps,
+        message_loss,
+        seed,
+        readings,
     ):
         n_rooms = pse_rooms + extra_rooms
         n_agents = num_subenvironments(n_rooms, pse_rooms) + extra_agents
@@ -63,6 +76,7 @@ class MissionMachine(RuleBasedStateMachine):
             max_steps=max_steps,
             message_loss=message_loss,
             allow_fixed_outcome=True,  # the machine explores degenerate layouts too
+            **readings,  # the readings of the sources the twin runs
         )
         self.mission = Mission(
             n_rooms, n_agents, self.team, rng=np.random.default_rng(seed), options=self.options
