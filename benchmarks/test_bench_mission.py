@@ -73,3 +73,32 @@ def test_peak_memory_100k_rooms(benchmark, smoke, pse_networks, loop):
     peak = benchmark.pedantic(traced, rounds=1)
     benchmark.extra_info.update(n_rooms=n_rooms, agents=r, peak_bytes=peak, peak_mib=peak / 2**20)
     assert peak > 0
+
+
+MISSION_READINGS = {
+    "paper": {},
+    "same-step": {"timing": "same-step"},
+    "by-script": {"success_rule": "by-script"},
+    "companion-mission": {
+        "timing": "same-step",
+        "single": "uncoordinated",
+        "alignment": "shifted",
+        "all_on_one": "scaled",
+        "success_rule": "by-script",
+        "step_cap": "count-out",
+        "fire": "subenvironment",
+    },
+}
+
+
+@pytest.mark.parametrize("readings", list(MISSION_READINGS))
+def test_twin_readings(benchmark, smoke, policies, readings):
+    """The twin under the mission readings (A-235, A-236): 30 rooms × 9 agents, the 10Lx3A team extended,
+    1,000 missions (the paper profile's row is the baseline)."""
+    missions = 10 if smoke else 1000
+    team = [QPolicy(n, PSE[0]) for n in policies[scenario_label(*PSE)]]
+    options = {"pse_rooms": PSE[0], "keep_beliefs": False, **MISSION_READINGS[readings]}
+    result = benchmark.pedantic(
+        evaluate_batched, (30, 9, team), {"missions": missions, **options}, rounds=3 if smoke else 10
+    )
+    benchmark.extra_info.update(missions=missions, iterations_mean=result.iterations_mean)

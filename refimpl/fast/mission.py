@@ -151,7 +151,7 @@ TWIN_READINGS: dict[str, tuple[str, ...]] = {
     "fire": ("subenvironment",),  # A-065
     "spread": ("population",),  # A-194 (the records carry it to summarise)
 }
-"""The readings of the sources (A-180) the twin runs beyond the paper profile's values, by name."""
+"""The readings of the sources (A-180) the twin runs beyond the paper profile's values, by name (A-236)."""
 
 
 def twin_runs(options: MissionOptions) -> bool:
