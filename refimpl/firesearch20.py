@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ._validation import check_int, fail
 from .firesearch import TOUR_SCORES, RewardCase
 
 __all__ = ["CASES_20", "HOME_TOURS_20", "tour_row_20"]
@@ -45,8 +46,12 @@ def tour_row_20(location: int, agent: int) -> np.ndarray:
     agent's home tour do, and so do the rooms the same offsets reach from the index the code gives home
     (−1): rooms 1, 2, 3 score 3, 2, 1 for a forward agent, rooms 18, 17, 16, 15 score 6, 3, 2, 1 for a
     backward one — a slip of the source, kept as it plays (A-186). Where two rules meet, the higher score
-    stays, as the source's if-chain gives it.
+    stays, as the source's if-chain gives it. ``location`` and ``agent`` are ints >= 0, ``location`` <= 20.
     """
+    location = check_int("location", location, minimum=0)
+    if location > N_ROOMS_20:
+        fail("location", location, f"must be <= {N_ROOMS_20} (rooms 0 … {N_ROOMS_20 - 1}, home {N_ROOMS_20})")
+    agent = check_int("agent", agent, minimum=0)
     starts, step = HOME_TOURS_20[agent % len(HOME_TOURS_20)]
     here = -1 if location == N_ROOMS_20 else location + 1  # the source's 1-based index, home −1
     row = np.zeros(N_ROOMS_20, dtype=np.int64)

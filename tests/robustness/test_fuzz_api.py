@@ -34,6 +34,7 @@ from refimpl import (
     evaluation,
     experiments,
     fast,
+    firesearch20,
     learning,
     network_file,
     plotting,
@@ -457,6 +458,7 @@ CASES["MissionOptions"] = Case(
     {"pse_rooms", "max_steps"},
 )
 CASES["plot_mission"] = Case(plotting.plot_mission, lambda: {"record": RECORD, "path": None})
+CASES["tour_row_20"] = Case(firesearch20.tour_row_20, lambda: {"location": 20, "agent": 1})
 
 try:
     from refimpl.parallel_env import FireSearchParallelEnv
@@ -709,11 +711,8 @@ EXEMPT = {
     "decide": "mission plumbing exported for the twin (issue 13 §2 stops exporting it)",
     "twin_runs": "the twin's own decision which rules it batches (issue 13 §2), fuzzed through table_one",
     "Reading": "a record of one selectable reading (a NamedTuple of the readings table)",
-    **dict.fromkeys(
-        ["tour_row_20", "claim"],
-        "new with the readings (issue 11), reached through run_mission's readings; not fuzzed yet (an "
-        "open gap, reported)",
-    ),
+    "claim": "new with the readings (issue 11), reached through run_mission's readings; not fuzzed yet (an "
+    "open gap, reported)",
     "Consensus": "a typing Literal of the consensus rule names, not callable code",
     "memory_capacity": "a one-line reading of a TrainingConfig, which is fuzzed",
     "assign_team": "the mission's team check, fuzzed through run_mission and Mission (team and pse_rooms)",
