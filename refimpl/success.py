@@ -23,11 +23,11 @@ Largest entries are taken with the lowest index on ties (``u`` first, as ``numpy
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 
-from ._validation import fail
+from ._validation import check_int, check_probability_vector, fail
 from .firesearch import FireSearch
 
 __all__ = ["SUCCESS_RULES", "claim"]
@@ -35,6 +35,8 @@ __all__ = ["SUCCESS_RULES", "claim"]
 SuccessRule = Literal["confident", "unanimous", "unanimous-u", "scaled", "by-script"]
 SUCCESS_RULES: tuple[SuccessRule, ...] = ("confident", "unanimous", "unanimous-u", "scaled", "by-script")
 U_SCALE = 10.0  # the extension script divides a `u`-led agent's ratio by 10
+ATOL = 1e-9  # a belief sums to 1 within this, as every belief the model checks
+FLOAT64 = np.dtype(np.float64)
 
 
 def _ratio(b: np.ndarray) -> float:
@@ -53,13 +55,17 @@ def claim(
 ) -> tuple[int | None, int | None]:
     """(claimant, claimed room of the building) of a finished mission under success rule ``rule``.
 
-    ``models[w]`` and ``starts[w]`` are sub-environment w's model and first room; agent i belongs to
-    ``subenv[i]`` as its ``local[i]``-th agent and ends with ``beliefs[i]``. The claimant is None for the
-    unanimity rules and whenever no room is named. ``fire_room`` is read only by ``"unanimous-u"`` when
-    every agent ends on ``u`` (the source's slip counts that team as right, so its claim is the fire room).
+    ``models[w]`` and ``starts[w]`` are sub-environment w's model and first room (the blocks of Eq. (5):
+    0, then each start plus its model's rooms); agent i belongs to ``subenv[i]`` as its ``local[i]``-th
+    agent (every sub-environment holds agents 0, 1, … of its own, Eqs. (8)–(9)) and ends with the
+    probability vector ``beliefs[i]`` over its model's states. The claimant is None for the unanimity
+    rules and whenever no room is named. ``fire_room`` (a room of the building) is read only by
+    ``"unanimous-u"`` when every agent ends on ``u`` (the source's slip counts that team as right, so its
+    claim is the fire room).
     """
-    if rule not in SUCCESS_RULES:
-        fail("success_rule", rule, f"must be one of {SUCCESS_RULES}")
+    rule, models, starts, subenv, local, beliefs, fire_room = _checked(
+        rule, models, starts, subenv, local, beliefs, fire_room
+    )
     if rule == "by-script":
         rule = "scaled" if len(models) > 1 else ("unanimous-u" if models[0].n_rooms == 20 else "unanimous")
     if rule == "confident":
@@ -99,3 +105,83 @@ def claim(
         if w not in silent:
             return None, starts[w] + top - 1
     return None, None
+
+
+def _checked(
+    rule: Any, models: Any, starts: Any, subenv: Any, local: Any, beliefs: Any, fire_room: Any
+) -> tuple[str, list[FireSearch], list[int], list[int], list[int], list[np.ndarray], int]:
+    """The arguments of :func:`claim`, checked (A-187): a mission's layout (Eqs. (5), (8)–(9)) and beliefs."""
+    if not isinstance(rule, str):
+        fail("rule", rule, f"must be one of {SUCCESS_RULES}", TypeError)
+    if rule not in SUCCESS_RULES:
+        fail("rule", rule, f"must be one of {SUCCESS_RULES}")
+    models = _sequence("models", models)
+    if not all(isinstance(model, FireSearch) for model in models):
+        fail("models", models, "must hold refimpl.firesearch.FireSearch models", TypeError)
+    if not models:
+        fail("models", models, "must hold one model per sub-environment, at least one")
+    starts = _ints("starts", starts, len(models), "one per model")
+    first = 0
+    for w, model in enumerate(models):  # Eq. (5): consecutive blocks from room 0
+        if starts[w] != first:
+            fail("starts", starts, f"starts[{w}] must be {first}: 0, then each start plus its model's rooms")
+        first += model.n_rooms
+    beliefs = _sequence("beliefs", beliefs)
+    subenv = _ints("subenv", subenv, len(beliefs), "one per agent of beliefs")
+    local = _ints("local", local, len(beliefs), "one per agent of beliefs")
+    members: list[list[int]] = [[] for _ in models]
+    for i, w in enumerate(subenv):
+        if not 0 <= w < len(models):
+            fail("subenv", subenv, f"subenv[{i}] must name one of the {len(models)} sub-environments")
+        members[w].append(local[i])
+    if [] in members:  # Eqs. (8)-(9): r >= η agents, at least one in each sub-environment ...
+        fail(
+            "subenv",
+            subenv,
+            f"must give every sub-environment an agent (r >= η), none in {members.index([])}",
+        )
+    for w, held in enumerate(members):  # ... and there agents 0 ... N_w - 1
+        if sorted(held) != list(range(len(held))):
+            fail("local", local, f"sub-environment {w} must hold agents 0, 1, … once each, got {held}")
+    checked = _beliefs(beliefs, [models[w].n_states for w in subenv])
+    fire_room = check_int("fire_room", fire_room, minimum=0)
+    if fire_room >= first:
+        fail("fire_room", fire_room, f"must be a room of the building, < {first}")
+    return rule, models, starts, subenv, local, checked, fire_room
+
+
+def _sequence(name: str, value: Any) -> list[Any]:
+    if isinstance(value, (str, bytes)) or not isinstance(value, (Sequence, np.ndarray)):
+        fail(name, value, "must be a sequence", TypeError)
+    return list(value)
+
+
+def _ints(name: str, value: Any, length: int, each: str) -> list[int]:
+    if isinstance(value, (str, bytes)) or not isinstance(value, (Sequence, np.ndarray)):
+        fail(name, value, "must be a sequence of integers", TypeError)
+    if (isinstance(value, np.ndarray) and value.ndim != 1) or len(value) != length:
+        fail(name, value, f"must hold {length} integers ({each})")
+    if all(type(v) is int for v in value):  # the mission's lists: no per-entry call
+        return list(value)
+    return [check_int(f"{name}[{k}]", v) for k, v in enumerate(value)]
+
+
+def _beliefs(beliefs: list[Any], n_states: list[int]) -> list[np.ndarray]:
+    """Each belief a probability vector of its model's n_states entries, checked in one pass when they are
+    float64 arrays of the right length (as a mission's are), else one by one for the message."""
+    fast = all(
+        type(b) is np.ndarray and b.dtype is FLOAT64 and b.shape == (n,)
+        for b, n in zip(beliefs, n_states, strict=True)
+    )
+    if fast:
+        flat = np.concatenate(beliefs)
+        sums = np.add.reduceat(flat, np.cumsum([0, *n_states[:-1]]))
+        if flat.min() >= 0.0 and np.abs(sums - 1.0).max() <= ATOL:  # NaN and inf fail one or the other
+            return beliefs
+    checked = []
+    for i, (belief, n) in enumerate(zip(beliefs, n_states, strict=True)):
+        b = check_probability_vector(f"beliefs[{i}]", belief, atol=ATOL)
+        if b.size != n:
+            fail(f"beliefs[{i}]", belief, f"must have its model's n_rooms + 1 = {n} entries")
+        checked.append(b)
+    return checked

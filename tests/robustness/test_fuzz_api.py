@@ -42,6 +42,7 @@ from refimpl import (
     pomdp,
     readings,
     subenvironments,
+    success,
     sweeps,
 )
 from refimpl.baselines import Greedy
@@ -460,6 +461,26 @@ CASES["MissionOptions"] = Case(
 CASES["plot_mission"] = Case(plotting.plot_mission, lambda: {"record": RECORD, "path": None})
 CASES["tour_row_20"] = Case(firesearch20.tour_row_20, lambda: {"location": 20, "agent": 1})
 
+
+def claim_args():
+    """A finished mission of 5 rooms (sub-environments of 3 and 2) and 3 agents, two in the first."""
+    return {
+        "rule": "scaled",
+        "models": [FireSearch(3), FireSearch(2)],
+        "starts": [0, 3],
+        "subenv": [0, 1, 0],
+        "local": [0, 0, 1],
+        "beliefs": [
+            np.array([0.1, 0.6, 0.2, 0.1]),
+            np.array([0.2, 0.5, 0.3]),
+            np.array([0.4, 0.3, 0.2, 0.1]),
+        ],
+        "fire_room": 2,
+    }
+
+
+CASES["claim"] = Case(success.claim, claim_args)
+
 try:
     from refimpl.parallel_env import FireSearchParallelEnv
 except ImportError:  # the pettingzoo extra is absent
@@ -665,6 +686,36 @@ def test_batch_team_arguments_beyond_int64(function):
         function(MODEL, np.stack([B3, B3]), [0, 3], 2**63, 2**64)
 
 
+@pytest.mark.parametrize(
+    ("location", "agent", "pattern"),
+    [(25, 0, r"location=25: must be <= 20 \(rooms 0 … 19, home 20\)"), (3, -1, r"agent=-1: must be >= 0")],
+)
+def test_tour_row_20_checks_location_and_agent(location, agent, pattern):
+    with pytest.raises(ValueError, match=pattern):
+        firesearch20.tour_row_20(location, agent)
+
+
+@pytest.mark.parametrize(
+    ("arg", "value", "pattern"),
+    [
+        ("starts", [0, 2], r"starts=\[0, 2\]: starts\[1\] must be 3: 0, then each start plus"),
+        ("subenv", [0, 2, 0], r"subenv=\[0, 2, 0\]: subenv\[1\] must name one of the 2 sub-environments"),
+        ("subenv", [0, 0, 0], r"subenv=\[0, 0, 0\]: must give every sub-environment an agent"),
+        ("local", [0, 0, 2], r"local=\[0, 0, 2\]: sub-environment 0 must hold agents 0, 1, … once each"),
+        ("beliefs", [np.ones(4) / 4] * 3, r"beliefs\[1\]=.*: must have its model's n_rooms \+ 1 = 3 entries"),
+        ("beliefs", [np.ones(4) / 4, np.ones(3), np.ones(4)], r"beliefs\[1\]=.*: must sum to 1 within"),
+        ("beliefs", [np.ones(4) / 4, np.ones(3) / 3, np.array([np.nan, 1, 0, 0])], r"beliefs\[2\]=.*finite"),
+        ("beliefs", [np.array([1.5, -0.5, 0, 0]), np.ones(3) / 3, np.ones(4) / 4], r"beliefs\[0\]=.*>= 0"),
+        ("fire_room", 5, r"fire_room=5: must be a room of the building, < 5"),
+        ("rule", "best", r"rule='best': must be one of"),
+    ],
+)
+def test_claim_checks_the_layout_and_beliefs_it_is_given(arg, value, pattern):
+    """A-187: claim used to check only the rule, and answered for a layout no mission has."""
+    with pytest.raises(ValueError, match=pattern):
+        success.claim(**claim_args() | {arg: value})
+
+
 # --- completeness: every public name is fuzzed, or exempt with its reason ---------------------------------
 
 RECORDS = "a frozen record of results the package builds; its consumers are fuzzed with broken ones"
@@ -711,8 +762,6 @@ EXEMPT = {
     "decide": "mission plumbing exported for the twin (issue 13 §2 stops exporting it)",
     "twin_runs": "the twin's own decision which rules it batches (issue 13 §2), fuzzed through table_one",
     "Reading": "a record of one selectable reading (a NamedTuple of the readings table)",
-    "claim": "new with the readings (issue 11), reached through run_mission's readings; not fuzzed yet (an "
-    "open gap, reported)",
     "Consensus": "a typing Literal of the consensus rule names, not callable code",
     "memory_capacity": "a one-line reading of a TrainingConfig, which is fuzzed",
     "assign_team": "the mission's team check, fuzzed through run_mission and Mission (team and pse_rooms)",
