@@ -15,14 +15,15 @@ are built without pyplot, so no global plotting state is touched and the package
 
 from __future__ import annotations
 
+import math
 import os
-from collections.abc import Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any, cast
 
 import numpy as np
 
-from ._validation import fail
+from ._validation import check_int, check_real_array, fail
 from .experiments import PSE, SCENARIOS, TableRow
 from .firesearch import END
 from .layout import Layout
@@ -179,9 +180,22 @@ def _draw_beliefs(figure: Any, axes: Any, record: MissionRecord, history: np.nda
 CLIP_PERCENTILES = (1.0, 99.5)  # Fig. 2's y-range: these percentiles of a panel's episode rewards (A-171)
 
 
+def _summable(name: str, values: Any) -> np.ndarray:
+    """Finite 1-D reals whose absolute values sum within float64, so no partial sum or difference of
+    them overflows."""
+    values = check_real_array(name, values, ndim=1)
+    with np.errstate(over="ignore"):
+        total = np.abs(values).sum()
+    if not np.isfinite(total):
+        fail(name, values, "must sum within the float64 range in magnitude (the running sums overflow)")
+    return values
+
+
 def smoothed(values: np.ndarray, window: int = 100) -> np.ndarray:
-    """Trailing moving average (shorter at the start), for plotting training rewards."""
-    values = np.asarray(values, dtype=np.float64)
+    """Trailing moving average over ``window`` >= 1 values (shorter at the start) of the finite 1-D
+    ``values``, for plotting training rewards (Fig. 2, §IV)."""
+    values = _summable("values", values)
+    window = check_int("window", window, minimum=1)
     cumulative = np.concatenate([[0.0], np.cumsum(values)])
     idx = np.arange(1, values.size + 1)
     start = np.maximum(0, idx - window)
@@ -191,25 +205,48 @@ def smoothed(values: np.ndarray, window: int = 100) -> np.ndarray:
 def reward_limits(rewards: np.ndarray) -> tuple[float, float, int, int]:
     """Fig. 2's y-range for one panel and how many episodes fall below and above it (A-171).
 
-    The range spans the :data:`CLIP_PERCENTILES` of the episode rewards, widened to hold the whole
-    moving-average curve, plus a 5 % margin; single episodes outside it are counted, not drawn.
+    The range spans the :data:`CLIP_PERCENTILES` of the episode rewards (finite, 1-D, at least one),
+    widened to hold the whole moving-average curve, plus a 5 % margin; single episodes outside it are
+    counted, not drawn.
     """
-    rewards = np.asarray(rewards, dtype=np.float64)
+    rewards = _summable("rewards", rewards)
+    if rewards.size == 0:
+        fail("rewards", rewards, "must hold at least one episode's reward")
     low, high = np.percentile(rewards, CLIP_PERCENTILES)
     mean = smoothed(rewards)
     low, high = min(low, mean.min()), max(high, mean.max())
-    margin = 0.05 * (high - low or 1.0)
-    low, high = float(low - margin), float(high + margin)
+    with np.errstate(over="ignore"):
+        margin = 0.05 * (high - low or 1.0)
+        low, high = float(low - margin), float(high + margin)
+    if not (math.isfinite(low) and math.isfinite(high)):
+        fail("rewards", rewards, "must span less than the float64 range (the limits overflow)")
     return low, high, int(np.sum(rewards < low)), int(np.sum(rewards > high))
 
 
-def budget_text(policies: Sequence[StoredPolicy]) -> str:
-    """The training budget of a set of teams in words: one budget shared by all (A-080) or each its own."""
+def _stored(name: str, value: Any) -> StoredPolicy:
+    if not isinstance(value, StoredPolicy):
+        fail(name, value, "must be a refimpl.policy_store.StoredPolicy (a trained team)", TypeError)
+    return value
+
+
+def budget_text(policies: Iterable[StoredPolicy]) -> str:
+    """The training budget of one or more teams in words: one budget shared by all (A-080) or each its
+    own."""
+    if isinstance(policies, (str, bytes, Mapping)) or not isinstance(policies, Iterable):
+        fail(
+            "policies",
+            policies,
+            "must be an iterable of StoredPolicy, e.g. a policy set's values()",
+            TypeError,
+        )
+    teams = [_stored("policies", p) for p in policies]
+    if not teams:
+        fail("policies", policies, "must hold at least one trained team")
     budgets = {
         f"{p.config.transitions:,} agent transitions"
         if p.config.episodes is None
         else f"{p.config.episodes:,} episodes"
-        for p in policies
+        for p in teams
     }
     if len(budgets) == 1:
         return f"every team trained for {budgets.pop()}"
@@ -217,8 +254,10 @@ def budget_text(policies: Sequence[StoredPolicy]) -> str:
 
 
 def bar_kind(row: TableRow) -> str:
-    """Which bar of Fig. 3 a row of Table I is: ``dedicated``, ``extended``, ``own`` (the PSE policy in its
-    own building, where the dedicated and the extended policy are one, η = 1) or ``BM``."""
+    """Which bar of Fig. 3 (§IV-A) a row of Table I is: ``dedicated``, ``extended``, ``own`` (the PSE policy
+    in its own building, where the dedicated and the extended policy are one, η = 1) or ``BM``."""
+    if not isinstance(row, TableRow):
+        fail("row", row, "must be a refimpl.experiments.TableRow", TypeError)
     if row.policy == "BM":
         return "BM"
     if row.policy == scenario_label(row.rooms, row.agents):
@@ -236,14 +275,39 @@ _FIG3_BARS = {  # kind: (slot in the group, colour, hatch, legend)
 
 def write_figures(policies: dict[str, StoredPolicy], rows: Sequence[TableRow], folder: Path) -> list[Path]:
     """Fig. 2 (training reward per scenario, §IV) and Fig. 3 (success rates, Table I) as PNG files in
-    ``folder`` (created); returns their paths. Needs the ``plot`` extra."""
+    ``folder`` (created); returns their paths. ``policies`` holds a team for every scenario of Table I,
+    ``rows`` one or more rows of Table I. Needs the ``plot`` extra."""
+    teams = _scenario_teams(policies)
+    if isinstance(rows, (str, bytes)) or not isinstance(rows, Sequence):
+        fail("rows", rows, "must be a sequence of refimpl.experiments.TableRow", TypeError)
+    if not all(isinstance(row, TableRow) for row in rows):
+        fail("rows", rows, "must hold refimpl.experiments.TableRow only", TypeError)
+    if not rows or any((row.rooms, row.agents) not in SCENARIOS for row in rows):
+        fail("rows", rows, f"must be one or more rows of Table I's buildings {SCENARIOS}")
+    if not isinstance(folder, (str, os.PathLike)):
+        fail("folder", folder, "must be a str or an os.PathLike", TypeError)
     Figure = _figure_class("write_figures")
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     paths = [folder / "fig2_training_reward.png", folder / "fig3_success_rate.png"]
-    _fig2(Figure, [policies[scenario_label(*s)] for s in SCENARIOS]).savefig(paths[0], dpi=110)
+    _fig2(Figure, teams).savefig(paths[0], dpi=110)
     _fig3(Figure, rows).savefig(paths[1], dpi=110)
     return paths
+
+
+def _scenario_teams(policies: Any) -> list[StoredPolicy]:
+    """The team of every scenario of Table I, in its order, from a policy set (label -> StoredPolicy)."""
+    if not isinstance(policies, Mapping):
+        fail(
+            "policies",
+            policies,
+            "must be a policy set: a mapping of scenario label to StoredPolicy",
+            TypeError,
+        )
+    labels = [scenario_label(*s) for s in SCENARIOS]
+    if missing := [label for label in labels if label not in policies]:
+        fail("policies", policies, f"lacks the teams of {missing}: Fig. 2 draws every scenario of Table I")
+    return [_stored(f"policies[{label!r}]", policies[label]) for label in labels]
 
 
 def _fig2(Figure: Any, teams: list[StoredPolicy]) -> Any:

@@ -190,5 +190,5 @@ def test_reproduce_trains_with_an_episode_budget_and_draws(tmp_path, capsys):
 def test_write_figures_without_matplotlib_names_the_extra(monkeypatch, episode_set, tmp_path):
     monkeypatch.setitem(sys.modules, "matplotlib.figure", None)
     with pytest.raises(ImportError, match=r"write_figures needs matplotlib, .*pip install 'refimpl\[plot\]'"):
-        write_figures(episode_set, [], tmp_path)
+        write_figures(episode_set, table_one(episode_set, missions=1), tmp_path)
     assert not list(tmp_path.iterdir())

@@ -7,7 +7,9 @@ CLI's up-front memory check (test_cli_one_line.py).
 """
 
 import contextlib
+import functools
 import importlib
+import importlib.util
 import io
 import math
 import pkgutil
@@ -458,7 +460,33 @@ CASES["MissionOptions"] = Case(
     },
     {"pse_rooms", "max_steps"},
 )
-CASES["plot_mission"] = Case(plotting.plot_mission, lambda: {"record": RECORD, "path": None})
+
+
+@functools.cache
+def shipped():
+    """The shipped policy set, read once."""
+    return policy_store.load_policies()
+
+
+@functools.cache
+def pse_rows():
+    """Table I's rows of the PSE's building (10L x 3A), one mission each."""
+    return tuple(experiments.table_one(shipped(), missions=1, scenarios=[experiments.PSE]))
+
+
+CASES["smoothed"] = Case(plotting.smoothed, lambda: {"values": np.linspace(-5.0, 5.0, 7), "window": 3})
+CASES["reward_limits"] = Case(plotting.reward_limits, lambda: {"rewards": np.linspace(-5.0, 5.0, 7)})
+CASES["budget_text"] = Case(plotting.budget_text, lambda: {"policies": list(shipped().values())})
+CASES["bar_kind"] = Case(plotting.bar_kind, lambda: {"row": pse_rows()[0]})
+HAS_MATPLOTLIB = importlib.util.find_spec("matplotlib") is not None
+FIGURES = STORE.parent / "figures"
+if HAS_MATPLOTLIB:  # the plot extra: without it the figure writers are exempt (see EXEMPT)
+    CASES["plot_mission"] = Case(plotting.plot_mission, lambda: {"record": RECORD, "path": None})
+    CASES["write_figures"] = Case(
+        plotting.write_figures,
+        lambda: {"policies": dict(shipped()), "rows": list(pse_rows()), "folder": FIGURES},
+        paths=frozenset({"folder"}),
+    )
 CASES["tour_row_20"] = Case(firesearch20.tour_row_20, lambda: {"location": 20, "agent": 1})
 
 
@@ -716,6 +744,48 @@ def test_claim_checks_the_layout_and_beliefs_it_is_given(arg, value, pattern):
         success.claim(**claim_args() | {arg: value})
 
 
+@pytest.mark.parametrize(
+    ("call", "error", "pattern"),
+    [
+        (lambda: plotting.budget_text([]), ValueError, r"policies=\[\]: must hold at least one trained team"),
+        (
+            lambda: plotting.budget_text(shipped()),
+            TypeError,
+            r"policies=.*: must be an iterable of StoredPolicy",
+        ),
+        (
+            lambda: plotting.smoothed([True, False]),
+            TypeError,
+            r"values=\[True, False\]: must be an array of real",
+        ),
+        (lambda: plotting.smoothed([1.0], window=0), ValueError, r"window=0: must be >= 1"),
+        (lambda: plotting.reward_limits([]), ValueError, r"rewards=.*: must hold at least one episode"),
+        (
+            lambda: plotting.reward_limits([1e308, -1e308]),
+            ValueError,
+            r"rewards=.*: must sum within the float64",
+        ),
+        (lambda: plotting.bar_kind(None), TypeError, r"row=None: must be a refimpl.experiments.TableRow"),
+        (
+            lambda: plotting.write_figures({"10Lx3A": shipped()["10Lx3A"]}, pse_rows(), FIGURES),
+            ValueError,
+            r"policies=.*: lacks the teams of \['18Lx5A', '20Lx6A', '25Lx8A'\]",
+        ),
+        (
+            lambda: plotting.write_figures(shipped(), [], FIGURES),
+            ValueError,
+            r"rows=\[\]: must be one or more",
+        ),
+        (lambda: plotting.write_figures(shipped(), pse_rows(), 3), TypeError, r"folder=3: must be a str"),
+    ],
+)
+def test_figure_helpers_check_their_arguments(call, error, pattern):
+    """Issue 14's figure helpers: a set without a scenario was a KeyError, no team "different budgets", no
+    reward an IndexError, overflowing rewards inf limits."""
+    with pytest.raises(error, match=pattern):
+        call()
+
+
 # --- completeness: every public name is fuzzed, or exempt with its reason ---------------------------------
 
 RECORDS = "a frozen record of results the package builds; its consumers are fuzzed with broken ones"
@@ -742,11 +812,6 @@ EXEMPT = {
     "write_network_file": "QNetwork.save, fuzzed, is this function",
     "encode_layers": "QNetwork.to_bytes: takes only the checked layers of a QNetwork",
     "fail": "raises by design: it is how every check reports",
-    **dict.fromkeys(
-        ["bar_kind", "budget_text", "reward_limits", "smoothed", "write_figures"],
-        "figure helpers of write_figures (issue 14), fed by the package's own table and policy set and "
-        "run by tests/test_plotting.py; not fuzzed yet (an open gap, reported)",
-    ),
     "main": "the command line: driven with hostile input by test_cli_one_line.py",
     "guarded": "the command line's error handler: test_cli_one_line.py",
     "check_figure_targets": "the command line's --out check: test_cli_one_line.py",
@@ -769,6 +834,10 @@ EXEMPT = {
     "check_model": "the model check every policy runs: fuzzed through QPolicy.act and Greedy.act",
     "require_scenarios": "the reproduce check: test_policy_store.py, test_a_missing_scenario_is_refused…",
 }
+
+NEEDS_PLOT = "draws with matplotlib, the plot extra, absent here: fuzzed where it is installed"
+if not HAS_MATPLOTLIB:
+    EXEMPT |= dict.fromkeys(["plot_mission", "write_figures"], NEEDS_PLOT)
 
 
 EXEMPT_PACKAGES = {
