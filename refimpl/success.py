@@ -29,13 +29,13 @@ import numpy as np
 
 from ._validation import check_int, check_probability_vector, fail
 from .firesearch import FireSearch
+from .pomdp import PROBABILITY_ATOL
 
 __all__ = ["SUCCESS_RULES", "claim"]
 
 SuccessRule = Literal["confident", "unanimous", "unanimous-u", "scaled", "by-script"]
 SUCCESS_RULES: tuple[SuccessRule, ...] = ("confident", "unanimous", "unanimous-u", "scaled", "by-script")
 U_SCALE = 10.0  # the extension script divides a `u`-led agent's ratio by 10
-ATOL = 1e-9  # a belief sums to 1 within this, as every belief the model checks
 FLOAT64 = np.dtype(np.float64)
 
 
@@ -176,11 +176,12 @@ def _beliefs(beliefs: list[Any], n_states: list[int]) -> list[np.ndarray]:
     if fast:
         flat = np.concatenate(beliefs)
         sums = np.add.reduceat(flat, np.cumsum([0, *n_states[:-1]]))
-        if flat.min() >= 0.0 and np.abs(sums - 1.0).max() <= ATOL:  # NaN and inf fail one or the other
+        # NaN fails the first test, inf the second
+        if flat.min() >= 0.0 and np.abs(sums - 1.0).max() <= PROBABILITY_ATOL:
             return beliefs
     checked = []
     for i, (belief, n) in enumerate(zip(beliefs, n_states, strict=True)):
-        b = check_probability_vector(f"beliefs[{i}]", belief, atol=ATOL)
+        b = check_probability_vector(f"beliefs[{i}]", belief, atol=PROBABILITY_ATOL)
         if b.size != n:
             fail(f"beliefs[{i}]", belief, f"must have its model's n_rooms + 1 = {n} entries")
         checked.append(b)
