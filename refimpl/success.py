@@ -175,7 +175,8 @@ def _beliefs(beliefs: list[Any], n_states: list[int]) -> list[np.ndarray]:
     )
     if fast:
         flat = np.concatenate(beliefs)
-        sums = np.add.reduceat(flat, np.cumsum([0, *n_states[:-1]]))
+        with np.errstate(over="ignore", invalid="ignore"):  # huge entries: the checks below word it
+            sums = np.add.reduceat(flat, np.cumsum([0, *n_states[:-1]]))
         # NaN fails the first test, inf the second
         if flat.min() >= 0.0 and np.abs(sums - 1.0).max() <= PROBABILITY_ATOL:
             return beliefs
