@@ -182,7 +182,8 @@ def _beliefs(beliefs: list[Any], n_states: list[int]) -> list[np.ndarray]:
             return beliefs
     checked = []
     for i, (belief, n) in enumerate(zip(beliefs, n_states, strict=True)):
-        b = check_probability_vector(f"beliefs[{i}]", belief, atol=PROBABILITY_ATOL)
+        with np.errstate(over="ignore"):  # a sum beyond float64 fails the check as inf
+            b = check_probability_vector(f"beliefs[{i}]", belief, atol=PROBABILITY_ATOL)
         if b.size != n:
             fail(f"beliefs[{i}]", belief, f"must have its model's n_rooms + 1 = {n} entries")
         checked.append(b)
