@@ -3,13 +3,15 @@
 from __future__ import annotations
 
 import math
+import os
 from pathlib import Path
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
+from .._validation import fail
 from ..experiments import PAPER_TABLE_I
-from .study import Study
+from .study import Effect, Study
 
 __all__ = ["Gap", "format_study", "iteration_gap", "study_json", "write_heatmap"]
 
@@ -25,8 +27,24 @@ class Gap(NamedTuple):
     share: float
 
 
+def _checked(study: Any) -> Study:
+    """A study as :func:`refimpl.sensitivity.sensitivity` builds it: effects on rows of Table I (§IV-A),
+    the ``paper`` variant first."""
+    if not isinstance(study, Study):
+        fail("study", study, "must be a refimpl.sensitivity.Study", TypeError)
+    if not all(isinstance(effect, Effect) for effect in study.effects):
+        fail("study", study, "effects must be refimpl.sensitivity.Effect records", TypeError)
+    if not study.variants or study.variants[0] != "paper":
+        fail("study", study, "must have the 'paper' variant first: every effect is paired with it")
+    for effect in study.effects:
+        if (effect.rooms, effect.agents, effect.policy) not in PAPER_TABLE_I:
+            fail("study", study, f"holds the row {effect.row!r}, which is not a row of Table I")
+    return study
+
+
 def iteration_gap(study: Study) -> list[Gap]:
     """One :class:`Gap` per variant other than ``paper`` with at least one evaluated row (A-225)."""
+    study = _checked(study)
     gaps = []
     for label in study.variants[1:]:
         change = gap = 0.0
@@ -50,7 +68,8 @@ def _signed(value: tuple[float, float, float], scale: float, digits: int) -> str
 
 def format_study(study: Study) -> str:
     """The study as Markdown tables: Table I under the profiles, the effects (``*`` marks an interval that
-    excludes zero), the readings not evaluated, the iteration gap, and extended vs dedicated."""
+    excludes zero), the readings not evaluated, the iteration gap, and extended vs dedicated (§IV-A)."""
+    study = _checked(study)
     per_row = study.missions * len(study.seeds)
     seeds = ", ".join(map(str, study.seeds))
     lines = [f"Sensitivity of Table I — {per_row} missions per row (seeds {seeds} × {study.missions}), "
@@ -109,7 +128,10 @@ def format_study(study: Study) -> str:
 
 def write_heatmap(study: Study, path: Path) -> Path:
     """A heat map of the effects (variants × rows): Δ success in points and Δ mean iterations, the
-    significant cells annotated, the unevaluated ones grey (``plot`` extra)."""
+    significant cells annotated, the unevaluated ones grey (``plot`` extra); returns ``path``."""
+    study = _checked(study)
+    if not isinstance(path, (str, os.PathLike)):
+        fail("path", path, "must be a str or an os.PathLike", TypeError)
     try:
         import matplotlib
 
@@ -154,5 +176,6 @@ def write_heatmap(study: Study, path: Path) -> Path:
 
 
 def study_json(study: Study) -> dict[str, object]:
-    """The study as a JSON-ready dict, with its iteration gaps."""
+    """The study as a JSON-ready dict, with its iteration gaps (A-225)."""
+    study = _checked(study)
     return study.to_dict() | {"iteration_gap": [gap._asdict() for gap in iteration_gap(study)]}

@@ -12,9 +12,10 @@ through :func:`refimpl.sweeps.sweep`, i.e. on local processes or on any executor
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterator, Mapping, Sequence
+import re
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from concurrent.futures import Executor
-from contextlib import contextmanager
+from contextlib import AbstractContextManager, contextmanager
 from dataclasses import dataclass, field
 from typing import Any, cast
 
@@ -25,11 +26,11 @@ from ..completion import Reading as Eq12Reading
 from ..completion import Single, fixed_outcome
 from ..distribution import agent_counts
 from ..evaluation import Z_95, mission_generators
-from ..experiments import SCENARIOS, table_rows_for
+from ..experiments import PSE, SCENARIOS, table_rows_for
 from ..fast import run_mission_batched, twin_runs
 from ..mission import run_mission
 from ..options import MissionOptions
-from ..policy_store import StoredPolicy
+from ..policy_store import StoredPolicy, scenario_label
 from ..readings import PROFILES, READINGS, Reading, profile
 from ..subenvironments import partition_states
 from ..sweeps import sweep
@@ -70,14 +71,19 @@ class Variant:
         return any(r.retrain for r in self.changed)
 
 
-def variants(names: Sequence[str] | None = None, *, companion: bool = True) -> list[Variant]:
-    """``paper``, then every non-default value of each reading in ``names`` (default: all, in
-    ``READINGS`` order) changed alone, then, if ``companion``, ``companion-eval`` (the companion's
-    readings except those of the reward, which need retraining, A-222) and ``companion``."""
-    chosen = [r.name for r in READINGS] if names is None else list(names)
+def variants(readings: Sequence[str] | None = None, *, companion: bool = True) -> list[Variant]:
+    """``paper``, then every non-default value of each reading in ``readings`` (names of
+    ``refimpl.readings.READINGS``; default: all, in its order) changed alone, then, if ``companion``,
+    ``companion-eval`` (the companion's readings except those of the reward, which need retraining, A-222)
+    and ``companion``."""
+    chosen = [r.name for r in READINGS] if readings is None else list(_items("readings", readings))
     for name in chosen:
+        if not isinstance(name, str):
+            fail("readings", name, "must be reading names (str)", TypeError)
         if name not in _BY_NAME:
             fail("readings", name, f"must be reading names among {', '.join(_BY_NAME)}")
+    if not isinstance(companion, (bool, np.bool_)):
+        fail("companion", companion, "must be True or False", TypeError)
     out = [Variant("paper", profile("paper"))]
     for name in dict.fromkeys(chosen):
         for value in _BY_NAME[name].values[1:]:
@@ -87,6 +93,53 @@ def variants(names: Sequence[str] | None = None, *, companion: bool = True) -> l
         out.append(Variant("companion-eval", profile("companion", inert)))
         out.append(Variant("companion", profile("companion")))
     return out
+
+
+def _items(name: str, value: Any) -> tuple[Any, ...]:
+    """The entries of a sequence argument (not a str, bytes or mapping)."""
+    if isinstance(value, (str, bytes, Mapping)) or not isinstance(value, Iterable):
+        fail(name, value, "must be a sequence", TypeError)
+    try:
+        return tuple(value)
+    except TypeError:  # a 0-d array
+        fail(name, value, "must be a sequence", TypeError)
+
+
+def _buildings(scenarios: Any) -> tuple[tuple[int, int], ...]:
+    """One or more distinct (rooms, agents) buildings of Table I: the report sets each beside the
+    paper's row (A-250)."""
+    chosen = []
+    for item in _items("scenarios", scenarios):
+        if not (isinstance(item, (tuple, list)) or (isinstance(item, np.ndarray) and item.ndim == 1)):
+            fail("scenarios", scenarios, f"must hold (rooms, agents) pairs, got {item!r}", TypeError)
+        pair = tuple(item)
+        if len(pair) != 2:
+            fail("scenarios", scenarios, f"must hold (rooms, agents) pairs, got {item!r}")
+        building = (check_int("scenarios", pair[0], minimum=1), check_int("scenarios", pair[1], minimum=1))
+        if building not in SCENARIOS:
+            fail("scenarios", scenarios, f"must be buildings of Table I {SCENARIOS} (A-250), got {building}")
+        chosen.append(building)
+    if not chosen or len(set(chosen)) != len(chosen):
+        fail("scenarios", scenarios, "must be one or more distinct buildings of Table I")
+    return tuple(chosen)
+
+
+def _policy_set(name: str, policies: Any, buildings: Sequence[tuple[int, int]]) -> dict[str, StoredPolicy]:
+    """A policy set (label -> StoredPolicy) holding the PSE's team and that of every building."""
+    if not isinstance(policies, Mapping):
+        fail(name, policies, "must be a policy set: a mapping of scenario label to StoredPolicy", TypeError)
+    labels = list(dict.fromkeys(scenario_label(*b) for b in [PSE, *buildings]))
+    if missing := [label for label in labels if label not in policies]:
+        fail(name, policies, f"lacks the teams of {missing}, which these buildings' rows need")
+    for label in labels:
+        if not isinstance(policies[label], StoredPolicy):
+            fail(
+                f"{name}[{label!r}]",
+                policies[label],
+                "must be a refimpl.policy_store.StoredPolicy",
+                TypeError,
+            )
+    return dict(policies)
 
 
 @dataclass(frozen=True)
@@ -276,22 +329,32 @@ def sensitivity(
     """Table I under each variant of :func:`variants` (``readings``, ``companion``) and its paired change
     from the ``paper`` profile per row, §IV-A (A-220–A-223).
 
-    Each row runs ``missions`` missions for each evaluation seed of ``seeds``, the same ones under every
-    variant. ``trained`` maps a variant label (``"end_tour=added"``, ``"companion"``) to a policy set
-    trained under it, used for that variant's learned rows; without one, a variant that changes the reward
-    leaves the learned rows unevaluated (A-222). Tasks run through :func:`refimpl.sweeps.sweep` on
+    Each row of the buildings ``scenarios`` (one or more of Table I's, A-250) runs ``missions`` missions
+    for each evaluation seed of ``seeds``, the same ones under every variant. ``trained`` maps a variant
+    label (``"end_tour=added"``, ``"companion"``) to a policy set trained under it, used for that
+    variant's learned rows; without one, a variant that changes the reward leaves the learned rows
+    unevaluated (A-222). Tasks run through :func:`refimpl.sweeps.sweep` on
     ``executor`` (default: local processes); ``progress(done, total)`` is called as each task finishes.
     """
-    seeds = tuple(check_int("seeds", seed, minimum=0) for seed in seeds)
+    scenarios = _buildings(scenarios)
+    policies = _policy_set("policies", policies, scenarios)
+    seeds = tuple(check_int("seeds", seed, minimum=0) for seed in _items("seeds", seeds))
     if not seeds or len(set(seeds)) != len(seeds):
         fail("seeds", seeds, "must be one or more distinct evaluation seeds")
     missions = check_int("missions", missions, minimum=1)
     l = check_int("l", l, minimum=1)
     chosen = variants(readings, companion=companion)
+    if trained is not None and not isinstance(trained, Mapping):
+        fail("trained", trained, "must be None or a mapping of variant label to policy set", TypeError)
     trained = dict(trained or {})
     for label in trained:
         if label not in [v.label for v in chosen]:
             fail("trained", label, f"must name variants of this study ({', '.join(v.label for v in chosen)})")
+        trained[label] = _policy_set(f"trained[{label!r}]", trained[label], scenarios)
+    if executor is not None and not isinstance(executor, Executor):
+        fail("executor", executor, "must be None or a concurrent.futures.Executor", TypeError)
+    if progress is not None and not callable(progress):
+        fail("progress", progress, "must be None or a callable progress(done, total)", TypeError)
 
     plan: list[tuple[Variant, int, int, str, Any]] = []  # (variant, rooms, agents, policy, task or why)
     tasks: dict[_Task, int] = {}
@@ -387,11 +450,29 @@ def _study_rows(
     ]
 
 
+ADDRESS = r"([A-Za-z][A-Za-z0-9+.-]*://)?(\[[0-9A-Fa-f:.]+\]|[^\s/:\[\]]+):[0-9]{1,5}"  # host:port
+
+
+def dask_executor(
+    scheduler: str | None, workers: int | None = None
+) -> AbstractContextManager[Executor | None]:
+    """The executor for a study's sweep (A-226): None (local processes) when ``scheduler`` is None, else
+    a Dask ``Client``'s executor — on a new ``LocalCluster`` of ``workers`` processes for ``"local"``
+    (default: one per core), or on the scheduler at the address ``scheme://host:port`` or ``host:port``
+    given (``dask`` extra). The arguments are checked here, before any cluster is started or reached."""
+    if scheduler is not None and not isinstance(scheduler, str):
+        fail("scheduler", scheduler, "must be None, 'local' or a scheduler address (str)", TypeError)
+    if scheduler not in (None, "local") and not re.fullmatch(ADDRESS, scheduler):
+        fail("scheduler", scheduler, "must be 'local' or an address scheme://host:port or host:port")
+    if workers is not None:
+        workers = check_int("workers", workers, minimum=1)
+        if scheduler != "local":
+            fail("workers", workers, f"sets the processes of scheduler='local' only, not of {scheduler!r}")
+    return _dask_executor(scheduler, workers)
+
+
 @contextmanager
-def dask_executor(scheduler: str | None, workers: int | None = None) -> Iterator[Executor | None]:
-    """The executor for a study's sweep: None (local processes) when ``scheduler`` is None, else a Dask
-    ``Client``'s executor — on a new ``LocalCluster`` of ``workers`` processes for ``"local"``, or on the
-    scheduler at the address given (``dask`` extra)."""
+def _dask_executor(scheduler: str | None, workers: int | None) -> Iterator[Executor | None]:
     if scheduler is None:
         yield None
         return

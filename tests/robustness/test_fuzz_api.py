@@ -54,6 +54,8 @@ from refimpl.mission import Mission, replay_mission, run_mission
 from refimpl.options import MissionOptions
 from refimpl.policies import PolicyError, QPolicy, as_decision_rule
 from refimpl.qnet import Adam, QNetwork, train_step
+from refimpl.sensitivity import report as study_report
+from refimpl.sensitivity import study as study_design
 
 # --- 1. fuzzing -----------------------------------------------------------------------------------------
 
@@ -487,6 +489,46 @@ if HAS_MATPLOTLIB:  # the plot extra: without it the figure writers are exempt (
         lambda: {"policies": dict(shipped()), "rows": list(pse_rows()), "folder": FIGURES},
         paths=frozenset({"folder"}),
     )
+
+
+def tiny_study_args():
+    """The sensitivity study at its smallest: the PSE's building, the spread reading, 2 seeds x 1 mission."""
+    return {
+        "policies": dict(shipped()),
+        "seeds": (0, 1),
+        "missions": 1,
+        "readings": ("spread",),
+        "companion": False,
+        "l": 2,
+        "scenarios": ((10, 3),),
+        "trained": None,
+        "executor": THREADS,
+        "progress": None,
+    }
+
+
+@functools.cache
+def tiny_study():
+    return study_design.sensitivity(**tiny_study_args())
+
+
+def entered_executor(scheduler, workers):
+    with study_design.dask_executor(scheduler, workers) as executor:
+        return executor
+
+
+CASES["sensitivity"] = Case(study_design.sensitivity, tiny_study_args, {"missions"}, max_size=3)
+CASES["variants"] = Case(study_design.variants, lambda: {"readings": ("spread", "drift"), "companion": True})
+CASES["dask_executor"] = Case(entered_executor, lambda: {"scheduler": None, "workers": None})
+CASES["format_study"] = Case(study_report.format_study, lambda: {"study": tiny_study()})
+CASES["iteration_gap"] = Case(study_report.iteration_gap, lambda: {"study": tiny_study()})
+CASES["study_json"] = Case(study_report.study_json, lambda: {"study": tiny_study()})
+if HAS_MATPLOTLIB:
+    CASES["write_heatmap"] = Case(
+        study_report.write_heatmap,
+        lambda: {"study": tiny_study(), "path": FIGURES / "sensitivity.png"},
+        paths=frozenset({"path"}),
+    )
 CASES["tour_row_20"] = Case(firesearch20.tour_row_20, lambda: {"location": 20, "agent": 1})
 
 
@@ -786,6 +828,58 @@ def test_figure_helpers_check_their_arguments(call, error, pattern):
         call()
 
 
+@pytest.mark.parametrize(
+    ("arg", "value", "error", "pattern"),
+    [
+        (
+            "scenarios",
+            ((12, 4),),
+            ValueError,
+            r"scenarios=\(\(12, 4\),\): must be buildings of Table I .*A-250",
+        ),
+        ("scenarios", (10, 3), TypeError, r"scenarios=\(10, 3\): must hold \(rooms, agents\) pairs, got 10"),
+        ("scenarios", ((10, 3), (10, 3)), ValueError, r"must be one or more distinct buildings of Table I"),
+        ("policies", {}, ValueError, r"policies=\{\}: lacks the teams of \['10Lx3A'\]"),
+        ("seeds", 3, TypeError, r"seeds=3: must be a sequence"),
+        ("readings", "spread", TypeError, r"readings='spread': must be a sequence"),
+        ("companion", 1, TypeError, r"companion=1: must be True or False"),
+        ("trained", {"paper": {}}, ValueError, r"trained\['paper'\]=\{\}: lacks the teams of"),
+        ("executor", 1, TypeError, r"executor=1: must be None or a concurrent.futures.Executor"),
+        ("progress", 1, TypeError, r"progress=1: must be None or a callable"),
+    ],
+)
+def test_sensitivity_checks_its_arguments_before_any_mission(arg, value, error, pattern):
+    """The study read a policy set without a building's team as a KeyError, a progress that is not callable
+    failed after the first task, and a building outside Table I broke the report (KeyError)."""
+    with pytest.raises(error, match=pattern):
+        study_design.sensitivity(**tiny_study_args() | {arg: value})
+
+
+@pytest.mark.parametrize(
+    ("scheduler", "workers", "pattern"),
+    [
+        ("end", None, r"scheduler='end': must be 'local' or an address scheme://host:port or host:port"),
+        (None, 2, r"workers=2: sets the processes of scheduler='local' only, not of None"),
+        ("local", 0, r"workers=0: must be >= 1"),
+    ],
+)
+def test_dask_executor_checks_before_reaching_a_cluster(scheduler, workers, pattern):
+    """A scheduler 'end' waited for a connection timeout; --workers without --scheduler local was ignored."""
+    with pytest.raises(ValueError, match=pattern):
+        study_design.dask_executor(scheduler, workers)  # at the call, before the with statement
+
+
+@pytest.mark.parametrize(
+    "report", [study_report.format_study, study_report.iteration_gap, study_report.study_json]
+)
+def test_the_reports_need_a_study_paired_with_the_paper_profile(report):
+    with pytest.raises(TypeError, match=r"study=None: must be a refimpl.sensitivity.Study"):
+        report(None)
+    unpaired = study_design.Study((0,), 1, 2, ("reading=half",), ())
+    with pytest.raises(ValueError, match=r"study=.*: must have the 'paper' variant first"):
+        report(unpaired)
+
+
 # --- completeness: every public name is fuzzed, or exempt with its reason ---------------------------------
 
 RECORDS = "a frozen record of results the package builds; its consumers are fuzzed with broken ones"
@@ -803,6 +897,11 @@ EXEMPT = {
             "TrainingResult",
             "StoredPolicy",
             "RewardCase",
+            "Variant",
+            "Effect",
+            "Contrast",
+            "Study",
+            "Gap",
         ],
         RECORDS,
     ),
@@ -813,6 +912,7 @@ EXEMPT = {
     "encode_layers": "QNetwork.to_bytes: takes only the checked layers of a QNetwork",
     "fail": "raises by design: it is how every check reports",
     "main": "the command line: driven with hostile input by test_cli_one_line.py",
+    "register": "adds the sensitivity subcommand to main's parser: its errors, test_sensitivity.py",
     "guarded": "the command line's error handler: test_cli_one_line.py",
     "check_figure_targets": "the command line's --out check: test_cli_one_line.py",
     "write_marked_figures": "the command line's figure writer: test_cli_one_line.py",
@@ -837,7 +937,7 @@ EXEMPT = {
 
 NEEDS_PLOT = "draws with matplotlib, the plot extra, absent here: fuzzed where it is installed"
 if not HAS_MATPLOTLIB:
-    EXEMPT |= dict.fromkeys(["plot_mission", "write_figures"], NEEDS_PLOT)
+    EXEMPT |= dict.fromkeys(["plot_mission", "write_figures", "write_heatmap"], NEEDS_PLOT)
 
 
 EXEMPT_PACKAGES = {
@@ -845,8 +945,6 @@ EXEMPT_PACKAGES = {
     "refimpl.fast.kernels": "unchecked kernels, package-internal (issue 13 §2): callers check first",
     "refimpl.fast.checks": "the fast twin's input checks, fuzzed through every fast function that uses them",
     "refimpl.paper": "the paper's index as data and its lookups, held against the docs by its own test",
-    "refimpl.sensitivity": "the sensitivity study (issue 11), landed after this table: not fuzzed yet "
-    "(an open gap, reported); its CLI errors are one line through the same main()",
 }
 
 
