@@ -313,14 +313,14 @@ def test_reproduce_takes_the_twin_for_the_mission_readings_with_the_same_table()
     assert fast == table_one(policies, missions=10, seed=3, scenarios=scenarios, engine="reference", **chosen)
 
 
-def test_the_sensitivity_study_takes_the_twin_for_the_mission_readings(monkeypatch):
+def test_the_sensitivity_study_takes_the_twin_with_the_same_effects(monkeypatch):
     policies, serial = load_policies(), ThreadPoolExecutor(1)
     small = {"seeds": (0, 1), "missions": 6, "scenarios": ((18, 5),), "companion": False}
     study = sensitivity(policies, readings=tuple(TWIN_READINGS), executor=serial, **small)
-    engines = {e.variant: e.engine for e in study.effects}
+    engines = {e.variant: e.engine for e in study.effects if e.status == "run"}  # not "needs retrained …"
     assert set(engines.values()) == {"fast", "summary"} and engines["spread=population"] == "summary"
     monkeypatch.setattr(study_module, "twin_runs", lambda options: False)  # every variant by the loop
     reference = sensitivity(policies, readings=tuple(TWIN_READINGS), executor=serial, **small)
-    assert {e.engine for e in reference.effects} == {"reference", "summary"}
+    assert {e.engine for e in reference.effects if e.status == "run"} == {"reference", "summary"}
     fields = [{k: v for k, v in e.to_dict().items() if k != "engine"} for e in study.effects]
     assert fields == [{k: v for k, v in e.to_dict().items() if k != "engine"} for e in reference.effects]
