@@ -200,15 +200,11 @@ class BatchedMissions:
 
     def __init__(self, scenario: _Scenario, rngs: Sequence[np.random.Generator]) -> None:
         self.scenario, self.groups = scenario, _groups(scenario)
-        seats = sorted(
-            (int(a), g, k) for g, group in enumerate(self.groups) for k, a in enumerate(group.agents)
-        )
+        seats = sorted((a, g, k) for g, group in enumerate(self.groups) for k, a in enumerate(group.agents))
         self.seats = [(g, k) for _, g, k in seats]  # agent i's group g and its position k there
         layout = scenario.layout
         self.coordinated = coordination_applies(layout.eta, scenario.options.single)
-        # The reference's turn order within a step: ascending agent, or (sub-environment, local index)
-        # under same-step timing; a failure is reported for the earliest turn.
-        same_step = scenario.options.timing == "same-step"
+        same_step = scenario.options.timing == "same-step"  # turns by (sub-environment, local index)
         self.turns = np.lexsort((layout.local, layout.subenv)) if same_step else np.arange(layout.n_agents)
         self.turn_of = np.argsort(self.turns)
         self.fires, self.uniforms = _draw(scenario, rngs)
@@ -443,10 +439,8 @@ class BatchedMissions:
         return claim(rule, layout.models, starts, subenv, local, beliefs, int(self.fires[m]))
 
     def _record_of(self, m: int, claimed: tuple[int | None, int | None]) -> MissionRecord:
-        scenario = self.scenario
-        return MissionRecord.of(
-            scenario.layout, scenario.options, int(self.fires[m]), claimed, self.traces[m]
-        )
+        layout, options = self.scenario.layout, self.scenario.options
+        return MissionRecord.of(layout, options, int(self.fires[m]), claimed, self.traces[m])
 
 
 def _draw(scenario: _Scenario, rngs: Sequence[np.random.Generator]) -> tuple[np.ndarray, np.ndarray]:
