@@ -82,7 +82,9 @@ def test_each_effect_is_the_reference_evaluation_of_the_same_missions(policies, 
 def test_engines_are_named(study):
     assert study.effect("paper", "18L x 5A, BM").engine == "fast"
     assert study.effect("reading=half", "18L x 5A, BM").engine == "fast"
-    assert study.effect("alignment=shifted", "18L x 5A, BM").engine in ("fast", "reference")
+    run = [effect for effect in study.effects if effect.status == "run"]
+    assert {effect.engine for effect in run} == {"fast", "summary"}  # the twin runs every reading
+    assert study.effect("alignment=shifted", "18L x 5A, BM").engine == "fast"
     assert study.effect("spread=population", "18L x 5A, BM").engine == "summary"
 
 
