@@ -160,7 +160,8 @@ def write_heatmap(study: Study, path: Path) -> Path:
             np.ma.masked_invalid(values), cmap=colours, vmin=-bound or -1, vmax=bound or 1, aspect="auto"
         )
         for i, j in zip(*np.nonzero(marked), strict=True):
-            ax.text(j, i, f"{values[i, j]:+.{digits}f}", ha="center", va="center", fontsize=7)
+            colour = "white" if abs(values[i, j]) > 0.6 * bound else "black"  # legible on dark cells
+            ax.text(j, i, f"{values[i, j]:+.{digits}f}", ha="center", va="center", fontsize=7, color=colour)
         ax.set_xticks(range(len(rows)), rows, rotation=60, ha="right", fontsize=8)
         ax.set_yticks(range(len(labels)), labels, fontsize=8)
         ax.set_title(f"{title} vs paper profile (numbers: 95 % interval excludes 0)", fontsize=10)
