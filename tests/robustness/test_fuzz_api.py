@@ -7,7 +7,9 @@ CLI's up-front memory check (test_cli_one_line.py).
 """
 
 import contextlib
+import functools
 import importlib
+import importlib.util
 import io
 import math
 import pkgutil
@@ -34,6 +36,7 @@ from refimpl import (
     evaluation,
     experiments,
     fast,
+    firesearch20,
     learning,
     network_file,
     plotting,
@@ -41,6 +44,7 @@ from refimpl import (
     pomdp,
     readings,
     subenvironments,
+    success,
     sweeps,
 )
 from refimpl.baselines import Greedy
@@ -50,6 +54,8 @@ from refimpl.mission import Mission, replay_mission, run_mission
 from refimpl.options import MissionOptions
 from refimpl.policies import PolicyError, QPolicy, as_decision_rule
 from refimpl.qnet import Adam, QNetwork, train_step
+from refimpl.sensitivity import report as study_report
+from refimpl.sensitivity import study as study_design
 
 # --- 1. fuzzing -----------------------------------------------------------------------------------------
 
@@ -462,7 +468,94 @@ CASES["MissionOptions"] = Case(
     },
     {"pse_rooms", "max_steps"},
 )
-CASES["plot_mission"] = Case(plotting.plot_mission, lambda: {"record": RECORD, "path": None})
+
+
+@functools.cache
+def shipped():
+    """The shipped policy set, read once."""
+    return policy_store.load_policies()
+
+
+@functools.cache
+def pse_rows():
+    """Table I's rows of the PSE's building (10L x 3A), one mission each."""
+    return tuple(experiments.table_one(shipped(), missions=1, scenarios=[experiments.PSE]))
+
+
+CASES["smoothed"] = Case(plotting.smoothed, lambda: {"values": np.linspace(-5.0, 5.0, 7), "window": 3})
+CASES["reward_limits"] = Case(plotting.reward_limits, lambda: {"rewards": np.linspace(-5.0, 5.0, 7)})
+CASES["budget_text"] = Case(plotting.budget_text, lambda: {"policies": list(shipped().values())})
+CASES["bar_kind"] = Case(plotting.bar_kind, lambda: {"row": pse_rows()[0]})
+HAS_MATPLOTLIB = importlib.util.find_spec("matplotlib") is not None
+FIGURES = STORE.parent / "figures"
+if HAS_MATPLOTLIB:  # the plot extra: without it the figure writers are exempt (see EXEMPT)
+    CASES["plot_mission"] = Case(plotting.plot_mission, lambda: {"record": RECORD, "path": None})
+    CASES["write_figures"] = Case(
+        plotting.write_figures,
+        lambda: {"policies": dict(shipped()), "rows": list(pse_rows()), "folder": FIGURES},
+        paths=frozenset({"folder"}),
+    )
+
+
+def tiny_study_args():
+    """The sensitivity study at its smallest: the PSE's building, the spread reading, 2 seeds x 1 mission."""
+    return {
+        "policies": dict(shipped()),
+        "seeds": (0, 1),
+        "missions": 1,
+        "readings": ("spread",),
+        "companion": False,
+        "l": 2,
+        "scenarios": ((10, 3),),
+        "trained": None,
+        "executor": THREADS,
+        "progress": None,
+    }
+
+
+@functools.cache
+def tiny_study():
+    return study_design.sensitivity(**tiny_study_args())
+
+
+def entered_executor(scheduler, workers):
+    with study_design.dask_executor(scheduler, workers) as executor:
+        return executor
+
+
+CASES["sensitivity"] = Case(study_design.sensitivity, tiny_study_args, {"missions"}, max_size=3)
+CASES["variants"] = Case(study_design.variants, lambda: {"readings": ("spread", "drift"), "companion": True})
+CASES["dask_executor"] = Case(entered_executor, lambda: {"scheduler": None, "workers": None})
+CASES["format_study"] = Case(study_report.format_study, lambda: {"study": tiny_study()})
+CASES["iteration_gap"] = Case(study_report.iteration_gap, lambda: {"study": tiny_study()})
+CASES["study_json"] = Case(study_report.study_json, lambda: {"study": tiny_study()})
+if HAS_MATPLOTLIB:
+    CASES["write_heatmap"] = Case(
+        study_report.write_heatmap,
+        lambda: {"study": tiny_study(), "path": FIGURES / "sensitivity.png"},
+        paths=frozenset({"path"}),
+    )
+CASES["tour_row_20"] = Case(firesearch20.tour_row_20, lambda: {"location": 20, "agent": 1})
+
+
+def claim_args():
+    """A finished mission of 5 rooms (sub-environments of 3 and 2) and 3 agents, two in the first."""
+    return {
+        "rule": "scaled",
+        "models": [FireSearch(3), FireSearch(2)],
+        "starts": [0, 3],
+        "subenv": [0, 1, 0],
+        "local": [0, 0, 1],
+        "beliefs": [
+            np.array([0.1, 0.6, 0.2, 0.1]),
+            np.array([0.2, 0.5, 0.3]),
+            np.array([0.4, 0.3, 0.2, 0.1]),
+        ],
+        "fire_room": 2,
+    }
+
+
+CASES["claim"] = Case(success.claim, claim_args)
 
 try:
     from refimpl.parallel_env import FireSearchParallelEnv
@@ -669,6 +762,130 @@ def test_batch_team_arguments_beyond_int64(function):
         function(MODEL, np.stack([B3, B3]), [0, 3], 2**63, 2**64)
 
 
+@pytest.mark.parametrize(
+    ("location", "agent", "pattern"),
+    [(25, 0, r"location=25: must be <= 20 \(rooms 0 … 19, home 20\)"), (3, -1, r"agent=-1: must be >= 0")],
+)
+def test_tour_row_20_checks_location_and_agent(location, agent, pattern):
+    with pytest.raises(ValueError, match=pattern):
+        firesearch20.tour_row_20(location, agent)
+
+
+@pytest.mark.parametrize(
+    ("arg", "value", "pattern"),
+    [
+        ("starts", [0, 2], r"starts=\[0, 2\]: starts\[1\] must be 3: 0, then each start plus"),
+        ("subenv", [0, 2, 0], r"subenv=\[0, 2, 0\]: subenv\[1\] must name one of the 2 sub-environments"),
+        ("subenv", [0, 0, 0], r"subenv=\[0, 0, 0\]: must give every sub-environment an agent"),
+        ("local", [0, 0, 2], r"local=\[0, 0, 2\]: sub-environment 0 must hold agents 0, 1, … once each"),
+        ("beliefs", [np.ones(4) / 4] * 3, r"beliefs\[1\]=.*: must have its model's n_rooms \+ 1 = 3 entries"),
+        ("beliefs", [np.ones(4) / 4, np.ones(3), np.ones(4)], r"beliefs\[1\]=.*: must sum to 1 within"),
+        ("beliefs", [np.ones(4) / 4, np.ones(3) / 3, np.array([np.nan, 1, 0, 0])], r"beliefs\[2\]=.*finite"),
+        ("beliefs", [np.array([1.5, -0.5, 0, 0]), np.ones(3) / 3, np.ones(4) / 4], r"beliefs\[0\]=.*>= 0"),
+        ("fire_room", 5, r"fire_room=5: must be a room of the building, < 5"),
+        ("rule", "best", r"rule='best': must be one of"),
+    ],
+)
+def test_claim_checks_the_layout_and_beliefs_it_is_given(arg, value, pattern):
+    """A-187: claim used to check only the rule, and answered for a layout no mission has."""
+    with pytest.raises(ValueError, match=pattern):
+        success.claim(**claim_args() | {arg: value})
+
+
+@pytest.mark.parametrize(
+    ("call", "error", "pattern"),
+    [
+        (lambda: plotting.budget_text([]), ValueError, r"policies=\[\]: must hold at least one trained team"),
+        (
+            lambda: plotting.budget_text(shipped()),
+            TypeError,
+            r"policies=.*: must be an iterable of StoredPolicy",
+        ),
+        (
+            lambda: plotting.smoothed([True, False]),
+            TypeError,
+            r"values=\[True, False\]: must be an array of real",
+        ),
+        (lambda: plotting.smoothed([1.0], window=0), ValueError, r"window=0: must be >= 1"),
+        (lambda: plotting.reward_limits([]), ValueError, r"rewards=.*: must hold at least one episode"),
+        (
+            lambda: plotting.reward_limits([1e308, -1e308]),
+            ValueError,
+            r"rewards=.*: must sum within the float64",
+        ),
+        (lambda: plotting.bar_kind(None), TypeError, r"row=None: must be a refimpl.experiments.TableRow"),
+        (
+            lambda: plotting.write_figures({"10Lx3A": shipped()["10Lx3A"]}, pse_rows(), FIGURES),
+            ValueError,
+            r"policies=.*: lacks the teams of \['18Lx5A', '20Lx6A', '25Lx8A'\]",
+        ),
+        (
+            lambda: plotting.write_figures(shipped(), [], FIGURES),
+            ValueError,
+            r"rows=\[\]: must be one or more",
+        ),
+        (lambda: plotting.write_figures(shipped(), pse_rows(), 3), TypeError, r"folder=3: must be a str"),
+    ],
+)
+def test_figure_helpers_check_their_arguments(call, error, pattern):
+    """Issue 14's figure helpers: a set without a scenario was a KeyError, no team "different budgets", no
+    reward an IndexError, overflowing rewards inf limits."""
+    with pytest.raises(error, match=pattern):
+        call()
+
+
+@pytest.mark.parametrize(
+    ("arg", "value", "error", "pattern"),
+    [
+        (
+            "scenarios",
+            ((12, 4),),
+            ValueError,
+            r"scenarios=\(\(12, 4\),\): must be buildings of Table I .*A-250",
+        ),
+        ("scenarios", (10, 3), TypeError, r"scenarios=\(10, 3\): must hold \(rooms, agents\) pairs, got 10"),
+        ("scenarios", ((10, 3), (10, 3)), ValueError, r"must be one or more distinct buildings of Table I"),
+        ("policies", {}, ValueError, r"policies=\{\}: lacks the teams of \['10Lx3A'\]"),
+        ("seeds", 3, TypeError, r"seeds=3: must be a sequence"),
+        ("readings", "spread", TypeError, r"readings='spread': must be a sequence"),
+        ("companion", 1, TypeError, r"companion=1: must be True or False"),
+        ("trained", {"paper": {}}, ValueError, r"trained\['paper'\]=\{\}: lacks the teams of"),
+        ("executor", 1, TypeError, r"executor=1: must be None or a concurrent.futures.Executor"),
+        ("progress", 1, TypeError, r"progress=1: must be None or a callable"),
+    ],
+)
+def test_sensitivity_checks_its_arguments_before_any_mission(arg, value, error, pattern):
+    """The study read a policy set without a building's team as a KeyError, a progress that is not callable
+    failed after the first task, and a building outside Table I broke the report (KeyError)."""
+    with pytest.raises(error, match=pattern):
+        study_design.sensitivity(**tiny_study_args() | {arg: value})
+
+
+@pytest.mark.parametrize(
+    ("scheduler", "workers", "pattern"),
+    [
+        ("end", None, r"scheduler='end': must be 'local' or an address scheme://host:port or host:port"),
+        (None, 2, r"workers=2: sets the processes of scheduler='local' only, not of None"),
+        ("local", 0, r"workers=0: must be >= 1"),
+    ],
+)
+def test_dask_executor_checks_before_reaching_a_cluster(scheduler, workers, pattern):
+    """A scheduler 'end' waited for a connection timeout; --workers without --scheduler local was ignored."""
+    with pytest.raises(ValueError, match=pattern):
+        study_design.dask_executor(scheduler, workers)  # at the call, before the with statement
+
+
+@pytest.mark.parametrize(
+    "report", [study_report.format_study, study_report.iteration_gap, study_report.study_json]
+)
+def test_the_reports_need_a_study_paired_with_the_paper_profile(report):
+    with pytest.raises(TypeError, match=r"study=None: must be a refimpl.sensitivity.Study"):
+        report(None)
+    unpaired = study_design.Study((0,), 1, 2, ("reading=half",), ())
+    with pytest.raises(ValueError, match=r"study=.*: must have the 'paper' variant first"):
+        report(unpaired)
+
+
 # --- completeness: every public name is fuzzed, or exempt with its reason ---------------------------------
 
 RECORDS = "a frozen record of results the package builds; its consumers are fuzzed with broken ones"
@@ -686,6 +903,11 @@ EXEMPT = {
             "TrainingResult",
             "StoredPolicy",
             "RewardCase",
+            "Variant",
+            "Effect",
+            "Contrast",
+            "Study",
+            "Gap",
         ],
         RECORDS,
     ),
@@ -695,12 +917,8 @@ EXEMPT = {
     "write_network_file": "QNetwork.save, fuzzed, is this function",
     "encode_layers": "QNetwork.to_bytes: takes only the checked layers of a QNetwork",
     "fail": "raises by design: it is how every check reports",
-    **dict.fromkeys(
-        ["bar_kind", "budget_text", "reward_limits", "smoothed", "write_figures"],
-        "figure helpers of write_figures (issue 14), fed by the package's own table and policy set and "
-        "run by tests/test_plotting.py; not fuzzed yet (an open gap, reported)",
-    ),
     "main": "the command line: driven with hostile input by test_cli_one_line.py",
+    "register": "adds the sensitivity subcommand to main's parser: its errors, test_sensitivity.py",
     "guarded": "the command line's error handler: test_cli_one_line.py",
     "check_figure_targets": "the command line's --out check: test_cli_one_line.py",
     "write_marked_figures": "the command line's figure writer: test_cli_one_line.py",
@@ -715,11 +933,6 @@ EXEMPT = {
     "decide": "mission plumbing exported for the twin (issue 13 §2 stops exporting it)",
     "twin_runs": "the twin's own decision which rules it batches (issue 13 §2), fuzzed through table_one",
     "Reading": "a record of one selectable reading (a NamedTuple of the readings table)",
-    **dict.fromkeys(
-        ["tour_row_20", "claim"],
-        "new with the readings (issue 11), reached through run_mission's readings; not fuzzed yet (an "
-        "open gap, reported)",
-    ),
     "Consensus": "a typing Literal of the consensus rule names, not callable code",
     "memory_capacity": "a one-line reading of a TrainingConfig, which is fuzzed",
     "assign_team": "the mission's team check, fuzzed through run_mission and Mission (team and pse_rooms)",
@@ -728,14 +941,16 @@ EXEMPT = {
     "require_scenarios": "the reproduce check: test_policy_store.py, test_a_missing_scenario_is_refused…",
 }
 
+NEEDS_PLOT = "draws with matplotlib, the plot extra, absent here: fuzzed where it is installed"
+if not HAS_MATPLOTLIB:
+    EXEMPT |= dict.fromkeys(["plot_mission", "write_figures", "write_heatmap"], NEEDS_PLOT)
+
 
 EXEMPT_PACKAGES = {
     "refimpl.conformance": HARNESS,
     "refimpl.fast.kernels": "unchecked kernels, package-internal (issue 13 §2): callers check first",
     "refimpl.fast.checks": "the fast twin's input checks, fuzzed through every fast function that uses them",
     "refimpl.paper": "the paper's index as data and its lookups, held against the docs by its own test",
-    "refimpl.sensitivity": "the sensitivity study (issue 11), landed after this table: not fuzzed yet "
-    "(an open gap, reported); its CLI errors are one line through the same main()",
 }
 
 
