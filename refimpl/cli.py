@@ -167,23 +167,20 @@ _TRAINED = _TRAINING_ONLY | {reading.name for reading in TRAINED_MODEL_READINGS}
 
 
 def _settings(args: argparse.Namespace, training: bool) -> dict[str, str]:
-    """The --set NAME=VALUE pairs for training (``training``) or for evaluation. ``train`` hands every pair
-    to training (which refuses a reading it does not take); ``reproduce --train`` gives training the
-    training readings and the model readings the learners see (A-241), evaluation all but the training
-    readings; without training, a training reading is refused (never ignored)."""
+    """The --set NAME=VALUE pairs for training (``training``; ``train`` gets all, ``reproduce --train`` the
+    training and trained model readings, A-241) or for evaluation (all but the training readings, which
+    are refused without training: never ignored)."""
     pairs = {}
     for item in args.readings:
         name, sep, value = item.partition("=")
         if not sep:
             raise CliError(f"--set={item!r}: must be NAME=VALUE")
+        if not training and name.strip() in _TRAINING_ONLY and not getattr(args, "train", False):
+            raise CliError(f"--set={item}: a training reading: give it to train or reproduce --train")
         pairs[name.strip()] = value.strip()
     if training:
-        evaluates = args.command == "reproduce"
-        return {name: value for name, value in pairs.items() if name in _TRAINED or not evaluates}
-    for name, value in pairs.items():
-        if name in _TRAINING_ONLY and not getattr(args, "train", False):
-            raise CliError(f"--set={name}={value}: a training reading: give it to train or reproduce --train")
-    return {name: value for name, value in pairs.items() if name not in _TRAINING_ONLY}
+        return {n: v for n, v in pairs.items() if n in _TRAINED or args.command != "reproduce"}
+    return {n: v for n, v in pairs.items() if n not in _TRAINING_ONLY}
 
 
 def _note_weights(configs: Sequence[Any], args: argparse.Namespace) -> None:
@@ -309,7 +306,7 @@ def _train(args: argparse.Namespace, folder: Path) -> None:
         file=sys.stderr,
     )
     started = time.perf_counter()
-    readings = _training_readings(args)  # A-160, A-161
+    readings = training_profile(args.profile, _settings(args, training=True))  # A-160 … A-241
     with progress_bar(budget * len(SCENARIOS), "training", unit=unit) as bar:
         results = train_scenarios(  # ticks after every episode batch of every scenario
             None if options else budget,
@@ -325,12 +322,6 @@ def _train(args: argparse.Namespace, folder: Path) -> None:
 FIGURES = ("fig2_training_reward.png", "fig3_success_rate.png")
 
 
-def _training_readings(args: argparse.Namespace) -> dict[str, Any]:
-    """The training profile's TrainingConfig keywords with every --set applied (A-160, A-161, A-240,
-    A-241)."""
-    return training_profile(args.profile, _settings(args, training=True))
-
-
 def _cmd_train(args: argparse.Namespace) -> int:
     check_target(args.out, force=args.force)
     _train(args, args.out)
@@ -342,6 +333,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     check_figure_targets(args.out, FIGURES)
     if args.train:
         check_target(weights, force=args.force)
+        _profile(args)  # the evaluation's readings checked before the training
         _train(args, weights)
     policies = load_policies(weights)
     require_scenarios(policies, [scenario_label(*s) for s in SCENARIOS], str(Path(weights) / "manifest.json"))

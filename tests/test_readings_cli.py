@@ -115,3 +115,24 @@ def test_cli_train_under_the_companion_profile_records_its_readings(tmp_path):
         all(getattr(config, name) == value for name, value in expected.items()) for config in configs
     )
     assert untrained_readings(configs, profile("companion")) is None
+
+
+def test_cli_reproduce_train_checks_the_evaluation_readings_before_training(tmp_path, capsys):
+    argv = ["reproduce", "--train", "--episodes", "1", "--out", str(tmp_path / "out")]
+    assert main([*argv, "--set", "alignment=diagonal"]) == 2
+    err = capsys.readouterr().err
+    assert "alignment='diagonal'" in err and "training 4 scenarios" not in err
+
+
+def test_cli_reproduce_train_gives_a_model_reading_to_both_training_and_evaluation(tmp_path, capsys):
+    """A-241: `reproduce --train --set end_tour=added` trains under it and evaluates under it: no note."""
+    out = tmp_path / "out"
+    argv = ["reproduce", "--train", "--episodes", "2", "--missions", "2", "--out", str(out)]
+    assert main([*argv, "--set", "end_tour=added", "--set", "end_target=reward"]) == 0
+    assert "note: " not in capsys.readouterr().err
+    from refimpl.policy_store import load_policies
+
+    configs = [stored.config for stored in load_policies(out / "weights").values()]
+    assert {(c.end_tour, c.end_target, c.rank_ties) for c in configs} == {("added", "reward", "anchored")}
+    assert main(["reproduce", "--weights", str(out / "weights"), "--missions", "2", "--out", str(out)]) == 0
+    assert "end_tour=added, not under this evaluation's end_tour=none" in capsys.readouterr().err
