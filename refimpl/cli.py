@@ -31,7 +31,8 @@ from .experiments import (
     table_one,
     train_scenarios,
 )
-from .fast import twin_runs
+from .fast import evaluate_batched, twin_runs
+from .layout import Layout
 from .options import CHOICES, MissionOptions
 from .plotting import write_figures
 from .policies import QPolicy
@@ -283,15 +284,10 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
         raise CliError(f"--policy={args.policy!r}: must be one of {', '.join(POLICIES)}")
     team, pse_rooms, configs = _team(args.policy, args.rooms, args.agents, args.weights)
     _note_weights(configs, args)
-    result = evaluate(
-        args.rooms,
-        args.agents,
-        team,
-        missions=args.missions,
-        seed=args.seed,
-        pse_rooms=pse_rooms,
-        **_chosen_options(args),
-    )
+    options = {"pse_rooms": pse_rooms, **_chosen_options(args)}
+    Layout.check_sizes(args.rooms, args.agents)  # first, as the mission checks them
+    run = evaluate_batched if twin_runs(MissionOptions(**options)) else evaluate  # one result
+    result = run(args.rooms, args.agents, team, missions=args.missions, seed=args.seed, **options)
     _print_evaluation(f"{args.rooms}L x {args.agents}A, {args.policy}", result, args)
     return 0
 

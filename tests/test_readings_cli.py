@@ -136,3 +136,19 @@ def test_cli_reproduce_train_gives_a_model_reading_to_both_training_and_evaluati
     assert {(c.end_tour, c.end_target, c.rank_ties) for c in configs} == {("added", "reward", "anchored")}
     assert main(["reproduce", "--weights", str(out / "weights"), "--missions", "2", "--out", str(out)]) == 0
     assert "end_tour=added, not under this evaluation's end_tour=none" in capsys.readouterr().err
+
+
+def test_cli_evaluate_gives_the_reference_loop_result_under_every_reading(capsys):
+    """`evaluate` runs on the twin where it runs the options (A-236), with the reference's result."""
+    import json
+
+    from refimpl.baselines import Greedy
+    from refimpl.evaluation import evaluate
+
+    readings = profile("companion")
+    argv = ["evaluate", "--rooms", "20", "--agents", "6", "--missions", "40", "--json"]
+    assert main([*argv, "--profile", "companion"]) == 0
+    printed = json.loads(capsys.readouterr().out)
+    expected = evaluate(20, 6, [Greedy()], missions=40, seed=0, pse_rooms=20, **readings)
+    got = printed["successes"], printed["iterations_mean"], printed["iterations_std"]
+    assert got == (expected.successes, expected.iterations_mean, expected.iterations_std)
