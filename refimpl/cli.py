@@ -286,7 +286,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     _note_weights(configs, args)
     options = {"pse_rooms": pse_rooms, **_chosen_options(args)}
     Layout.check_sizes(args.rooms, args.agents)  # first, as the mission checks them
-    run = evaluate_batched if twin_runs(MissionOptions(**options)) else evaluate  # one result
+    run = evaluate_batched if twin_runs(MissionOptions(**options)) else evaluate  # one result
     result = run(args.rooms, args.agents, team, missions=args.missions, seed=args.seed, **options)
     _print_evaluation(f"{args.rooms}L x {args.agents}A, {args.policy}", result, args)
     return 0
