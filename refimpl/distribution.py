@@ -62,7 +62,7 @@ def check_distribution_matrix(D: Any, name: str = "D") -> np.ndarray:
     if isinstance(D, (str, bytes)):
         fail(name, D, "must be a 2-D array of 0/1", TypeError)
     array = np.asarray(D)
-    if not (array.dtype == bool or np.issubdtype(array.dtype, np.number)):
+    if array.dtype != bool and array.dtype.kind not in "iuf":  # complex too: a cast drops its imaginary part
         fail(name, D, f"must be a 2-D array of 0/1, got dtype {array.dtype}", TypeError)
     if array.ndim != 2 or array.shape[1] == 0:
         fail(name, D, f"must be 2-D with at least one column, got shape {array.shape}")

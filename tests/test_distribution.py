@@ -89,6 +89,8 @@ def test_counts_reject_the_vectors_invalid_matrices(case):
     ("D", "exc", "match"),
     [
         (np.zeros((2, 0)), ValueError, r"at least one column"),
+        (np.array([[1 + 0j, 0], [0, 1]]), TypeError, r"got dtype complex128"),  # was a ComplexWarning only
+        (np.array([[1, 0]], dtype=object), TypeError, r"got dtype object"),
     ],
 )
 def test_counts_rejects_bad_matrix(D, exc, match):
