@@ -65,7 +65,12 @@ def test_every_equation_has_its_function_and_its_test(number):
 
 @pytest.mark.parametrize("name", sorted({name for entry in INDEX for name in entry.functions}))
 def test_every_function_of_the_index_exists_and_cites_its_place(name):
-    target = resolve(name)
+    try:
+        target = resolve(name)
+    except ImportError as error:  # a module of an optional extra that is not installed
+        if "optional" not in str(error):
+            raise
+        pytest.skip(str(error))
     places = [entry for entry in INDEX if name in entry.functions]
     module = inspect.getmodule(target)
     text = (inspect.getdoc(target) or "") + (inspect.getdoc(module) or "")
