@@ -23,6 +23,7 @@ nav:
   - Results: results.md
   - Conformance: conformance.md
   - Performance: performance.md
+  - The same digits on every machine: determinism.md
   - Security: security.md
   - API reference:
       - api/index.md

@@ -44,6 +44,7 @@ from .policy_store import (
     save_policies,
     scenario_label,
 )
+from .portability import register as register_portability
 from .readings import (
     PROFILES,
     TRAINED_MODEL_READINGS,
@@ -463,6 +464,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     register_conformance(sub)
     register_sensitivity(sub)
+    register_portability(sub)
     return parser
 
 

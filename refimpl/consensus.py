@@ -11,6 +11,7 @@ import numpy as np
 
 from refimpl._validation import check_int, check_probability_vector, check_real_array, fail
 from refimpl.pomdp import PROBABILITY_ATOL
+from refimpl.products import weighted_sums
 
 __all__ = [
     "ALL_ON_ONE",
@@ -85,7 +86,7 @@ def _step(beliefs: np.ndarray, weights: np.ndarray) -> np.ndarray:
     more than the tolerance gives the agent's own weight 0 (A-026).
     """
     own = np.maximum(1.0 - weights.sum(axis=1), 0.0)
-    return own[:, None] * beliefs + weights @ beliefs
+    return own[:, None] * beliefs + weighted_sums(weights, beliefs)
 
 
 def consensus_step(beliefs: Any, alpha: Any, adjacency: Any) -> np.ndarray:
@@ -201,7 +202,7 @@ def novelty_biased_consensus(
             common[c] = b[:, c].mean()
         else:
             weights = np.where(standing, w / n_c, (1.0 - w) / (n_agents - n_c))
-            common[c] = weights @ b[:, c]
+            common[c] = np.sum(weights * b[:, c])  # numpy's pairwise sum, not a BLAS dot (A-263)
     return common / common.sum()
 
 

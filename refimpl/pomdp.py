@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from refimpl._validation import check_int, check_probability_vector, check_real_array, fail
+from refimpl.products import weighted_sums
 
 __all__ = [
     "POMDP",
@@ -193,7 +194,7 @@ def predict(belief: Any, action: int, pomdp: POMDP) -> np.ndarray:
 
 
 def _predict(b: np.ndarray, a: int, pomdp: POMDP) -> np.ndarray:
-    return b @ pomdp.T[a]
+    return weighted_sums(b, pomdp.T[a])
 
 
 def belief_update(belief: Any, action: int, observation: int, pomdp: POMDP) -> np.ndarray:

@@ -8,7 +8,10 @@ approximator, its gradients and the optimiser; the file format is :mod:`refimpl.
 
 The network is a multilayer perceptron (A-050): ``a_0 = x``, ``a_l = relu(a_{l-1} W_l + b_l)`` for the
 hidden layers and a linear output layer ``q = a_{L-1} W_L + b_L``. ``W_l`` has shape ``(n_in, n_out)``
-(row-vector convention, A-056), so one input is a 1-D array and a batch is a 2-D array of rows.
+(row-vector convention, A-056), so one input is a 1-D array and a batch is a 2-D array of rows. Every
+matrix product, forward and backward, is :func:`refimpl.products.matmul` (A-263): its bytes do not depend
+on the BLAS kernel, so a network trains and acts the same on every machine, and a batch row equals the
+single-input result.
 """
 
 from __future__ import annotations
@@ -27,6 +30,7 @@ from refimpl.network_file import (
     read_network_file,
     write_network_file,
 )
+from refimpl.products import Factor, matmul, split_columns
 
 __all__ = ["Adam", "QNetwork", "train_step"]
 
@@ -44,11 +48,8 @@ class QNetwork:
 
     def __init__(self, layers: Sequence[tuple[Any, Any]]) -> None:
         checked = _check_layers("layers", layers)
-        self._layers: Layers = checked
-        self._hidden = tuple(checked[:-1])
-        self._output = checked[-1]
-        self._views = tuple((_read_only(W), _read_only(b)) for W, b in checked)
         self._single = (checked[0][0].shape[0],)  # the shape of one input
+        self._adopt(checked)
 
     @classmethod
     def init(
@@ -94,7 +95,7 @@ class QNetwork:
     @property
     def n_outputs(self) -> int:
         """Number of action values produced (one per action)."""
-        return self._output[0].shape[1]
+        return self._layers[-1][0].shape[1]
 
     def forward(self, x: Any) -> np.ndarray:
         """Return the action values ``q``: shape ``(n_outputs,)`` for one input of shape
@@ -117,21 +118,29 @@ class QNetwork:
         """Use ``layers`` (arrays of this network's shapes, already holding its values) as the live
         parameters: the training twin stacks a team's parameters and rebinds each network to its rows."""
         self._layers = list(layers)
-        self._hidden = tuple(self._layers[:-1])
-        self._output = self._layers[-1]
         self._views = tuple((_read_only(W), _read_only(b)) for W, b in self._layers)
+        self._changed()
+
+    def _changed(self) -> None:
+        """Forget the split weights: the parameters were updated in place (:class:`Adam`, the twin)."""
+        self._factors: list[Factor] | None = None
+
+    def _split_weights(self) -> list[Factor]:
+        """Each ``W_l`` split for :func:`refimpl.products.matmul`, once per parameter update (A-263)."""
+        if self._factors is None:
+            self._factors = [split_columns(W) for W, _ in self._layers]
+        return self._factors
 
     def _forward_unchecked(self, x: np.ndarray) -> np.ndarray:
         """:meth:`forward` without validation, for float64 input of the right shape."""
+        factors, last = self._factors or self._split_weights(), len(self._layers) - 1
         h = x
-        for W, b in self._hidden:
-            h = np.dot(h, W)  # np.dot: less call overhead than @ for one input
+        for depth, (_, b) in enumerate(self._layers):
+            h = matmul(h, factors[depth])
             h += b
-            np.maximum(h, 0.0, out=h)
-        W, b = self._output
-        q = np.dot(h, W)
-        q += b
-        return q
+            if depth < last:
+                np.maximum(h, 0.0, out=h)
+        return h
 
     def loss_and_gradients(self, x: Any, targets: Any, mask: Any = None) -> tuple[float, Layers]:
         """Return the masked mean-squared error on a batch and its gradient per ``(W, b)``; A-052,
@@ -144,20 +153,20 @@ class QNetwork:
         n_outputs`` entries. ``targets`` must be finite everywhere, also where ``mask`` is 0.
         """
         x, targets, mask = self._check_batch(x, targets, mask)
+        factors = self._split_weights()
         activations = [x]
-        for W, b in self._hidden:
-            activations.append(np.maximum(activations[-1] @ W + b, 0.0))
-        W_out, b_out = self._output
-        error = mask * (activations[-1] @ W_out + b_out - targets)
+        for factor, (_, b) in zip(factors[:-1], self._layers[:-1], strict=True):
+            activations.append(np.maximum(matmul(activations[-1], factor) + b, 0.0))
+        error = mask * (matmul(activations[-1], factors[-1]) + self._layers[-1][1] - targets)
         count = float(mask.sum())
         loss = float(np.sum(error * error)) / count
         delta = (2.0 / count) * error  # dloss/dq
         gradients: Layers = []
         for depth in range(len(self._layers) - 1, -1, -1):
             a_prev = activations[depth]
-            gradients.append((a_prev.T @ delta, delta.sum(axis=0)))
+            gradients.append((matmul(a_prev.T, delta), delta.sum(axis=0)))
             if depth > 0:
-                delta = (delta @ self._layers[depth][0].T) * (a_prev > 0.0)
+                delta = matmul(delta, self._layers[depth][0].T) * (a_prev > 0.0)
         gradients.reverse()
         return loss, gradients
 
@@ -297,6 +306,7 @@ class Adam:
             v *= self.beta2
             v += (1.0 - self.beta2) * (g * g)
             theta -= self.lr * (m / correction1) / (np.sqrt(v / correction2) + self.eps)
+        network._changed()
 
 
 def _check_scalar(name: str, value: Any, rule: str, holds: Callable[[float], bool]) -> float:

@@ -9,6 +9,7 @@ so the results do not depend on the executor: serial, threads, local processes o
 from __future__ import annotations
 
 import contextlib
+import functools
 import os
 import signal
 from collections.abc import Callable, Iterator, Mapping, Sequence
@@ -74,7 +75,7 @@ def interruptible_pool(
 ) -> Iterator[ProcessPoolExecutor]:
     """A local process pool that Ctrl-C or SIGTERM stops at once: its workers are terminated rather than
     waited for (``ProcessPoolExecutor`` alone would finish every running task first)."""
-    pool = ProcessPoolExecutor(workers, initializer=_start_worker, initargs=(initializer, *initargs))
+    pool = ProcessPoolExecutor(workers, initializer=functools.partial(_start_worker, initializer, *initargs))
     try:
         yield pool
     except BaseException:

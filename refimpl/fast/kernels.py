@@ -3,15 +3,11 @@
 Each kernel computes, for B independent rows, exactly what one reference function computes for one row,
 bitwise (A-090): every batched expression performs the same floating-point operations in the same order
 as the reference does per row. Where numpy's own reductions would sum in another order, the batch is laid
-out so that numpy calls the reference's kernel. These layouts are the bitwise contract's whole cost, and
-they all live here:
-
-- row sums along rows of unit stride (the 1-D reference's pairwise sum): :func:`belief_update_rows`
-  (its normaliser, and the room sum of ``drift="per-room"``), :func:`novelty_biased_rows`;
-- a stride-2 scratch for the NB rule's weighted columns, so that BLAS takes the same non-unit-stride dot
-  product as the reference's ``weights @ b[:, c]`` (:func:`novelty_biased_rows`);
-- the Q-network on a (B, 1, n) stack, so that numpy uses the single forward's vector-matrix kernel per row
-  rather than a matrix-matrix kernel (:func:`forward_rows`).
+out so that numpy calls the reference's kernel: row sums run along rows of unit stride (the 1-D
+reference's pairwise sum) in :func:`belief_update_rows` (its normaliser, and the room sum of
+``drift="per-room"``) and :func:`novelty_biased_rows`. Matrix products (the NB rule's weighted columns,
+the Q-network) are :func:`refimpl.products.matmul`, whose entries depend only on their own row and column
+and not on the BLAS kernel (A-263), so a batch needs no special layout for them.
 
 The model kernels take the :class:`~refimpl.firesearch.FireSearch` itself and follow its readings
 (A-181 … A-186) as its methods do: the drift in :func:`belief_update_rows`, the rank ties, home tours, the
@@ -19,8 +15,8 @@ tour term on ``end`` and the 20-room model in :func:`reward_rows` (the 20-room m
 once from the reference's own :func:`~refimpl.firesearch20.tour_row_20`), the BM ties in
 :func:`greedy_rows`.
 
-A numpy or BLAS upgrade could change which kernel runs and so break the equality without a bug in this
-code; ``tests/test_fast.py`` and ``tests/test_fast_model_readings.py`` check it on random inputs.
+A numpy upgrade could change the order of its pairwise sums and so break the equality without a bug in
+this code; ``tests/test_fast.py`` and ``tests/test_fast_model_readings.py`` check it on random inputs.
 """
 
 from __future__ import annotations
@@ -274,11 +270,8 @@ def _nb_common(stacks: np.ndarray, on: np.ndarray, w: float, all_on_one: str = "
         n_c = counts[row, c][:, None]
         standing = on[row] == c[:, None]
         weights = np.where(standing, w / n_c, (1.0 - w) / (m - n_c))  # (P, m), as the reference builds them
-        # The reference takes ``weights @ b[:, c]``: a dot product with a strided column. Copying the
-        # columns into a stride-2 scratch keeps BLAS on that same (non-unit-stride) kernel.
-        columns = np.zeros((row.size, m, 2))
-        columns[:, :, 0] = stacks[row, :, c]
-        common[row, c] = np.matmul(weights[:, None, :], columns[:, :, :1])[:, 0, 0]
+        # The reference's ``np.sum(weights * b[:, c])``: a pairwise sum along each contiguous row (A-263).
+        common[row, c] = (weights * stacks[row, :, c]).sum(axis=1)
     return common / common.sum(axis=1, keepdims=True)
 
 
@@ -297,14 +290,5 @@ def confidence_rows(b: np.ndarray) -> np.ndarray:
 
 def forward_rows(network: QNetwork, x: np.ndarray) -> np.ndarray:
     """:meth:`QNetwork.forward` of every row of a (B, n_inputs) float64 batch, bitwise equal to B single
-    forwards: a stack of (1, n) rows makes numpy use the single forward's vector-matrix kernel per row
-    (a plain batch forward uses matrix-matrix kernels, whose sums may round differently)."""
-    *hidden, (W_out, b_out) = network.layers
-    h = x[:, None, :]
-    for W, b in hidden:
-        h = np.matmul(h, W)
-        h += b
-        np.maximum(h, 0.0, out=h)
-    q = np.matmul(h, W_out)
-    q += b_out
-    return q[:, 0, :]
+    forwards: the network's products do not depend on the other rows of the batch (A-263)."""
+    return network._forward_unchecked(x)

@@ -7,9 +7,10 @@ every acting agent of every episode, and one Q forward per agent — and hands t
 memories in the reference's order (episode by episode, step by step). The replays of all agents run
 together: their parameters and Adam moments are stacked, so one matrix product or one elementwise Adam
 operation serves every agent. Every batched operation repeats the reference's floating-point operations
-per element, in the same order (:mod:`refimpl.fast.kernels`, A-090): matrix products as per-agent BLAS
-calls of the reference's shapes, elementwise operations unchanged by stacking, reductions along the same
-axes. So the trained networks are byte-identical to :func:`learning.train`'s under every training reading;
+per element, in the same order (:mod:`refimpl.fast.kernels`, A-090): matrix products are
+:func:`refimpl.products.matmul`, whose entries depend only on their own row and column (A-263),
+elementwise operations are unchanged by stacking, reductions run along the same axes. So the trained
+networks are byte-identical to :func:`learning.train`'s under every training reading;
 ``tests/test_fast_learning.py`` checks it. The learners' model readings (A-241) reach the kernels with the
 model; a model reading the kernels do not run yet (:data:`refimpl.fast.mission.TWIN_READINGS`) is refused
 by name, never ignored. The inputs are built here and valid by construction, so the unchecked kernels are
@@ -25,6 +26,7 @@ import numpy as np
 from .._validation import fail
 from ..firesearch import END
 from ..learning import MODEL_READINGS, Learners, TrainingConfig, TrainingResult, memory_capacity
+from ..products import Factor, matmul, split_columns
 from ..qnet import Adam, QNetwork
 from .kernels import (
     belief_update_rows,
@@ -85,38 +87,44 @@ class _Team:
             optimizer.eps,
         )
         self.steps = [0] * m
+        self._factors: list[Factor] | None = None
+
+    def factors(self, agents: slice | None = None) -> list[Factor]:
+        """Every layer's stacked ``W`` split for :func:`refimpl.products.matmul` (A-263), computed once per
+        update; ``agents`` selects a slice of the team. Each agent's columns are split on their own, so a
+        slice equals the split of that agent's network."""
+        if self._factors is None:
+            self._factors = [split_columns(W) for W in self.W]
+        if agents is None:
+            return self._factors
+        return [factor[agents] for factor in self._factors]
 
     def forward(self, agents: slice, x: np.ndarray) -> tuple[list[np.ndarray], np.ndarray]:
-        """The activations and Q of the agents' (k, B, n) inputs: ``network(x)`` of each agent (gemm)."""
+        """The activations and Q of the agents' (k, B, n) inputs: ``network(x)`` of each agent."""
         activations, h = [x], x
-        for W, b in zip(self.W[:-1], self.b[:-1], strict=True):
-            h = np.matmul(h, W[agents])
+        factors = self.factors(agents)
+        for factor, b in zip(factors[:-1], self.b[:-1], strict=True):
+            h = matmul(h, factor)
             h += b[agents]
             np.maximum(h, 0.0, out=h)
             activations.append(h)
-        q = np.matmul(h, self.W[-1][agents])
+        q = matmul(h, factors[-1])
         q += self.b[-1][agents]
         return activations, q
 
     def greedy_rows(self, agents: np.ndarray, x: np.ndarray) -> np.ndarray:
-        """The argmax of Q (ties lowest) of each input row ``x[i]`` under agent ``agents[i]``'s network:
-        :func:`refimpl.fast.kernels.forward_rows` of every agent at once. The rows are stacked per agent
-        into an (m, R, 1, n) array, padded with zeros, so each row still gets the single forward's own
-        vector-matrix product with its agent's weights."""
+        """The argmax of Q (ties lowest) of each input row ``x[i]`` under agent ``agents[i]``'s network.
+        The rows are stacked per agent into an (m, R, n) array, padded with zeros; a row's products do not
+        depend on the other rows (A-263), so each equals its single forward."""
         order = np.argsort(agents, kind="stable")
         counts = np.bincount(agents, minlength=len(self.networks))
         sorted_agents = agents[order]
         slot = np.arange(agents.size) - (np.cumsum(counts) - counts)[sorted_agents]
-        h = np.zeros((counts.size, counts.max(), 1, x.shape[1]))
-        h[sorted_agents, slot, 0] = x[order]
-        for W, b in zip(self.W[:-1], self.b[:-1], strict=True):
-            h = np.matmul(h, W[:, None])
-            h += b[:, None]
-            np.maximum(h, 0.0, out=h)
-        q = np.matmul(h, self.W[-1][:, None])
-        q += self.b[-1][:, None]
+        h = np.zeros((counts.size, counts.max(), x.shape[1]))
+        h[sorted_agents, slot] = x[order]
+        _, q = self.forward(slice(None), h)
         greedy = np.empty(agents.size, dtype=np.int64)
-        greedy[order] = np.argmax(q[sorted_agents, slot, 0], axis=1)
+        greedy[order] = np.argmax(q[sorted_agents, slot], axis=1)
         return greedy
 
     def step(self, agents: slice, activations: list[np.ndarray], error: np.ndarray, count: float) -> None:
@@ -126,11 +134,14 @@ class _Team:
         delta *= 2.0 / count
         for depth in range(len(self.W) - 1, -1, -1):
             a_prev = activations[depth]
-            np.matmul(a_prev.transpose(0, 2, 1), delta, out=self.dW[depth][agents])
+            self.dW[depth][agents] = matmul(a_prev.transpose(0, 2, 1), delta)
             np.sum(delta, axis=1, keepdims=True, out=self.db[depth][agents])
             if depth > 0:
-                delta = np.matmul(delta, self.W[depth][agents].transpose(0, 2, 1))
+                delta = matmul(delta, self.W[depth][agents].transpose(0, 2, 1))
                 delta *= a_prev > 0.0
+        self._factors = None  # the parameters change below
+        for network in self.networks:
+            network._changed()
         first = agents.start or 0
         self.steps[agents] = [self.steps[first] + 1] * len(self.steps[agents])
         correction1 = 1.0 - self.beta1 ** self.steps[first]
@@ -208,13 +219,22 @@ class _Memories:
         )
 
 
+def _forward_with_next(
+    team: _Team, agents: slice, x: np.ndarray, x_next: np.ndarray
+) -> tuple[list[np.ndarray], np.ndarray, np.ndarray]:
+    """The activations and Q of ``x`` and the Q of ``x_next`` from one forward of both: each row's result
+    does not depend on the rows beside it (A-263), so this equals two forwards."""
+    activations, q = team.forward(agents, np.concatenate([x, x_next], axis=1))
+    b = x.shape[1]
+    return [a[:, :b] for a in activations], q[:, :b], q[:, b:]
+
+
 def _targets(
-    team: _Team, agents: slice, q: np.ndarray, batch: tuple[np.ndarray, ...], config: TrainingConfig
+    q: np.ndarray, q_next: np.ndarray, batch: tuple[np.ndarray, ...], config: TrainingConfig
 ) -> np.ndarray:
-    """:func:`refimpl.learning.q_target` of every agent's minibatch, (k, B, n_out), given its Q values and
-    the minibatch's (next inputs, actions, rewards, ended)."""
-    x_next, actions, rewards, ended = batch
-    _, q_next = team.forward(agents, x_next)
+    """:func:`refimpl.learning.q_target` of every agent's minibatch, (k, B, n_out), given its Q values, the
+    Q values of its next inputs and the minibatch's (actions, rewards, ended)."""
+    actions, rewards, ended = batch
     targets = q.copy()
     k, b = np.indices(actions.shape)
     bootstrap = np.where(ended, 0.0, config.gamma * q_next.max(axis=2))
@@ -239,8 +259,8 @@ def _replay(team: _Team, memories: _Memories, config: TrainingConfig, rng: np.ra
         )
         for agents, batch in groups:
             x, x_next, actions, rewards, ended = memories.gather(np.arange(m)[agents], batch)
-            activations, q = team.forward(agents, x)
-            targets = _targets(team, agents, q, (x_next, actions, rewards, ended), config)
+            activations, q, q_next = _forward_with_next(team, agents, x, x_next)
+            targets = _targets(q, q_next, (actions, rewards, ended), config)
             count = float(targets.shape[1] * targets.shape[2])
             for step in range(config.updates_per_replay):
                 if step:
@@ -258,9 +278,8 @@ def _replay(team: _Team, memories: _Memories, config: TrainingConfig, rng: np.ra
     k, b = np.indices(actions.shape[1:])
     everyone = slice(None)
     for step in range(config.updates_per_replay):
-        activations, q = team.forward(everyone, xs[step])
-        minibatch = (next_xs[step], actions[step], rewards[step], ended[step])
-        targets = _targets(team, everyone, q, minibatch, config)
+        activations, q, q_next = _forward_with_next(team, everyone, xs[step], next_xs[step])
+        targets = _targets(q, q_next, (actions[step], rewards[step], ended[step]), config)
         mask = np.zeros_like(targets)
         mask[k, b, actions[step]] = 1.0
         q -= targets

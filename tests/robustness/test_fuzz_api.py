@@ -939,6 +939,10 @@ EXEMPT = {
     "Layout": "built by the mission from checked sizes (Layout.check_sizes); fuzzed through Mission",
     "check_model": "the model check every policy runs: fuzzed through QPolicy.act and Greedy.act",
     "require_scenarios": "the reproduce check: test_policy_store.py, test_a_missing_scenario_is_refused…",
+    "VariantResult": RECORDS,
+    "check": "runs the command line in child processes under each BLAS kernel: tests/test_portability.py",
+    "variants": "reads the CPU's flags (or the ones given): tests/test_portability.py",
+    "cpu_flags": "parses /proc/cpuinfo text: tests/test_portability.py",
 }
 
 NEEDS_PLOT = "draws with matplotlib, the plot extra, absent here: fuzzed where it is installed"
@@ -951,6 +955,7 @@ EXEMPT_PACKAGES = {
     "refimpl.fast.kernels": "unchecked kernels, package-internal (issue 13 §2): callers check first",
     "refimpl.fast.checks": "the fast twin's input checks, fuzzed through every fast function that uses them",
     "refimpl.paper": "the paper's index as data and its lookups, held against the docs by its own test",
+    "refimpl.products": "unchecked arithmetic (A-263): its callers check first; tests/test_products.py",
 }
 
 

@@ -37,7 +37,8 @@ class MissionRun:
     config: dict[str, Any]
 
     def declare(self, cases: Cases) -> None:
-        config = {key: ({"max_steps": 8, "message_loss": 0.0} | self.config)[key] for key in INPUTS}
+        defaults: dict[str, Any] = {"max_steps": 8, "message_loss": 0.0}
+        config = {key: (defaults | self.config)[key] for key in INPUTS}
         members = [team_member(member, index) for index, member in enumerate(self.team)]
         options = {key: value for key, value in config.items() if key not in ("n_rooms", "n_agents")}
         record = run_mission(
