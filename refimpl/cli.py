@@ -54,6 +54,7 @@ from .readings import (
 )
 from .readings import READINGS as SOURCE_READINGS
 from .sensitivity.command import register as register_sensitivity
+from .show.command import register as register_show
 
 __all__ = ["main"]
 
@@ -279,13 +280,19 @@ def _print_evaluation(title: str, result: Evaluation, args: argparse.Namespace) 
     )
 
 
-def _cmd_evaluate(args: argparse.Namespace) -> int:
+def _mission_setup(args: argparse.Namespace) -> tuple[list[object], dict[str, Any]]:
+    """The team and the mission's options of ``evaluate`` (and ``show``, which replays its missions)."""
     if args.policy not in POLICIES:
         raise CliError(f"--policy={args.policy!r}: must be one of {', '.join(POLICIES)}")
     team, pse_rooms, configs = _team(args.policy, args.rooms, args.agents, args.weights)
     _note_weights(configs, args)
     options = {"pse_rooms": pse_rooms, **_chosen_options(args)}
     Layout.check_sizes(args.rooms, args.agents)  # first, as the mission checks them
+    return team, options
+
+
+def _cmd_evaluate(args: argparse.Namespace) -> int:
+    team, options = _mission_setup(args)
     run = evaluate_batched if twin_runs(MissionOptions(**options)) else evaluate  # one result (A-236)
     result = run(args.rooms, args.agents, team, missions=args.missions, seed=args.seed, **options)
     _print_evaluation(f"{args.rooms}L x {args.agents}A, {args.policy}", result, args)
@@ -401,24 +408,11 @@ def build_parser() -> argparse.ArgumentParser:
         "  refimpl evaluate --rooms 25 --agents 8 --policy extended --json",
         formatter_class=_formatter,
     )
-    evaluate_parser.add_argument("--rooms", type=int, required=True, help="rooms in the building")
-    evaluate_parser.add_argument("--agents", type=int, required=True, help="agents in the team")
-    evaluate_parser.add_argument(
-        "--policy",
-        default="bm",
-        metavar="POLICY",
-        help="bm = the greedy baseline BM (§IV-A); extended = the 10Lx3A policy extended by §III; dedicated "
-        "= the policy trained for this building (10Lx3A, 18Lx5A, 20Lx6A or 25Lx8A)",
-    )
-    evaluate_parser.add_argument(
-        "--weights", type=Path, default=SHIPPED, help="policy set (default: the shipped one)"
-    )
+    _building_options(evaluate_parser)
     evaluate_parser.add_argument("--missions", type=int, default=100, help="number of missions")
-    evaluate_parser.add_argument("--seed", type=int, default=0, help="evaluation seed")
     evaluate_parser.add_argument(
         "--json", action="store_true", help="print one JSON object, every field named, instead of a line"
     )
-    _mission_options(evaluate_parser)
     evaluate_parser.set_defaults(handler=_cmd_evaluate)
 
     reproduce_parser = sub.add_parser(
@@ -461,9 +455,26 @@ def build_parser() -> argparse.ArgumentParser:
     _training_options(train_parser)
     train_parser.set_defaults(handler=_cmd_train)
 
+    register_show(sub, _building_options, _mission_setup)
     register_conformance(sub)
     register_sensitivity(sub)
     return parser
+
+
+def _building_options(parser: argparse.ArgumentParser) -> None:
+    """The building, the team, the evaluation seed and the mission's options (evaluate, show)."""
+    parser.add_argument("--rooms", type=int, required=True, help="rooms in the building")
+    parser.add_argument("--agents", type=int, required=True, help="agents in the team")
+    parser.add_argument(
+        "--policy",
+        default="bm",
+        metavar="POLICY",
+        help="bm = the greedy baseline BM (§IV-A); extended = the 10Lx3A policy extended by §III; dedicated "
+        "= the policy trained for this building (10Lx3A, 18Lx5A, 20Lx6A or 25Lx8A)",
+    )
+    parser.add_argument("--weights", type=Path, default=SHIPPED, help="policy set (default: the shipped one)")
+    parser.add_argument("--seed", type=int, default=0, help="evaluation seed")
+    _mission_options(parser)
 
 
 def _training_options(parser: argparse.ArgumentParser) -> None:

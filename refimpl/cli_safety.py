@@ -195,13 +195,14 @@ def mission_bytes(rooms: int, agents: int, max_steps: int) -> int:
 
 
 def check_sizes(args: argparse.Namespace) -> None:
-    """The up-front size checks of ``evaluate``, ``reproduce`` and ``train`` (A-156)."""
-    if args.command == "evaluate":  # sizes below 1 are left to the library, which names the rule
+    """The up-front size checks of ``evaluate``, ``show``, ``reproduce`` and ``train`` (A-156)."""
+    if args.command in ("evaluate", "show"):  # sizes below 1 are left to the library, which names the rule
         per_mission = mission_bytes(args.rooms, args.agents, max(args.max_steps, 1))
-        sizes = f"--rooms={args.rooms} --agents={args.agents} --missions={args.missions}"
+        missions = getattr(args, "missions", 1)  # show runs one mission
+        sizes = f"--rooms={args.rooms} --agents={args.agents}" + (f" --missions={missions}" * (missions != 1))
         check_memory(
             f"{sizes} --max-steps={args.max_steps}",
-            max(args.missions, 1) * per_mission,
+            max(missions, 1) * per_mission,
             "missions × (32 B × max steps × agents × (rooms + 1) + 4 kB)",
         )
     if args.command == "reproduce":
