@@ -5,10 +5,12 @@ site_description: The reference implementation of the Extended Co-RL-POMDP
 docs_dir: docs
 site_dir: site
 strict: true
+use_directory_urls: false  # page.html, not page/: the site works opened from disk
 exclude_docs: |
   *.py
 theme:
   name: material
+  font: false  # no Google Fonts: the site loads nothing from the network (the system's fonts)
   features:
     - navigation.sections
     - navigation.top
@@ -32,8 +34,18 @@ nav:
       - §III-A Sub-environments and ASRP: api/subenvironments.md
       - §III-B Distributing the agents: api/distribution.md
       - §III-C Completing the mission: api/completion.md
-      - §IV The case study and the experiments: api/experiments.md
+      - §IV The case study: api/case-study.md
+      - Readings and options: api/readings.md
+      - §III over §IV One mission: api/mission.md
+      - §IV-A Evaluation and figures: api/evaluation.md
+      - Stored policies: api/policy-store.md
+      - The vectorised twin: api/fast.md
+      - The sensitivity study: api/sensitivity.md
+      - The PettingZoo environment: api/parallel-env.md
+      - The replay page: api/show.md
       - Conformance vectors and harness: api/conformance.md
+      - Conformance cases: api/conformance-cases.md
+      - Conformance internals: api/conformance-internals.md
       - The command line: api/cli.md
 markdown_extensions:
   - attr_list
@@ -56,7 +68,7 @@ plugins:
             docstring_style: null
             filters: public
             members_order: source
-            show_source: false
+            show_source: true
             show_root_heading: true
             show_root_full_path: true
             show_if_no_docstring: true
@@ -66,6 +78,8 @@ plugins:
             heading_level: 2
 hooks:
   - docs/api/anchors.py
+  - docs/api/offline.py
+  - docs/api/replay.py
 validation:
   omitted_files: warn
   absolute_links: warn

@@ -36,6 +36,8 @@ __all__ = [
     "bar_kind",
     "belief_history",
     "budget_text",
+    "episodes_text",
+    "mean_label",
     "plot_mission",
     "reward_limits",
     "smoothed",
@@ -155,6 +157,8 @@ def _draw_paths(axes: Any, record: MissionRecord) -> None:
         last = np.flatnonzero(~np.isnan(paths[:, i]))[-1]
         if ended:
             axes.plot([ended[0]], [paths[last, i]], marker="x", color=line.get_color(), markersize=8)
+    if any(END in step.actions for step in record.trace):  # the key of the × markers
+        axes.plot([], [], marker="x", color="black", markersize=8, linestyle="none", label="× played end")
     _draw_context(axes, record)
     axes.set(xlabel="global step", ylabel="room (−1 = home)", title="agents' paths")
     axes.legend(loc="best", fontsize="small")
@@ -245,7 +249,7 @@ def budget_text(policies: Iterable[StoredPolicy]) -> str:
     budgets = {
         f"{p.config.transitions:,} agent transitions"
         if p.config.episodes is None
-        else f"{p.config.episodes:,} episodes"
+        else episodes_text(p.config.episodes)
         for p in teams
     }
     if len(budgets) == 1:
@@ -310,23 +314,37 @@ def _scenario_teams(policies: Any) -> list[StoredPolicy]:
     return [_stored(f"policies[{label!r}]", policies[label]) for label in labels]
 
 
+def episodes_text(n: int) -> str:
+    """``n`` episodes in words: ``1 episode``, ``1,000 episodes``."""
+    return f"{n:,} episode" + ("" if n == 1 else "s")
+
+
+def mean_label(n: int, window: int = 100) -> str:
+    """Fig. 2's label for the moving average of ``n`` episodes over ``window``: the window once there
+    are more episodes than it, else the mean of every episode so far."""
+    return f"mean of the last {window} episodes" if n > window else "mean of the episodes so far"
+
+
 def _fig2(Figure: Any, teams: list[StoredPolicy]) -> Any:
+    from matplotlib.ticker import MaxNLocator
+
     figure = Figure(figsize=(10, 7.5), layout="constrained")
     axes = figure.subplots(2, 2)
     for ax, stored in zip(axes.flat, teams, strict=True):
         rewards = stored.episode_rewards
         low, high, below, above = reward_limits(rewards)
         ax.plot(rewards, color="0.75", linewidth=0.5, label="one episode")
-        ax.plot(smoothed(rewards), color="C0", label="mean of the last 100 episodes")
+        ax.plot(smoothed(rewards), color="C0", label=mean_label(rewards.size))
         ax.set_ylim(low, high)
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))  # episodes are counted: no 0.5
         rooms, agents = stored.config.n_rooms, stored.config.n_agents
-        ax.set_title(f"{rooms} locations, {agents} agents: {rewards.size:,} episodes")
+        ax.set_title(f"{rooms} locations, {agents} agents: {episodes_text(rewards.size)}")
         ax.set(xlabel="episode", ylabel="team reward of the episode")
         if below or above:
             ax.text(
                 0.99,
                 0.02,
-                f"not shown: {below} episodes below, {above} above\n"
+                f"not shown: {episodes_text(below)} below, {above:,} above\n"
                 f"(min {rewards.min():+,.0f}, max {rewards.max():+,.0f})",
                 transform=ax.transAxes,
                 ha="right",
@@ -334,7 +352,8 @@ def _fig2(Figure: Any, teams: list[StoredPolicy]) -> Any:
                 fontsize="small",
                 color="0.3",
             )
-    axes.flat[0].legend(loc="upper left", fontsize="small")
+    for ax in axes.flat:  # each panel's own window: a tiny budget's panels may differ
+        ax.legend(loc="upper left", fontsize="small")
     low_p, high_p = CLIP_PERCENTILES
     figure.suptitle(
         f"Fig. 2 — team reward during training; {budget_text(teams)} (A-080)\n"

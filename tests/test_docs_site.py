@@ -172,21 +172,77 @@ def site(tmp_path_factory):
 
 
 def test_the_site_builds_in_strict_mode_with_every_page(site):
-    for page in (
-        "index",
-        "tutorial/index",
-        "equations/index",
-        "ambiguities/index",
-        "api/index",
-        "api/cli/index",
-    ):
+    for page in ("index", "tutorial", "equations", "ambiguities", "api/index", "api/cli", "404"):
         assert (site / f"{page}.html").is_file(), page
-    html = (site / "api" / "completion" / "index.html").read_text(encoding="utf-8")
-    assert 'href="../../equations/#eq-12"' in html and 'href="../../ambiguities/#a-005' in html
-    assert ":func:`" not in html and ":class:`" not in html
+    html = (site / "api" / "completion.html").read_text(encoding="utf-8")
+    assert 'href="../equations.html#eq-12"' in html and 'href="../ambiguities.html#a-005' in html
+    assert html.count('<details class="mkdocstrings-source">') >= 5, "the source (show_source: true)"
+    prose = re.sub(r'<details class="mkdocstrings-source">.*?</details>', "", html, flags=re.DOTALL)
+    assert ":func:`" not in prose and ":class:`" not in prose
+
+
+RESOURCE = re.compile(r"""<(?:script|img|iframe|link|source)\b[^>]*\b(?:src|href)=["']?(?:https?:)?//""", re.I)
+
+
+def test_the_site_loads_nothing_from_the_network(site):
+    pages = sorted(site.rglob("*.html"))
+    assert len(pages) > 20
+    for page in pages:
+        text = page.read_text(encoding="utf-8")
+        assert not RESOURCE.search(text), f"{page.relative_to(site)} loads {RESOURCE.search(text).group(0)}"
+        assert "fonts.googleapis" not in text and "fonts.gstatic" not in text, "theme.font: false"
+
+
+def local_links(page):
+    text = page.read_text(encoding="utf-8")
+    for link in re.findall(r'(?:href|src)="([^"#?]+)[^"]*"', text):
+        if not re.match(r"[a-z]+:", link):
+            yield link
+
+
+def test_the_404_page_and_every_page_link_within_the_site_from_disk(site):
+    for page in (site / "404.html", site / "index.html", site / "api" / "show.html", site / "tutorial.html"):
+        links = list(local_links(page))
+        assert links and not [link for link in links if link.startswith("/")], f"{page.name}: absolute links"
+        broken = [link for link in links if not (page.parent / link).resolve().exists()]
+        assert not broken, f"{page.relative_to(site)} links to missing files: {broken[:5]}"
+
+
+def test_the_api_reference_pages_are_small_and_internals_stand_apart(site):
+    pages = re.findall(r"^::: ([\w.]+)$", (API / "conformance.md").read_text(encoding="utf-8"), re.M)
+    assert not [m for m in pages if re.search(r"\.(cases|neutral|ties|worker|generate)\b", m)]
+    for page in API.glob("*.md"):
+        n = len(re.findall(r"^::: ", page.read_text(encoding="utf-8"), re.M))
+        small = 13 if page.name == "conformance-cases.md" else 8  # one small module per vector file
+        assert n <= small, f"{page.name} documents {n} modules: split it"
 
 
 def test_the_built_reference_renders_every_public_name(site):
     rendered = inventory(site / "objects.inv")
     missing = sorted(f"{m}.{n}" for m, n in public_names() if f"{m}.{n}" not in rendered)
     assert not missing, f"not rendered in the API reference: {missing}"
+
+
+@pytest.mark.parametrize("name", ["tutorial.html", "404.html", "api/show.html"])
+def test_a_browser_opens_the_site_from_disk_without_the_network(site, tmp_path, name):
+    from browser import Page, chromium
+
+    chromium()
+    page = Page(tmp_path / "profile")
+    try:
+        page.call("Network.enable")
+        page.call("Page.enable")
+        page.call("Page.navigate", url=(site / name).as_uri())
+        page.wait_for("Page.loadEventFired")
+        page.evaluate("new Promise(done => setTimeout(done, 500))")
+        sent = [e["params"] for e in page.events if e.get("method") == "Network.requestWillBeSent"]
+        failed = [e["params"] for e in page.events if e.get("method") == "Network.loadingFailed"]
+    finally:
+        page.close()
+    urls = {request["request"]["url"] for request in sent}
+    assert urls and all(url.startswith(("file://", "data:", "blob:")) for url in urls), sorted(urls)
+    missing = {r["request"]["url"] for f in failed for r in sent if r["requestId"] == f["requestId"]}
+    search = (site / "search" / "search_index.js").as_uri()  # Material's search needs a server (README)
+    assert missing <= {search}, missing
+    if name == "tutorial.html":
+        assert (site / "replay-25x8.html").as_uri() in urls, "the tutorial embeds the replay"

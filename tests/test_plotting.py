@@ -17,6 +17,8 @@ from refimpl.plotting import (
     bar_kind,
     belief_history,
     budget_text,
+    episodes_text,
+    mean_label,
     plot_mission,
     reward_limits,
     smoothed,
@@ -170,6 +172,31 @@ def test_fig3_draws_the_pse_in_its_own_building_as_one_bar():
     assert kinds[:2] == [(*PSE, "own"), (*PSE, "BM")]
     for rooms, agents in SCENARIOS[1:]:
         assert [k for n, r, k in kinds if (n, r) == (rooms, agents)] == ["dedicated", "extended", "BM"]
+
+
+def test_fig2_at_a_tiny_budget_says_what_it_draws(episode_set, figure_module):
+    from refimpl import plotting
+
+    figure = plotting._fig2(figure_module, plotting._scenario_teams(episode_set))
+    for ax in figure.axes:
+        assert [t.get_text() for t in ax.get_legend().get_texts()] == [
+            "one episode",
+            "mean of the episodes so far",
+        ]
+        assert ax.get_title().endswith(": 4 episodes")
+        ticks = ax.get_xticks()
+        assert np.array_equal(ticks, np.round(ticks)), "integer episode ticks"
+    assert (episodes_text(1), episodes_text(1_000)) == ("1 episode", "1,000 episodes")
+    assert (
+        mean_label(100) == "mean of the episodes so far"
+        and mean_label(101) == "mean of the last 100 episodes"
+    )
+
+
+def test_the_mission_plot_keys_its_end_markers(figure_module):
+    record = scripted_record()  # agent 0 of the 8-room sub-environment ends at once
+    labels = [line.get_label() for line in plot_mission(record).axes[0].get_legend().get_lines()]
+    assert "× played end" in labels
 
 
 def test_figures_of_an_episode_budget_set(episode_set, tmp_path):

@@ -1,5 +1,6 @@
 """The README's Python example runs and prints what it says, docs/index.md gives the same commands, and
-.ci/run uses only commands the README gives: its set-up and test commands, then every extra."""
+.ci/run uses only commands the README gives: its set-up and test commands, then every extra and the
+browser."""
 
 import re
 from pathlib import Path
@@ -42,7 +43,8 @@ def test_ci_runs_only_the_readme_commands_and_every_extra():
     lines = [line for line in ci.splitlines() if line and not line.startswith(("#", "set ", "cd "))]
     assert lines[:2] == [setup, tests], "CI first runs the README's set-up and tests as they stand"
     every_extra = 'python -m pip install -e ".[all]"'
-    assert every_extra in inline and lines[2:] == [every_extra, tests]
+    browser = "apt-get update && apt-get install -y chromium"  # the replay page's browser tests
+    assert every_extra in inline and browser in inline and lines[2:] == [every_extra, browser, tests]
 
 
 def test_all_installs_every_extra():

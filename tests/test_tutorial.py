@@ -1,4 +1,5 @@
-"""docs/tutorial.md never rots: its ```python snippets run in order and print their **Output** blocks.
+"""docs/tutorial.md never rots: its ```python snippets print their **Output** blocks, and every chapter
+(a ``## N.`` heading) runs on its own, in a fresh namespace, its snippets in order.
 
 A snippet whose first line is ``# requires: <module>`` needs an optional extra: the first test skips it,
 the second runs the whole page when every such module is importable. The snippets are the project's own
@@ -6,6 +7,7 @@ documentation, executed here on purpose; the package itself never executes text 
 """
 
 import contextlib
+import importlib.util
 import io
 import re
 from pathlib import Path
@@ -18,9 +20,10 @@ REQUIRES = re.compile(r"# requires: (\w+)\n")
 
 
 def snippets():
-    """(line, code, expected output or None, required module or None) for each python block, in order."""
+    """(chapter, line, code, expected output or None, required module or None) for each python block."""
     text = TUTORIAL.read_text(encoding="utf-8")
     blocks = list(FENCE.finditer(text))
+    chapters = [(m.start(), m.group(1)) for m in re.finditer(r"^## (\d+)\. ", text, re.MULTILINE)]
     found = []
     for k, block in enumerate(blocks):
         if block.group(1) != "python":
@@ -33,20 +36,24 @@ def snippets():
                 expected = blocks[k + 1].group(2)
         required = REQUIRES.match(code)
         line = text.count("\n", 0, block.start()) + 2
-        found.append((line, code, expected, required.group(1) if required else None))
+        chapter = max(int(n) for start, n in chapters if start < block.start())
+        found.append((chapter, line, code, expected, required.group(1) if required else None))
     return found
 
 
 def run(with_extras):
-    namespace = {"__name__": "tutorial"}
-    for line, code, expected, required in snippets():
+    """Run each chapter in a namespace of its own; {chapter: its namespace}."""
+    namespaces = {}
+    for chapter, line, code, expected, required in snippets():
         if required and not with_extras:
             continue
+        namespace = namespaces.setdefault(chapter, {"__name__": f"tutorial_chapter_{chapter}"})
         output = io.StringIO()
         with contextlib.redirect_stdout(output):
             exec(compile(code, f"{TUTORIAL}:{line}", "exec"), namespace)
         if expected is not None:
             assert output.getvalue() == expected, f"{TUTORIAL.name}, snippet at line {line}"
+    return namespaces
 
 
 def test_the_page_is_well_formed():
@@ -55,20 +62,28 @@ def test_the_page_is_well_formed():
     assert text.count("```") == 2 * len(FENCE.findall(text)), "an unbalanced code fence"
     found = snippets()
     assert len(found) >= 15
-    assert sum(expected is not None for _, _, expected, _ in found) >= 14
+    assert sum(expected is not None for *_, expected, _ in found) >= 14
     assert {required for *_, required in found} == {None, "matplotlib", "pettingzoo"}
+    assert sorted({chapter for chapter, *_ in found}) == list(range(1, 13)), "every chapter has a snippet"
 
 
-def test_core_snippets_run_and_print_their_output(tmp_path, monkeypatch):
+def test_core_snippets_run_and_print_their_output_chapter_by_chapter(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    run(with_extras=False)
+    namespaces = run(with_extras=False)
+    assert (tmp_path / "mission.html").read_text(encoding="utf-8").startswith("<!DOCTYPE html>")
+    spec = importlib.util.spec_from_file_location("replay_hook", TUTORIAL.parent / "api" / "replay.py")
+    hook = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(hook)
+    assert hook.tutorial_record() == namespaces[10]["record"] == namespaces[8]["record"], (
+        "the site's embedded replay (docs/api/replay.py) is the tutorial's mission"
+    )
 
 
 def test_every_snippet_runs_with_the_extras(tmp_path, monkeypatch):
-    for _, _, _, required in snippets():
+    for *_, required in snippets():
         if required:
             pytest.importorskip(required)
     monkeypatch.chdir(tmp_path)
     run(with_extras=True)
-    for picture in ("mission.png", "reward.png"):
+    for picture in ("mission.png", "reward.png"):  # written by chapters 10 and 12
         assert (tmp_path / picture).read_bytes().startswith(b"\x89PNG")

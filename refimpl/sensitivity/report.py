@@ -11,9 +11,10 @@ import numpy as np
 
 from .._validation import fail
 from ..experiments import PAPER_TABLE_I
+from ..readings import READINGS
 from .study import Effect, Study
 
-__all__ = ["Gap", "format_study", "iteration_gap", "study_json", "write_heatmap"]
+__all__ = ["Gap", "format_study", "iteration_gap", "signed", "study_json", "variant_meaning", "write_heatmap"]
 
 
 class Gap(NamedTuple):
@@ -25,6 +26,34 @@ class Gap(NamedTuple):
     change: float
     gap: float
     share: float
+
+
+_PROFILE_MEANINGS = {
+    "companion": "companion: every reading of the authors' code (A-180)",
+    "companion-eval": "companion-eval: the companion's readings but the reward's (A-222)",
+}
+
+
+def variant_meaning(label: str) -> str:
+    """A variant's label with what it means: ``NAME=VALUE`` with its reading's summary and register id,
+    or the companion profile (whole, or without its reward readings)."""
+    if label in _PROFILE_MEANINGS:
+        return _PROFILE_MEANINGS[label]
+    name, _, _value = label.partition("=")
+    reading = {r.name: r for r in READINGS}.get(name)
+    if reading is None:
+        fail("label", label, "must be 'companion', 'companion-eval' or NAME=VALUE of a reading")
+    return f"{label}: {reading.summary} ({reading.register})"
+
+
+def signed(value: float, digits: int) -> str:
+    """``value`` with its sign and ``digits`` decimals; one decimal more where that would read ±0, and
+    ``0`` for zero itself (never ``-0``)."""
+    for places in (digits, digits + 1):
+        text = f"{value:+.{places}f}"
+        if float(text) != 0.0:
+            return text
+    return f"{0:.{digits}f}"
 
 
 def _checked(study: Any) -> Study:
@@ -147,7 +176,7 @@ def write_heatmap(study: Study, path: Path) -> Path:
         raise ImportError("the heat map needs matplotlib: pip install 'refimpl[plot]'") from exc
     labels = [label for label in study.variants if label != "paper"]
     rows = study.rows
-    fig, axes = plt.subplots(1, 2, figsize=(16, 0.42 * len(labels) + 3), constrained_layout=True)
+    fig, axes = plt.subplots(1, 2, figsize=(18, 0.42 * len(labels) + 3), constrained_layout=True)
     for ax, (title, attribute, scale, digits) in zip(
         axes, (("Δ success [points]", "d_success", 100, 0), ("Δ mean iterations", "d_iterations", 1, 1)),
         strict=True,
@@ -167,9 +196,10 @@ def write_heatmap(study: Study, path: Path) -> Path:
         )
         for i, j in zip(*np.nonzero(marked), strict=True):
             colour = "white" if abs(values[i, j]) > 0.6 * bound else "black"  # legible on dark cells
-            ax.text(j, i, f"{values[i, j]:+.{digits}f}", ha="center", va="center", fontsize=7, color=colour)
+            ax.text(j, i, signed(values[i, j], digits), ha="center", va="center", fontsize=7, color=colour)
         ax.set_xticks(range(len(rows)), rows, rotation=60, ha="right", fontsize=8)
-        ax.set_yticks(range(len(labels)), labels, fontsize=8)
+        ax.set_yticks(range(len(labels)), [variant_meaning(label) for label in labels], fontsize=8)
+        ax.tick_params(axis="y", labelleft=ax is axes[0])  # the variants' meanings once, on the left
         ax.set_title(f"{title} vs paper profile (numbers: 95 % interval excludes 0)", fontsize=10)
         fig.colorbar(image, ax=ax, shrink=0.8)
     per_row = study.missions * len(study.seeds)
