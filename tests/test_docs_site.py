@@ -181,7 +181,9 @@ def test_the_site_builds_in_strict_mode_with_every_page(site):
     assert ":func:`" not in prose and ":class:`" not in prose
 
 
-RESOURCE = re.compile(r"""<(?:script|img|iframe|link|source)\b[^>]*\b(?:src|href)=["']?(?:https?:)?//""", re.I)
+RESOURCE = re.compile(
+    r"""<(?:script|img|iframe|link|source)\b[^>]*\b(?:src|href)=["']?(?:https?:)?//""", re.IGNORECASE
+)
 
 
 def test_the_site_loads_nothing_from_the_network(site):
