@@ -10,6 +10,7 @@ import argparse
 import contextlib
 import json
 import sys
+import textwrap
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -73,7 +74,11 @@ class _Parser(argparse.ArgumentParser):
 
 
 class _HelpFormatter(argparse.RawDescriptionHelpFormatter):
-    """Descriptions and epilogs as written; every option that has a default says it."""
+    """Descriptions and epilogs as written; every option that has a default says it; no line breaks
+    inside a hyphenated value (``same-step``)."""
+
+    def _split_lines(self, text: str, width: int) -> list[str]:
+        return textwrap.wrap(" ".join(text.split()), width, break_on_hyphens=False)
 
     def _get_help_string(self, action: argparse.Action) -> str:
         text = action.help or ""
@@ -104,10 +109,25 @@ def _choices(choices: dict[str, str]) -> str:
     return "; ".join(f"{name} = {meaning}" for name, meaning in choices.items())
 
 
-_READINGS_HELP = {  # option of CHOICES: (metavar, what it selects, the meaning of each value, register)
-    "reading": ("READING", "the reading of Eq. (12) that ends the mission", READING_HELP, "register A-005"),
-    "consensus": ("RULE", "how agents share beliefs", CONSENSUS_HELP, "A-063"),
+_READINGS_HELP = {  # option of CHOICES: (what it selects, the meaning of each value, register)
+    "reading": ("the reading of Eq. (12) that ends the mission", READING_HELP, "register A-005"),
+    "consensus": ("how agents share beliefs", CONSENSUS_HELP, "A-063"),
 }
+
+
+_SOURCE_READINGS = {reading.name: reading for reading in SOURCE_READINGS}
+
+
+def _reading_help(name: str) -> str:
+    """A reading flag's help: what it selects, its values (with their meanings where they need words), its
+    register id and the profiles' values (A-180), from the catalogue of readings."""
+    if name in _READINGS_HELP:
+        text, meanings, register = _READINGS_HELP[name]
+        default = getattr(MissionOptions(), name)
+        return f"{text}: {_choices(meanings)} ({register}) (default: {default})"
+    reading = _SOURCE_READINGS[name]
+    values = " | ".join(reading.values)
+    return f"{reading.summary}: {values} ({reading.register}; companion: {reading.companion})"
 
 
 def _mission_options(parser: argparse.ArgumentParser) -> None:
@@ -118,17 +138,14 @@ def _mission_options(parser: argparse.ArgumentParser) -> None:
         default=defaults.l,
         help="Eq. (12): a sub-environment with fewer agents left ends the mission",
     )
+    readings = parser.add_argument_group(
+        "readings of the open passages",
+        "Each flag selects one reading (docs/ambiguities.md, by register id). The first value\n"
+        "is the paper profile's and the default; the companion profile's is named.",
+    )
     for name, allowed in CHOICES.items():
-        metavar, text, meanings, register = _READINGS_HELP.get(
-            name, (name.upper(), f"the reading of {name}", {}, "docs/ambiguities.md")
-        )
-        parser.add_argument(
-            f"--{name.replace('_', '-')}",
-            choices=allowed,
-            metavar=metavar,
-            help=f"{text}: {_choices(meanings) if meanings else ', '.join(allowed)} ({register}) "
-            f"(default: {getattr(defaults, name)})",
-        )
+        flag = f"--{name.replace('_', '-')}"
+        readings.add_argument(flag, choices=allowed, metavar="VALUE", help=_reading_help(name))
     parser.add_argument(
         "--max-steps",
         type=int,
@@ -234,7 +251,8 @@ def progress_bar(total: int, description: str, unit: str = "row") -> Any:
 
 
 class _PlainProgress:
-    """Progress as plain lines on stderr, one per tenth of the work, for logs."""
+    """Progress as plain lines on stderr, one each time another tenth of the work is done, for logs:
+    ``Table I: 2 of 11 rows done (18 %)``."""
 
     def __init__(self, total: int, description: str, unit: str) -> None:
         self.total, self.description, self.unit = total, description, unit
@@ -246,8 +264,9 @@ class _PlainProgress:
         if tenths > self._tenths:
             self._tenths = tenths
             done = min(self.n, self.total)
+            share = 100 * done // max(self.total, 1)
             print(
-                f"{self.description}: {10 * tenths} % ({done:,} of {self.total:,} {self.unit})",
+                f"{self.description}: {done:,} of {self.total:,} {self.unit} done ({share} %)",
                 file=sys.stderr,
             )
 
@@ -263,14 +282,19 @@ def _paper_row(paper: tuple[float, float, float]) -> dict[str, float]:
     return {"success": success, "iterations_mean": mean, "iterations_std": std}
 
 
-def _print_evaluation(title: str, result: Evaluation, args: argparse.Namespace) -> None:
+def _readings_json(args: argparse.Namespace) -> dict[str, Any]:
+    """The profile and the readings changed from the paper's (Eq. (12)'s ``reading`` apart), as JSON."""
+    changed = {k: v for k, v in MissionOptions(**_profile(args)).changed_readings().items() if k != "reading"}
+    return {"profile": args.profile} | ({"readings": changed} if changed else {})
+
+
+def _print_evaluation(title: str, result: Evaluation, args: argparse.Namespace, engine: str) -> None:
     if args.json:
         settings = {name: getattr(args, name) for name in ("rooms", "agents", "policy", "seed", "l")}
         chosen = MissionOptions(**_profile(args))
         options = {"reading": chosen.reading, "consensus": chosen.consensus, "max_steps": args.max_steps}
-        changed = {k: v for k, v in chosen.changed_readings().items() if k != "reading"}
-        readings = {"profile": args.profile} | ({"readings": changed} if changed else {})
-        print(json.dumps(settings | options | readings | _labelled(result)))
+        run = {"version": __version__, "engine": engine}
+        print(json.dumps(run | settings | options | _readings_json(args) | _labelled(result)))
         return
     low, high = result.success_interval
     print(
@@ -293,9 +317,11 @@ def _mission_setup(args: argparse.Namespace) -> tuple[list[object], dict[str, An
 
 def _cmd_evaluate(args: argparse.Namespace) -> int:
     team, options = _mission_setup(args)
-    run = evaluate_batched if twin_runs(MissionOptions(**options)) else evaluate  # one result (A-236)
+    fast = twin_runs(MissionOptions(**options))
+    run = evaluate_batched if fast else evaluate  # one result (A-236)
     result = run(args.rooms, args.agents, team, missions=args.missions, seed=args.seed, **options)
-    _print_evaluation(f"{args.rooms}L x {args.agents}A, {args.policy}", result, args)
+    engine = "fast" if fast else "reference"
+    _print_evaluation(f"{args.rooms}L x {args.agents}A, {args.policy}", result, args, engine)
     return 0
 
 
@@ -360,15 +386,15 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         )
     seconds = time.perf_counter() - started
     if args.json:
-        print(
-            json.dumps(
-                [
-                    {"rooms": r.rooms, "agents": r.agents, "policy": r.policy, "paper": _paper_row(r.paper)}
-                    | _labelled(r.result)
-                    for r in rows
-                ]
-            )
-        )
+        seeds = {"evaluation": args.eval_seed} | ({"training": args.seed} if args.train else {})
+        table = [
+            {"rooms": r.rooms, "agents": r.agents, "policy": r.policy, "paper": _paper_row(r.paper)}
+            | _labelled(r.result)
+            for r in rows
+        ]
+        run = {"version": __version__, "engine": "fast" if fast else "reference", "seeds": seeds}
+        setting = {"missions": args.missions, "l": MissionOptions().l, "seconds": round(seconds, 3)}
+        print(json.dumps(run | setting | _readings_json(args) | {"rows": table}))
     else:
         l = MissionOptions().l
         chosen = "".join(f", {k}={v}" for k, v in MissionOptions(**readings).changed_readings().items())
@@ -379,7 +405,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
             + chosen
         )
         print(format_table(rows))
-        print(f"({seconds:.1f} s)")
+        print(f"(evaluated in {seconds:.1f} s)")
     try:
         paths = write_marked_figures(lambda folder: write_figures(policies, rows, folder), args.out)
     except ImportError as exc:

@@ -1,13 +1,18 @@
 """What the CLI tells a reader: defaults and choices in --help, and JSON whose every field is named."""
 
+import contextlib
+import io
 import json
+import re
 
 import pytest
 
-from refimpl.cli import CONSENSUS_HELP, READING_HELP, main
+from refimpl import __version__
+from refimpl.cli import CONSENSUS_HELP, READING_HELP, _PlainProgress, main
 from refimpl.completion import READINGS
 from refimpl.experiments import PAPER_TABLE_I
-from refimpl.options import CONSENSUS_RULES
+from refimpl.options import CHOICES, CONSENSUS_RULES
+from refimpl.readings import READINGS as READINGS_CATALOGUE
 
 
 def help_text(capsys, monkeypatch, *command):
@@ -37,17 +42,53 @@ def test_evaluate_json_names_every_field(capsys):
         "rooms": 10, "agents": 3, "policy": "bm", "seed": 1, "l": 2, "missions": 4,
     }  # fmt: skip
     assert (result["reading"], result["consensus"], result["max_steps"]) == ("equation", "nb", 30)
+    assert (result["version"], result["engine"]) == (__version__, "fast")
     interval = result["success_interval"]
     assert set(interval) == {"low", "high", "confidence"}
     assert interval["low"] <= result["success_rate"] <= interval["high"]
     assert not any(isinstance(value, list) for value in result.values())
 
 
+def test_evaluate_help_gives_every_reading_its_meaning_and_register_id(capsys, monkeypatch):
+    text = help_text(capsys, monkeypatch, "evaluate")
+    assert not re.search(r"the reading of [a-z_]+:", text) and "(docs/ambiguities.md)" not in text
+    for reading in READINGS_CATALOGUE:
+        if reading.name in CHOICES and reading.name != "reading":
+            values = " | ".join(reading.values)
+            assert f"{reading.summary}: {values} ({reading.register}; companion: {reading.companion})" in text
+
+
+def test_the_progress_lines_say_how_much_is_done():
+    progress = _PlainProgress(11, "Table I", "rows")
+    with contextlib.redirect_stderr(io.StringIO()) as err:
+        for _ in range(11):
+            progress.update()
+    lines = err.getvalue().splitlines()
+    assert (
+        lines[0] == "Table I: 2 of 11 rows done (18 %)" and lines[-1] == "Table I: 11 of 11 rows done (100 %)"
+    )
+    assert len(lines) == 10  # one per tenth crossed: 2, 3, 4, 5, 6, 7, 8, 9, 10, 11 of 11
+
+
 def test_reproduce_json_labels_the_papers_figures(capsys, tmp_path):
     assert main(["reproduce", "--missions", "2", "--json", "--out", str(tmp_path)]) == 0
-    rows = json.loads(capsys.readouterr().out)
+    run = json.loads(capsys.readouterr().out)
+    assert {k: run[k] for k in ("version", "engine", "seeds", "profile", "missions", "l")} == {
+        "version": __version__, "engine": "fast", "seeds": {"evaluation": 0}, "profile": "paper",
+        "missions": 2, "l": 2,
+    }  # fmt: skip
+    assert "readings" not in run, "only readings changed from the paper profile are listed"
+    rows = run["rows"]
     assert len(rows) == len(PAPER_TABLE_I)
     first = rows[0]
     assert first["paper"] == {"success": 86, "iterations_mean": 6.62, "iterations_std": 2.93}
     assert (first["rooms"], first["agents"], first["policy"]) == (10, 3, "10Lx3A")
     assert all(not isinstance(value, list) for row in rows for value in row.values())
+
+
+def test_reproduce_labels_its_time_and_says_its_changed_readings_in_json(capsys, tmp_path):
+    assert main(["reproduce", "--missions", "1", "--out", str(tmp_path)]) == 0
+    assert re.search(r"^\(evaluated in \d+\.\d s\)$", capsys.readouterr().out, re.MULTILINE)
+    argv = ["reproduce", "--missions", "1", "--json", "--out", str(tmp_path), "--set", "fire=subenvironment"]
+    assert main(argv) == 0
+    assert json.loads(capsys.readouterr().out)["readings"] == {"fire": "subenvironment"}

@@ -37,7 +37,7 @@ def test_the_training_progress_is_plain_lines_in_a_log(tmp_path, capsys):
     lines = [line for line in err.splitlines() if line.startswith("training: ")]
     assert (
         lines[-1]
-        == f"training: 100 % ({300 * len(SCENARIOS):,} of {300 * len(SCENARIOS):,} agent transitions)"
+        == f"training: {300 * len(SCENARIOS):,} of {300 * len(SCENARIOS):,} agent transitions done (100 %)"
     )
     assert len(lines) >= 2
 

@@ -143,5 +143,5 @@ def test_the_reproduce_figures_are_replaced_only_when_refimpl_wrote_them(tmp_pat
     assert first.returncode == 0, first.stderr
     again = refimpl("reproduce", "--missions", 1, "--out", tmp_path, "--json")
     assert again.returncode == 0, again.stderr
-    assert len(json.loads(again.stdout)) == 11
+    assert len(json.loads(again.stdout)["rows"]) == 11
     assert sorted(p.name for p in tmp_path.iterdir()) == ["fig2_training_reward.png", "fig3_success_rate.png"]
