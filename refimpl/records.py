@@ -98,6 +98,22 @@ class MissionRecord:
             "message_loss": message_loss,
         } | ({"readings": readings} if readings else {})
 
+    def __repr__(self) -> str:
+        """One line: the outcome, the options that differ from the defaults, and the trace's length (the
+        whole trace, beliefs included, runs to thousands of numbers: see :meth:`to_dict`)."""
+        defaults = MissionOptions()
+        changed = ", ".join(
+            f"{name}={value!r}"
+            for name, value in self.options.as_dict().items()
+            if value != getattr(defaults, name)
+        )
+        return (
+            f"MissionRecord(n_rooms={self.n_rooms}, n_agents={self.n_agents}, fire_room={self.fire_room}, "
+            f"claimed_room={self.claimed_room}, claimant={self.claimant}, success={self.success}, "
+            f"iterations={self.iterations}, options=MissionOptions({changed}), "
+            f"trace=<{len(self.trace)} steps>)"
+        )
+
     @property
     def success(self) -> bool:
         """Whether the claimed room is the fire's room (A-062); derived, so it cannot disagree."""

@@ -26,6 +26,11 @@ def test_the_python_example_runs_as_its_comments_say():
     assert f"claiming room {record.claimed_room} while the fire is in room {record.fire_room}" in " ".join(
         README.split()
     )
+    assert repr(record) == (  # a short repr: the outcome, the options changed, the trace's length
+        f"MissionRecord(n_rooms=25, n_agents=8, fire_room={record.fire_room}, "
+        f"claimed_room={record.claimed_room}, claimant={record.claimant}, success=False, iterations=4, "
+        "options=MissionOptions(pse_rooms=25), trace=<4 steps>)"
+    )
 
 
 def readme_commands():
