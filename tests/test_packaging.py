@@ -6,6 +6,7 @@ import json
 import shutil
 import subprocess
 import sys
+import tarfile
 import zipfile
 from pathlib import Path
 
@@ -107,3 +108,27 @@ def test_the_wheel_carries_the_licence(tmp_path):
     metadata = zipfile.ZipFile(wheel).read(f"{info}/METADATA").decode()
     assert "License-Expression: MIT" in metadata and "License-File: LICENSE" in metadata
     assert "refimpl/__main__.py" in names and "refimpl/weights/manifest.json" in names
+    assert {"refimpl/show/page.html", "refimpl/show/page.css", "refimpl/show/page.js"} <= set(names)
+
+
+def test_the_sdist_ships_the_package_and_leaves_the_tests_to_the_repository(tmp_path):
+    """The tests read the docs, CITATION.cff, CHANGELOG.md and .ci/run (README): the sdist leaves them out
+    (MANIFEST.in) rather than ship a suite that cannot run from it."""
+    setuptools = pytest.importorskip("setuptools")
+    if int(setuptools.__version__.split(".")[0]) < 77:
+        pytest.skip(f"setuptools {setuptools.__version__} is older than the build-system's >= 77")
+    source = tmp_path / "src"
+    for folder in ("refimpl", "tests"):
+        shutil.copytree(ROOT / folder, source / folder, ignore=shutil.ignore_patterns("__pycache__"))
+    for name in ("pyproject.toml", "README.md", "LICENSE", "MANIFEST.in"):
+        shutil.copy(ROOT / name, source / name)
+    build = "import sys; from setuptools import build_meta; print(build_meta.build_sdist(sys.argv[1]))"
+    done = subprocess.run(
+        [sys.executable, "-c", build, str(tmp_path / "dist")], cwd=source, check=True, capture_output=True
+    )
+    (name,) = done.stdout.decode().split()[-1:]
+    with tarfile.open(tmp_path / "dist" / name) as sdist:
+        names = {member.split("/", 1)[1] for member in sdist.getnames() if "/" in member}
+    assert not [n for n in names if n.startswith("tests/")], "no tests in the sdist"
+    assert {"README.md", "LICENSE", "pyproject.toml", "refimpl/show/page.js"} <= names
+    assert "refimpl/weights/manifest.json" in names and "refimpl/conformance/vectors/missions.json" in names
