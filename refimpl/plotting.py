@@ -158,7 +158,9 @@ def _draw_paths(axes: Any, record: MissionRecord) -> None:
         if ended:
             axes.plot([ended[0]], [paths[last, i]], marker="x", color=line.get_color(), markersize=8)
     if any(END in step.actions for step in record.trace):  # the key of the × markers
-        axes.plot([], [], marker="x", color="black", markersize=8, linestyle="none", label="× played end")
+        axes.plot(
+            [], [], marker="x", color="black", markersize=8, linestyle="none", label="played end (Eq. (11))"
+        )
     _draw_context(axes, record)
     axes.set(xlabel="global step", ylabel="room (−1 = home)", title="agents' paths")
     axes.legend(loc="best", fontsize="small")
@@ -220,7 +222,7 @@ def reward_limits(rewards: np.ndarray) -> tuple[float, float, int, int]:
     mean = smoothed(rewards)
     low, high = min(low, mean.min()), max(high, mean.max())
     with np.errstate(over="ignore"):
-        margin = 0.05 * (high - low or 1.0)
+        margin = 0.05 * (high - low or max(abs(high), 1.0))  # one value: 5 % of it
         low, high = float(low - margin), float(high + margin)
     if not (math.isfinite(low) and math.isfinite(high)):
         fail("rewards", rewards, "must span less than the float64 range (the limits overflow)")
@@ -333,10 +335,15 @@ def _fig2(Figure: Any, teams: list[StoredPolicy]) -> Any:
     for ax, stored in zip(axes.flat, teams, strict=True):
         rewards = stored.episode_rewards
         low, high, below, above = reward_limits(rewards)
-        ax.plot(rewards, color="0.75", linewidth=0.5, label="one episode")
-        ax.plot(smoothed(rewards), color="C0", label=mean_label(rewards.size))
+        episodes = np.arange(1, rewards.size + 1)
+        dots = {"marker": "o", "markersize": 3} if rewards.size < 50 else {}  # a tiny budget: see each one
+        ax.plot(episodes, rewards, color="0.6", linewidth=0.5, label="one episode", **dots)
+        ax.plot(episodes, smoothed(rewards), color="C0", label=mean_label(rewards.size))
         ax.set_ylim(low, high)
-        ax.xaxis.set_major_locator(MaxNLocator(integer=True))  # episodes are counted: no 0.5
+        ax.ticklabel_format(axis="y", useOffset=False)
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True, min_n_ticks=1))  # episodes are counted
+        if rewards.size < 10:
+            ax.set_xlim(0.5, rewards.size + 0.5)
         rooms, agents = stored.config.n_rooms, stored.config.n_agents
         ax.set_title(f"{rooms} locations, {agents} agents: {episodes_text(rewards.size)}")
         ax.set(xlabel="episode", ylabel="team reward of the episode")

@@ -196,7 +196,7 @@ def test_fig2_at_a_tiny_budget_says_what_it_draws(episode_set, figure_module):
 def test_the_mission_plot_keys_its_end_markers(figure_module):
     record = scripted_record()  # agent 0 of the 8-room sub-environment ends at once
     labels = [line.get_label() for line in plot_mission(record).axes[0].get_legend().get_lines()]
-    assert "× played end" in labels
+    assert "played end (Eq. (11))" in labels
 
 
 def test_figures_of_an_episode_budget_set(episode_set, tmp_path):

@@ -37,8 +37,9 @@
     box.replaceChildren();
     layout.blocks.forEach(([start, size], w) => {
       const holds = s.eq12[w];
+      const when = f === 0 ? "before step 1" : `after step ${f}`;
       const counts = el("p", { class: "counts" },
-        `N_w = ${s.counts[w]} of N_w(0) = ${layout.initial_counts[w]} agents left · `);
+        `${when}: N_w = ${s.counts[w]} of N_w(0) = ${layout.initial_counts[w]} agents left · `);
       counts.append(layout.coordinated
         ? el("span", { class: holds ? "holds" : "" }, `${condition(w, s.counts)}: ${holds ? "holds — every agent ends" : "does not hold"}`)
         : "Eq. (12) does not apply here (η = 1 and single = uncoordinated, A-191)");
