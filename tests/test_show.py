@@ -65,6 +65,13 @@ def test_show_pages_mission_k_of_the_seed(tmp_path):
     assert page["record"] == json.loads(json.dumps(record.to_dict()))
 
 
+def test_show_checks_its_out_before_any_work(tmp_path, capsys):
+    for out in (tmp_path, tmp_path / "missing" / "m.html"):
+        assert main(["show", "--rooms", "10", "--agents", "3", "--out", str(out)]) == 2
+        assert "must name a file in an existing folder" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_show_refuses_a_negative_mission_in_one_line(tmp_path, capsys):
     assert (
         main(["show", "--rooms", "10", "--agents", "3", "--mission", "-1", "--out", str(tmp_path / "x")]) == 2

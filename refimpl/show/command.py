@@ -9,7 +9,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from .._validation import check_int
+from .._validation import check_int, fail
 from ..evaluation import mission_generators
 from ..mission import run_mission
 from .page import write_replay
@@ -47,6 +47,8 @@ def register(subparsers: Any, building: Callable[[argparse.ArgumentParser], None
 
 def _show(args: argparse.Namespace, setup: Setup) -> int:
     k = check_int("--mission", args.mission, minimum=0)
+    if args.out.is_dir() or not args.out.parent.is_dir():  # checked before any work
+        fail("--out", str(args.out), "must name a file in an existing folder")
     team, options = setup(args)
     rng = mission_generators(args.seed, k + 1)[k]  # mission k of `evaluate --seed` for any --missions > k
     record = run_mission(args.rooms, args.agents, team, rng=rng, **options)

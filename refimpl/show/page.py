@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import html
 import json
+import os
+import tempfile
 from importlib.resources import files
 from pathlib import Path
 from typing import Any
@@ -61,8 +63,19 @@ def replay_page(record: MissionRecord, title: str | None = None) -> str:
     return page.replace("__DATA__", text)
 
 
-def write_replay(record: MissionRecord, path: str | Path, title: str | None = None) -> Path:
-    """Write :func:`replay_page` of ``record`` to ``path`` (UTF-8) and return the path."""
+def write_replay(record: MissionRecord, path: str | os.PathLike[str], title: str | None = None) -> Path:
+    """Write :func:`replay_page` of ``record`` to ``path`` (UTF-8, whole or not at all: through a temporary
+    file beside it) and return the path."""
+    if not isinstance(path, (str, os.PathLike)):
+        fail("path", path, "must be a str or an os.PathLike", TypeError)
     target = Path(path)
-    target.write_text(replay_page(record, title), encoding="utf-8")
+    text = replay_page(record, title)
+    handle, temporary = tempfile.mkstemp(prefix=f".{target.name}.", dir=target.parent)
+    try:
+        with os.fdopen(handle, "w", encoding="utf-8") as file:
+            file.write(text)
+        os.replace(temporary, target)
+    except BaseException:
+        Path(temporary).unlink(missing_ok=True)
+        raise
     return target

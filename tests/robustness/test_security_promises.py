@@ -206,3 +206,16 @@ def test_promise_import_needs_numpy_only():
     code = f"import sys, refimpl; print(sorted(m for m in {extras} if m in sys.modules))"
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False)
     assert result.stdout.strip() == "[]", result.stderr
+
+
+def test_promise_the_replay_page_loads_nothing(tmp_path):
+    from refimpl.show import write_replay
+
+    record = run_mission(10, 3, [Greedy()], rng=np.random.default_rng(0))
+    hostile = "</script><script>alert(1)</script>"
+    page = write_replay(record, tmp_path / "m.html", title=hostile).read_text(encoding="utf-8")
+    assert hostile not in page and "&lt;/script&gt;" in page
+    assert '<meta http-equiv="Content-Security-Policy" content="default-src \'none\';' in page
+    assert not re.search(r"""(src|href)=["']?(https?:)?//""", page)
+    assert "innerHTML" not in page and "eval(" not in page
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["m.html"], "no temporary file left"
