@@ -93,8 +93,11 @@
       const w = subenvOf(i), start = layout.blocks[w][0];
       const group = groups.find((g) => g.includes(i));
       const observed = f > 0 && record.trace[f - 1].observations[i] !== -1;
+      const received = f === 0 ? null : record.trace[f - 1].received;  // with message loss only
+      const lost = group && received ? group.filter((j) => j !== i && !received[i][j]) : [];
       const note = f === 0 ? "initial belief"
-        : group ? `consensus group of sub-environment ${w}: agents ${group.join(", ")}`
+        : group ? `consensus group of sub-environment ${w}: agents ${group.join(", ")}` +
+          (lost.length ? ` (lost the messages of ${lost.join(", ")})` : "")
         : observed ? "observed, no one to agree with" : "did not observe this step";
       const bars = el("div", { class: "bars", role: "img", "aria-label": `belief of agent ${i}` });
       const labels = el("div", { class: "labels" });
