@@ -98,3 +98,23 @@ def test_the_page_fits_a_phone_width(page):
     page.call("Emulation.setDeviceMetricsOverride", width=390, height=844, deviceScaleFactor=2, mobile=True)
     page.evaluate("window.dispatchEvent(new Event('resize'))")
     assert page.evaluate("document.documentElement.scrollWidth") <= 390
+
+
+def test_the_page_names_lost_consensus_messages(tmp_path):
+    record = run_mission(25, 8, [Greedy()], rng=mission_generators(3, 1)[0], message_loss=0.6)
+    first = next(
+        t for t, step in enumerate(record.trace, start=1)
+        if any(not step.received[i][j] for i in range(8) for j in range(8) if i % 3 == j % 3 and i != j
+               and step.observations[i] != -1 and step.observations[j] != -1)
+    )  # fmt: skip
+    page = Page(tmp_path / "profile")
+    try:
+        page.call("Page.enable")
+        page.call("Page.navigate", url=write_replay(record, tmp_path / "lossy.html").as_uri())
+        page.wait_for("Page.loadEventFired")
+        for _ in range(first):
+            page.press("ArrowRight", "ArrowRight", 39)
+        text = page.evaluate("document.getElementById('beliefs').textContent")
+    finally:
+        page.close()
+    assert "(lost the messages of " in text
