@@ -120,6 +120,9 @@ def test_frames_refuse_what_is_not_a_replayable_record():
     tampered = MissionRecord(**{**record.__dict__, "trace": (first, *record.trace[1:])})
     with pytest.raises(ValueError, match="must replay to itself"):
         replay_frames(tampered)
+    longer = MissionRecord(**{**record.__dict__, "trace": (*record.trace, record.trace[-1])})
+    with pytest.raises(ValueError, match="must replay to itself"):
+        replay_frames(longer)
 
 
 def test_the_page_is_self_contained_and_holds_the_record():

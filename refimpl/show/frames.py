@@ -100,6 +100,12 @@ def replay_frames(record: MissionRecord) -> dict[str, Any]:
         for i in (int(k) for k in np.flatnonzero(observations != NOT_ACTING)):
             own = layout.model_of(i).belief_update(mission.beliefs[i], int(actions[i]), int(observations[i]))
             before[i] = own.tolist()  # the agent's own Bayes update (§II-A), before consensus
+        if mission.done:
+            fail(
+                "record",
+                f"{record.iterations} iterations",
+                "must replay to itself (its agents ended earlier)",
+            )
         mission.step({int(i): int(actions[i]) for i in np.flatnonzero(was_active)})
         observed = observations != NOT_ACTING
         groups = [
@@ -131,11 +137,13 @@ def _layout(mission: Mission) -> dict[str, Any]:
 
 
 def _end(record: MissionRecord) -> dict[str, Any]:
-    """The outcome: the claimant's confidence is its largest belief entry over its second (A-062)."""
+    """The outcome: the claimant's confidence is its largest belief entry over its second, 0 when ``u``
+    leads (A-062); None when the second is 0 (an unbounded ratio) or no agent claims."""
     confidence = None
     if record.claimant is not None and record.trace and record.trace[-1].beliefs is not None:
-        top, second = sorted(record.trace[-1].beliefs[record.claimant], reverse=True)[:2]
-        confidence = None if second == 0.0 else top / second
+        belief = record.trace[-1].beliefs[record.claimant]
+        top, second = sorted(belief, reverse=True)[:2]
+        confidence = 0.0 if int(np.argmax(belief)) == 0 else None if second == 0.0 else top / second
     return {
         "claimant": record.claimant,
         "confidence": confidence,
