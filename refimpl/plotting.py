@@ -317,13 +317,15 @@ def _scenario_teams(policies: Any) -> list[StoredPolicy]:
 
 
 def episodes_text(n: int) -> str:
-    """``n`` episodes in words: ``1 episode``, ``1,000 episodes``."""
+    """``n`` >= 0 episodes in words: ``1 episode``, ``1,000 episodes``."""
+    n = check_int("n", n, minimum=0)
     return f"{n:,} episode" + ("" if n == 1 else "s")
 
 
 def mean_label(n: int, window: int = 100) -> str:
     """Fig. 2's label for the moving average of ``n`` episodes over ``window``: the window once there
     are more episodes than it, else the mean of every episode so far."""
+    n, window = check_int("n", n, minimum=0), check_int("window", window, minimum=1)
     return f"mean of the last {window} episodes" if n > window else "mean of the episodes so far"
 
 

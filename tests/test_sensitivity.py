@@ -199,7 +199,9 @@ def test_heatmap(study, tmp_path):
 def test_heatmap_numbers_never_read_minus_zero_and_rows_say_what_they_are():
     assert [signed(v, 0) for v in (-0.3, 0.0, -0.0, 0.04, 2.6)] == ["-0.3", "0", "0", "0", "+3"]
     assert signed(-0.04, 1) == "-0.04" and signed(0.25, 1) == "+0.2"
-    assert variant_meaning("alignment=shifted") == "alignment=shifted: NB: room k biases (A-188)"
+    assert variant_meaning("alignment=shifted") == (
+        "alignment=shifted: NB consensus: the entry an agent in room k biases (A-188)"
+    )
     assert "reward" in variant_meaning("companion-eval") and "A-222" in variant_meaning("companion-eval")
     with pytest.raises(ValueError, match="label='nope=1'"):
         variant_meaning("nope=1")

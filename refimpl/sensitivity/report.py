@@ -9,7 +9,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from .._validation import fail
+from .._validation import check_int, fail
 from ..experiments import PAPER_TABLE_I
 from ..readings import READINGS
 from .study import Effect, Study
@@ -37,6 +37,8 @@ _PROFILE_MEANINGS = {
 def variant_meaning(label: str) -> str:
     """A variant's label with what it means: ``NAME=VALUE`` with its reading's summary and register id,
     or the companion profile (whole, or without its reward readings)."""
+    if not isinstance(label, str):
+        fail("label", label, "must be a variant label (str)", TypeError)
     if label in _PROFILE_MEANINGS:
         return _PROFILE_MEANINGS[label]
     name, _, _value = label.partition("=")
@@ -49,6 +51,11 @@ def variant_meaning(label: str) -> str:
 def signed(value: float, digits: int) -> str:
     """``value`` with its sign and ``digits`` decimals; one decimal more where that would read ±0, and
     ``0`` for zero itself (never ``-0``)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+        fail("value", value, "must be a real number", TypeError)
+    if not math.isfinite(value):
+        fail("value", value, "must be finite")
+    digits = check_int("digits", digits, minimum=0, maximum=15)
     for places in (digits, digits + 1):
         text = f"{value:+.{places}f}"
         if float(text) != 0.0:

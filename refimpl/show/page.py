@@ -40,6 +40,7 @@ def _about(record: MissionRecord) -> str:
 
 def replay_page(record: MissionRecord, title: str | None = None) -> str:
     """The HTML page replaying ``record`` (which must keep its beliefs), titled ``title``."""
+    frames = replay_frames(record)  # checks the record first
     if title is not None and not isinstance(title, str):
         fail("title", title, "must be a string or None", TypeError)
     title = title or f"A mission in {record.n_rooms} rooms with {record.n_agents} agents"
@@ -47,7 +48,7 @@ def replay_page(record: MissionRecord, title: str | None = None) -> str:
     data: dict[str, Any] = {
         "about": _about(record),
         "record": record.to_dict(),
-        "frames": replay_frames(record),
+        "frames": frames,
         "observations": list(OBSERVATIONS),
         "endings": ENDINGS,
         "options": {"l": options.l, "reading": options.reading},

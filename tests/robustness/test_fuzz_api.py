@@ -43,6 +43,7 @@ from refimpl import (
     policy_store,
     pomdp,
     readings,
+    show,
     subenvironments,
     success,
     sweeps,
@@ -486,6 +487,15 @@ CASES["smoothed"] = Case(plotting.smoothed, lambda: {"values": np.linspace(-5.0,
 CASES["reward_limits"] = Case(plotting.reward_limits, lambda: {"rewards": np.linspace(-5.0, 5.0, 7)})
 CASES["budget_text"] = Case(plotting.budget_text, lambda: {"policies": list(shipped().values())})
 CASES["bar_kind"] = Case(plotting.bar_kind, lambda: {"row": pse_rows()[0]})
+CASES["episodes_text"] = Case(plotting.episodes_text, lambda: {"n": 3})
+CASES["mean_label"] = Case(plotting.mean_label, lambda: {"n": 30, "window": 10})
+CASES["replay_frames"] = Case(show.replay_frames, lambda: {"record": RECORD})
+CASES["replay_page"] = Case(show.replay_page, lambda: {"record": RECORD, "title": "a mission"})
+CASES["write_replay"] = Case(
+    show.write_replay,
+    lambda: {"record": RECORD, "path": STORE.parent / "replay.html", "title": None},
+    paths=frozenset({"path"}),
+)
 HAS_MATPLOTLIB = importlib.util.find_spec("matplotlib") is not None
 FIGURES = STORE.parent / "figures"
 if HAS_MATPLOTLIB:  # the plot extra: without it the figure writers are exempt (see EXEMPT)
@@ -529,6 +539,8 @@ CASES["dask_executor"] = Case(entered_executor, lambda: {"scheduler": None, "wor
 CASES["format_study"] = Case(study_report.format_study, lambda: {"study": tiny_study()})
 CASES["iteration_gap"] = Case(study_report.iteration_gap, lambda: {"study": tiny_study()})
 CASES["study_json"] = Case(study_report.study_json, lambda: {"study": tiny_study()})
+CASES["signed"] = Case(study_report.signed, lambda: {"value": -0.3, "digits": 0})
+CASES["variant_meaning"] = Case(study_report.variant_meaning, lambda: {"label": "alignment=shifted"})
 if HAS_MATPLOTLIB:
     CASES["write_heatmap"] = Case(
         study_report.write_heatmap,
