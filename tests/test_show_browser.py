@@ -11,7 +11,7 @@ from browser import Page, chromium, run
 from refimpl.baselines import Greedy
 from refimpl.evaluation import mission_generators
 from refimpl.mission import run_mission
-from refimpl.show import write_replay
+from refimpl.show import replay_frames, write_replay
 
 
 @pytest.fixture(scope="module")
@@ -74,6 +74,9 @@ def test_keys_and_buttons_step_through_the_record(mission, page):
     shown = json.loads(page.evaluate(titles))
     belief = record.trace[0].beliefs[7]
     assert f"{belief[-1]:.3f} after consensus" in shown[-1], "agent 7's last bar is the record's, step 1"
+    grouped = sorted(i for group in replay_frames(record)["steps"][0]["groups"] for i in group)
+    marked = "JSON.stringify([...document.querySelectorAll('.agent[style]')].map(c => +c.dataset.agent))"
+    assert json.loads(page.evaluate(marked)) == grouped, "the consensus groups' cards are marked"
     page.press("End", "End", 35)
     assert step_text(page) == f"step {n} of {n}"
     page.press("ArrowRight", "ArrowRight", 39)

@@ -4,6 +4,7 @@
   const data = JSON.parse(document.getElementById("replay-data").textContent);
   const record = data.record, frames = data.frames, layout = frames.layout, end = frames.end;
   const N = record.iterations;
+  const GROUP_COLOURS = ["#cc79a7", "#56b4e9", "#f0e442", "#009e73", "#e69f00", "#0072b2", "#d55e00"];
   let frame = 0, timer = null;
 
   function el(tag, attrs, ...children) {
@@ -111,7 +112,9 @@
       });
       const top = belief.indexOf(Math.max(...belief));
       const status = s.active[i] ? "active" : endedAt[i] ? `ended in step ${endedAt[i].step}: ${data.endings[endedAt[i].reason]}` : "ended";
-      box.append(el("div", { class: s.active[i] ? "agent" : "agent ended", "data-agent": i },
+      const card = { class: s.active[i] ? "agent" : "agent ended", "data-agent": i };
+      if (group) card.style = `border-left: 6px solid ${GROUP_COLOURS[w % GROUP_COLOURS.length]}`;
+      box.append(el("div", card,
         el("h3", {}, `agent ${i} · sub-environment ${w} · ${status}`),
         el("p", { class: "group" }, `${note}; largest: ${top === 0 ? "u" : "room " + (start + top - 1)} = ${fmt(belief[top])}`),
         bars, labels));
