@@ -42,7 +42,7 @@ def test_cli_reproduce_on_a_tiny_set(tiny_set, tmp_path, capsys):
 
 
 @pytest.mark.parametrize(
-    "command", [["evaluate"], ["reproduce"], ["train"], ["vectors", "generate"], ["conformance"]]
+    "command", [["evaluate"], ["show"], ["reproduce"], ["train"], ["vectors", "generate"], ["conformance"]]
 )
 def test_every_command_has_help_with_an_example(capsys, command):
     with pytest.raises(SystemExit) as exit_:
