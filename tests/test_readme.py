@@ -1,5 +1,6 @@
 """The README's Python example runs and prints what it says, docs/index.md gives the same commands, and
-.ci/run uses only commands the README gives: its set-up and test commands, then every extra."""
+.ci/run uses only commands the README gives: its set-up and test commands, then every extra and the
+browser."""
 
 import re
 from pathlib import Path
@@ -25,6 +26,11 @@ def test_the_python_example_runs_as_its_comments_say():
     assert f"claiming room {record.claimed_room} while the fire is in room {record.fire_room}" in " ".join(
         README.split()
     )
+    assert repr(record) == (  # a short repr: the outcome, the options changed, the trace's length
+        f"MissionRecord(n_rooms=25, n_agents=8, fire_room={record.fire_room}, "
+        f"claimed_room={record.claimed_room}, claimant={record.claimant}, success=False, iterations=4, "
+        "options=MissionOptions(pse_rooms=25), trace=<4 steps>)"
+    )
 
 
 def readme_commands():
@@ -42,7 +48,8 @@ def test_ci_runs_only_the_readme_commands_and_every_extra():
     lines = [line for line in ci.splitlines() if line and not line.startswith(("#", "set ", "cd "))]
     assert lines[:2] == [setup, tests], "CI first runs the README's set-up and tests as they stand"
     every_extra = 'python -m pip install -e ".[all]"'
-    assert every_extra in inline and lines[2:] == [every_extra, tests]
+    browser = "apt-get update && apt-get install -y chromium"  # the replay page's browser tests
+    assert every_extra in inline and browser in inline and lines[2:] == [every_extra, browser, tests]
 
 
 def test_all_installs_every_extra():
@@ -61,3 +68,13 @@ def test_the_site_home_gives_the_readme_commands():
     home = (ROOT / "docs" / "index.md").read_text(encoding="utf-8")
     (shell,) = blocks("sh")
     assert f"```sh\n{shell}```" in home
+
+
+def test_the_training_time_is_measured_once_and_said_alike():
+    results = " ".join((ROOT / "docs" / "results.md").read_text(encoding="utf-8").split())
+    measured = re.search(r"`refimpl reproduce --train` took (\d+) s wall and (\d+) CPU-s", results).groups()
+    assert "({} s wall and {} CPU-s on two shared cores, as measured in docs/results.md)".format(
+        *measured
+    ) in (" ".join(README.split()))
+    tutorial = (ROOT / "docs" / "tutorial.md").read_text(encoding="utf-8")
+    assert "minute" not in tutorial, "the tutorial points to the README's figure rather than its own"
