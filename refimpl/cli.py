@@ -19,6 +19,7 @@ from typing import Any, NoReturn
 
 from . import __version__
 from .baselines import Greedy
+from .blas_threads import one_blas_thread
 from .cli_safety import check_figure_targets, check_sizes, guarded, write_marked_figures
 from .conformance.commands import register as register_conformance
 from .evaluation import Evaluation, evaluate
@@ -394,8 +395,9 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
             for r in rows
         ]
         run = {"version": __version__, "engine": "fast" if fast else "reference", "seeds": seeds}
-        setting = {"missions": args.missions, "l": MissionOptions().l, "seconds": round(seconds, 3)}
+        setting = {"missions": args.missions, "l": MissionOptions().l}  # no run time: the same bytes each run
         print(json.dumps(run | setting | _readings_json(args) | {"rows": table}))
+        print(f"(evaluated in {seconds:.1f} s)", file=sys.stderr)
     else:
         l = MissionOptions().l
         chosen = "".join(f", {k}={v}" for k, v in MissionOptions(**readings).changed_readings().items())
@@ -527,6 +529,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     def run() -> int:
         check_sizes(args)
+        one_blas_thread()  # results do not depend on it; speed does
         return handler(args)
 
     return guarded(run, debug=debug)

@@ -955,6 +955,7 @@ EXEMPT = {
     "check": "runs the command line in child processes under each BLAS kernel: tests/test_portability.py",
     "variants": "reads the CPU's flags (or the ones given): tests/test_portability.py",
     "cpu_flags": "parses /proc/cpuinfo text: tests/test_portability.py",
+    "one_blas_thread": "takes no argument",
 }
 
 NEEDS_PLOT = "draws with matplotlib, the plot extra, absent here: fuzzed where it is installed"
