@@ -130,7 +130,7 @@ def test_a_misspelled_method_is_named(capsys, tmp_path):
 def test_require_all_fails_when_a_function_is_not_implemented(capsys):
     code, _out, err = conformance(capsys, "--adapter", "broken_adapters:OnlyEtaAdapter", "--require", "all")
     assert code == 2 and len(err) == 1
-    assert "required function agent_counts was not checked: all its" in err[0]
+    assert "required function agent_counts was not checked: none of its" in err[0]
 
 
 def test_require_a_function_that_is_implemented_passes(capsys):
@@ -154,7 +154,7 @@ def test_require_an_unknown_function_is_an_error_with_a_suggestion(capsys):
     )
     assert code == 2
     assert err == [
-        "refimpl: error: --require='agent_count': is not a function of the vectors "
+        "refimpl: error: --require='agent_count': is not a function of the vectors, 'all' or 'shipped' "
         "(did you mean 'agent_counts'?)"
     ]
 

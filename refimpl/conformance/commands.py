@@ -10,6 +10,7 @@ import argparse
 import json
 import math
 import os
+import shlex
 import sys
 import time
 from collections import Counter
@@ -19,7 +20,9 @@ from typing import Any
 from .generate import write_vectors
 from .harness import (
     DEFAULT_TIMEOUT,
+    MAX_TIMEOUT,
     REPORT_SCHEMA,
+    SHIPPED,
     VERDICTS,
     Result,
     Runner,
@@ -30,9 +33,9 @@ from .harness import (
     summarise,
     unmatched_methods,
 )
+from .stdio import Command, FactoryError
 from .vector_schema import VectorFileError, one_line
 from .vectors import load_vectors
-from .worker import FactoryError
 
 __all__ = ["cmd_conformance", "cmd_vectors_generate", "register"]
 
@@ -62,18 +65,28 @@ def register(subparsers: Any) -> None:
         "conformance",
         help="check an implementation against the vectors through its adapter",
         description="Run every vector case through an adapter and report pass / fail / skip per case.\n"
-        "Exit status: 0 every case that ran passed, 1 a case failed (or timed out), 2 nothing was checked,\n"
-        "a required function was not covered, or the run could not start; 130 interrupted.",
+        "Exit status: 0 a case was verified and every case that ran passed, 1 a case failed (or timed\n"
+        "out), 2 nothing was verified (xfail and skip verify nothing), a requirement was not met, or the\n"
+        "run could not start; 130 interrupted.",
         epilog="examples:\n"
+        "  refimpl conformance --adapter refimpl.conformance.adapter:ReferenceAdapter --require shipped\n"
         "  refimpl conformance --adapter mypkg.adapter:make --skip skip.txt --report r.json\n"
-        "  refimpl conformance --adapter ./my_adapter.py:Adapter --require all --only valid",
+        "  refimpl conformance --adapter ./my_adapter.py:Adapter --require all --only valid\n"
+        '  refimpl conformance --command "node my_adapter.js" --require subenvironments_functions',
         formatter_class=_FORMATTER,
     )
-    conformance.add_argument(
+    which = conformance.add_mutually_exclusive_group(required=True)
+    which.add_argument(
         "--adapter",
-        required=True,
         metavar="MODULE:FACTORY",
-        help="factory of the adapter: an importable module (installed or on PYTHONPATH) or a .py file path",
+        help="factory of a Python adapter: a module (installed, on PYTHONPATH or in the current folder) "
+        "or a .py file path",
+    )
+    which.add_argument(
+        "--command",
+        metavar="COMMAND",
+        help="an adapter in any language: a command (split as a shell would) that speaks the stdio "
+        "protocol of docs/conformance.md",
     )
     conformance.add_argument("--skip", metavar="FILE", help="patterns of cases not to run (ids or flag:NAME)")
     conformance.add_argument("--xfail", metavar="FILE", help="patterns of cases expected to fail")
@@ -90,14 +103,15 @@ def register(subparsers: Any) -> None:
         type=parse_names,
         action="append",
         default=[],
-        help="fail unless every case of these functions ran (apart from those skipped on purpose); 'all'",
+        help="fail unless every case of these functions was verified (apart from those skipped on purpose); "
+        f"'all' (every function of the vectors) or '{SHIPPED}' (every case shipped with this version)",
     )
     conformance.add_argument(
         "--timeout",
         metavar="SECONDS",
         type=parse_seconds,
         default=DEFAULT_TIMEOUT,
-        help=f"time limit per case (default {DEFAULT_TIMEOUT:g}; 0 for none)",
+        help=f"time limit per case (default {DEFAULT_TIMEOUT:g}; at most {MAX_TIMEOUT:g}; 0 for none)",
     )
     conformance.add_argument("--report", metavar="FILE", help="write the JSON report here (kept up to date)")
     conformance.add_argument(
@@ -132,9 +146,20 @@ def parse_seconds(text: str) -> float | None:
         value = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r}: must be a number of seconds") from None
-    if not 0 <= value < math.inf:
-        raise argparse.ArgumentTypeError(f"{text!r}: must be >= 0 (0 for no limit)")
+    if not 0 <= value <= MAX_TIMEOUT or math.isnan(value):
+        raise argparse.ArgumentTypeError(f"{text!r}: must be between 0 (no limit) and {MAX_TIMEOUT:g} s")
     return value or None
+
+
+def parse_command(text: str) -> Command:
+    """The adapter command of ``--command`` (split as a POSIX shell splits words)."""
+    try:
+        argv = tuple(shlex.split(text))
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(f"{text!r}: cannot be split into words ({exc})") from None
+    if not argv:
+        raise argparse.ArgumentTypeError(f"{text!r}: names no program")
+    return Command(argv, text)
 
 
 def cmd_vectors_generate(args: argparse.Namespace) -> int:
@@ -156,7 +181,7 @@ class _ReportFile:
         self.written = 0.0
         self.document: dict[str, Any] = {
             "schema": REPORT_SCHEMA,
-            "adapter": args.adapter,
+            "adapter": args.adapter or args.command,
             "vectors": args.vectors,
             "strict_messages": args.strict_messages,
             "timeout": args.timeout,
@@ -234,6 +259,12 @@ def _run(args: argparse.Namespace, report: _ReportFile) -> int:
         skip, xfail = read_patterns(args.skip), read_patterns(args.xfail)
     except OSError as exc:
         return _error(report, f"cannot read a pattern file: {exc.filename}: {exc.strerror or exc}")
+    except ValueError as exc:
+        return _error(report, f"cannot read a pattern file: {exc}")
+    try:
+        adapter: str | Command = args.adapter or parse_command(args.command)
+    except argparse.ArgumentTypeError as exc:
+        return _error(report, f"--command={exc}")
     try:
         cases = load_vectors(args.vectors)
     except VectorFileError as exc:
@@ -249,7 +280,7 @@ def _run(args: argparse.Namespace, report: _ReportFile) -> int:
     report.document["total"] = len(cases)
     options = {"skip": skip, "xfail": xfail, "only": args.only, "strict_messages": args.strict_messages}
     try:
-        runner = Runner(args.adapter, timeout=args.timeout, **options)
+        runner = Runner(adapter, timeout=args.timeout, vectors=args.vectors, **options)
     except FactoryError as exc:
         return _error(report, str(exc))
     with runner:
@@ -261,15 +292,15 @@ def _run(args: argparse.Namespace, report: _ReportFile) -> int:
             result = runner.run(case)
             report.add(result)
             if result.status == "fail":
-                print(failure_text(result, args.adapter, args.vectors), flush=True)
-    return _conclude(report, require)
+                print(failure_text(result, runner.name, args.vectors), flush=True)
+    return _conclude(report, require, cases)
 
 
-def _conclude(report: _ReportFile, require: list[str]) -> int:
+def _conclude(report: _ReportFile, require: list[str], cases: list[Any]) -> int:
     results = report.results
     skipped = Counter(result.message for result in results if result.status == "skip")
     for reason, count in sorted(skipped.items()):
-        print(f"skip {count}: {reason}")
+        print(f"skip {count}: {one_line(reason)}")
     summary = summarise(results)
     print("conformance: " + ", ".join(f"{count} {status}" for status, count in summary.items()))
     if summary["fail"]:
@@ -280,7 +311,7 @@ def _conclude(report: _ReportFile, require: list[str]) -> int:
         print(f"refimpl: conformance failed: {reason}", file=sys.stderr)
         report.finish("failed", reason)
         return 1
-    problem = coverage_problem(results, require)
+    problem = coverage_problem(results, require, cases)
     if problem is not None:
         unmatched, methods = report.document["unmatched_methods"], report.document["methods"]
         if unmatched and len(unmatched) == len(methods):  # the adapter implements no function at all

@@ -1,11 +1,13 @@
 """The harness as a pytest plugin: ``pytest --refimpl-adapter=module:factory`` runs one item per case.
 
 Installed with refimpl (entry point ``pytest11``), the plugin does nothing unless ``--refimpl-adapter``
-is given; it then adds one item per vector case, named by the case id, that fails with the same text
-as ``refimpl conformance``. The other options mirror the CLI's: ``--refimpl-vectors``,
-``--refimpl-skip``, ``--refimpl-xfail``, ``--refimpl-only``, ``--refimpl-require``, ``--refimpl-timeout``
-and ``--refimpl-strict-messages``. The adapter runs in a worker process (as in the CLI); a run in
-which nothing was checked, or a required function was not covered, makes the session fail.
+or ``--refimpl-command`` is given; it then adds one item per vector case, named by the case id, that
+fails with the same text as ``refimpl conformance``, marked ``refimpl``, ``refimpl_<function>``,
+``refimpl_<verdict>`` and ``refimpl_flag_<flag>`` (registered, for ``-m``). The other options mirror the
+CLI's: ``--refimpl-vectors``, ``--refimpl-skip``, ``--refimpl-xfail``, ``--refimpl-only``,
+``--refimpl-require``, ``--refimpl-timeout`` and ``--refimpl-strict-messages``. The adapter runs in a
+process of its own (as in the CLI); a session in which no case was verified, or a requirement was not
+met (a case pytest's ``-k`` or ``--deselect`` left out is not verified), fails.
 """
 
 from __future__ import annotations
@@ -14,6 +16,8 @@ import argparse
 from typing import Any
 
 import pytest
+
+from .vector_schema import one_line
 
 __all__ = ["CaseError", "CaseItem"]
 
@@ -25,7 +29,13 @@ def pytest_addoption(parser: pytest.Parser) -> None:
     group.addoption(
         "--refimpl-adapter",
         metavar="MODULE:FACTORY",
-        help="run every conformance case through this adapter (importable module or path/to/file.py)",
+        help="run every conformance case through this adapter (a module, found in the current folder "
+        "too, or path/to/file.py)",
+    )
+    group.addoption(
+        "--refimpl-command",
+        metavar="COMMAND",
+        help="run every conformance case through this command, speaking the stdio protocol",
     )
     group.addoption(
         "--refimpl-vectors", metavar="DIR", help="vector directory (default: the shipped vectors)"
@@ -38,9 +48,14 @@ def pytest_addoption(parser: pytest.Parser) -> None:
         metavar="FUNCTION[,FUNCTION]",
         action="append",
         default=[],
-        help="fail the session unless every case of these functions ran ('all': every function)",
+        help="fail the session unless every case of these functions was verified ('all': every function; "
+        "'shipped': every case shipped with this version)",
     )
-    group.addoption("--refimpl-timeout", metavar="SECONDS", help="time limit per case (default 60; 0: none)")
+    group.addoption(
+        "--refimpl-timeout",
+        metavar="SECONDS",
+        help="time limit per case (default 60; at most a day; 0: none)",
+    )
     group.addoption(
         "--refimpl-strict-messages",
         action="store_true",
@@ -52,14 +67,17 @@ class _State:
     """The cases, the runner and the results of this session's conformance run."""
 
     def __init__(self, config: pytest.Config) -> None:
-        from .commands import parse_names, parse_seconds, parse_verdicts
+        from .commands import parse_command, parse_names, parse_seconds, parse_verdicts
         from .harness import DEFAULT_TIMEOUT, Runner, expand_require, read_patterns, unmatched_methods
+        from .stdio import FactoryError
         from .vectors import load_vectors
-        from .worker import FactoryError
 
         option = config.option
-        self.adapter, self.vectors = option.refimpl_adapter, option.refimpl_vectors
+        self.vectors = option.refimpl_vectors
         try:
+            if option.refimpl_adapter and option.refimpl_command:
+                raise ValueError("give --refimpl-adapter or --refimpl-command, not both")
+            adapter = option.refimpl_adapter or parse_command(option.refimpl_command)
             only = parse_verdicts(option.refimpl_only) if option.refimpl_only else ()
             given = option.refimpl_timeout
             timeout = DEFAULT_TIMEOUT if given is None else parse_seconds(given)
@@ -69,21 +87,44 @@ class _State:
             functions = {case.function for case in self.cases}
             self.require = expand_require(names, functions)
             self.runner = Runner(
-                self.adapter,
+                adapter,
                 skip=self.skip,
+                xfail=self.xfail,
                 only=only,
                 strict_messages=option.refimpl_strict_messages,
                 timeout=timeout,
+                vectors=self.vectors,
             )
         except (argparse.ArgumentTypeError, ValueError, OSError, FactoryError) as exc:
-            raise pytest.UsageError(f"refimpl conformance: {exc}") from None
+            raise pytest.UsageError(f"refimpl conformance: {one_line(str(exc))}") from None
+        self.adapter = self.runner.name
         self.unmatched = unmatched_methods(self.runner.methods, functions)
+        for name, about in markers(self.cases).items():
+            config.addinivalue_line("markers", f"{name}: {about}")
         self.results: list[Any] = []
         self.problem: str | None = None
 
 
+def markers(cases: Any) -> dict[str, str]:
+    """The markers of the cases' items, each with what it selects: ``refimpl`` (every case),
+    ``refimpl_<function>``, ``refimpl_<verdict>`` and ``refimpl_flag_<flag>``."""
+    found = {"refimpl": "a refimpl conformance case"}
+    for case in cases:
+        found[f"refimpl_{case.function}"] = f"a conformance case of {case.function} ({case.equation})"
+        found[f"refimpl_{case.verdict}"] = f"a conformance case of verdict {case.verdict}"
+        for flag in case.flags:
+            found[f"refimpl_flag_{flag}"] = f"a conformance case carrying the flag {flag}"
+    return found
+
+
+def _case_markers(case: Any) -> list[str]:
+    flags = [f"refimpl_flag_{flag}" for flag in case.flags]
+    return ["refimpl", f"refimpl_{case.function}", f"refimpl_{case.verdict}", *flags]
+
+
 def pytest_sessionstart(session: pytest.Session) -> None:
-    if session.config.option.refimpl_adapter:
+    option = session.config.option
+    if option.refimpl_adapter or option.refimpl_command:
         session.config.stash[_STATE] = _State(session.config)
 
 
@@ -117,8 +158,8 @@ class CaseItem(pytest.Item):
         result = state.runner.run(self.case)
         state.results.append(result)
         if result.status == "skip":
-            pytest.skip(result.message)
-        if result.status == "fail":
+            pytest.skip(one_line(result.message))
+        if result.status in ("fail", "xfail"):  # an xfail fails under its xfail marker: pytest's XFAIL
             raise CaseError(failure_text(result, state.adapter, state.vectors))
 
     def repr_failure(self, excinfo: pytest.ExceptionInfo[BaseException], style: Any = None) -> str:
@@ -138,6 +179,8 @@ class _Cases(pytest.Collector):
         items: list[pytest.Item] = []
         for case in state.cases:
             item = CaseItem.from_parent(self, name=case.id, case=case)
+            for name in _case_markers(case):
+                item.add_marker(name)
             if selected(case, state.xfail):
                 item.add_marker(pytest.mark.xfail(reason="listed in the xfail patterns", strict=False))
             items.append(item)
@@ -165,8 +208,8 @@ def pytest_sessionfinish(session: pytest.Session) -> None:
     if state is None:
         return
     state.runner.close()
-    if state.results and not session.config.option.collectonly:
-        state.problem = coverage_problem(state.results, state.require)
+    if not session.config.option.collectonly:
+        state.problem = coverage_problem(state.results, state.require, state.cases)
         if state.problem is not None and session.exitstatus == pytest.ExitCode.OK:
             session.exitstatus = pytest.ExitCode.TESTS_FAILED
 
@@ -174,4 +217,4 @@ def pytest_sessionfinish(session: pytest.Session) -> None:
 def pytest_terminal_summary(terminalreporter: Any, config: pytest.Config) -> None:
     state = config.stash.get(_STATE, None)
     if state is not None and state.problem:
-        terminalreporter.write_line(f"refimpl conformance: error: {state.problem}", red=True)
+        terminalreporter.write_line(f"refimpl conformance: error: {one_line(state.problem)}", red=True)

@@ -5,7 +5,8 @@ the shipped files and on hundreds of broken ones and requires the same verdict),
 semantics (a pattern's ``$`` does not match before a trailing newline). It adds what a schema cannot
 say: case ids unique, each case's function and flags defined in the header, tolerances within
 ``0 ≤ rtol ≤ 1e-3`` and ``0 ≤ atol ≤ 1e-6``, error patterns that compile. :func:`read_document` reads
-the JSON and marks what a JSON reader in another language could read differently: NaN and Infinity,
+the JSON (a regular file only, at most :data:`MAX_BYTES` of it: :mod:`.bounded`) and marks what a
+JSON reader in another language could read differently: NaN and Infinity,
 numbers out of the double range, duplicate keys, integers of more than 300 digits, and nesting deeper
 than 64 levels (which also keeps every later step of the harness clear of Python's recursion limit).
 The checks are hand-written so that the harness needs nothing but numpy (A-130).
@@ -19,6 +20,8 @@ import re
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
+
+from .bounded import read_bytes
 
 __all__ = [
     "ATOL_MAX",
@@ -101,10 +104,7 @@ def read_document(path: Path) -> Any:
     """The JSON value of ``path``; :class:`VectorFileError` if it cannot be read as JSON (one problem)."""
     where = one_line(f"path={str(path)!r}")
     try:
-        size = path.stat().st_size
-        if size > MAX_BYTES:
-            raise VectorFileError([f"{where}: {size} bytes is larger than the limit of {MAX_BYTES}"])
-        text = path.read_text(encoding="utf-8")
+        text = read_bytes(path, MAX_BYTES).decode("utf-8")
     except UnicodeDecodeError as exc:
         raise VectorFileError([f"{where}: is not UTF-8 text ({exc.reason} at byte {exc.start})"]) from None
     except OSError as exc:
@@ -233,6 +233,8 @@ def check_document(document: Any, where: str) -> list[str]:
         return [f"{check.where}: is not a vector file: it must be a JSON object, got {_kind(document)}"]
     if document.get("schema") != SCHEMA_NAME:
         return [f"{check.where}: is not a vector file: its 'schema' must be {SCHEMA_NAME!r}"]
+    if isinstance(document, _Duplicated):
+        check.add("header", f"the key {document.duplicate!r} occurs twice at the top level")
     check.fields("header", document, _HEADER)
     for key, value in document.items():
         if key != "cases":

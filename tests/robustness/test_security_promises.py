@@ -51,7 +51,10 @@ def refimpl(*argv):
 def test_promise_no_code_running_imports():
     from test_security_scan import PACKAGE, findings
 
-    assert [f for p in sorted(PACKAGE.rglob("*.py")) for f in findings(p.read_text(encoding="utf-8"))] == []
+    sources = sorted(PACKAGE.rglob("*.py"))
+    name = lambda path: str(path.relative_to(PACKAGE.parent))  # noqa: E731
+    assert [f for p in sources for f in findings(p.read_text(encoding="utf-8"), name(p))] == []
+    assert findings("import subprocess\n") and findings("import subprocess\n", "refimpl/other.py")
     assert findings("import pickle\n") and findings("np.load(f)\n")
 
 

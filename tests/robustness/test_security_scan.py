@@ -29,6 +29,8 @@ FORBIDDEN_MODULES = {
     "ctypes",
 }
 FORBIDDEN_CALLS = {"eval", "exec", "compile", "__import__", "system", "popen", "execv", "execve", "spawnv"}
+ALLOWED = {"refimpl/conformance/stdio.py": {"subprocess"}}
+"""The one named exception (docs/security.md): the harness starts the adapter command the user names."""
 
 
 def findings(source, filename="<source>"):
@@ -41,8 +43,11 @@ def findings(source, filename="<source>"):
             names = [node.module or ""]
         else:
             names = []
+        allowed = ALLOWED.get(filename, set())
         found += [
-            f"{filename}:{node.lineno}: imports {n}" for n in names if n.split(".")[0] in FORBIDDEN_MODULES
+            f"{filename}:{node.lineno}: imports {n}"
+            for n in names
+            if n.split(".")[0] in FORBIDDEN_MODULES and n.split(".")[0] not in allowed
         ]
         if isinstance(node, ast.Call):
             called = node.func.id if isinstance(node.func, ast.Name) else getattr(node.func, "attr", "")
