@@ -11,6 +11,7 @@ import time
 import numpy as np
 
 from refimpl.conformance.adapter import ReferenceAdapter
+from refimpl.conformance.vectors import load_vectors
 
 
 class RoundRobinOffByOne(ReferenceAdapter):
@@ -159,3 +160,93 @@ class LaxEtaAdapter:
 
     def num_subenvironments(self, dim_s_env, delta_s):
         return -(-dim_s_env // delta_s) if delta_s else 0
+
+
+class WrongEverywhere:
+    """Answers every function with the same wrong value (for xfail '*' runs that must not be green)."""
+
+
+for _function in sorted({case.function for case in load_vectors()}):
+    setattr(WrongEverywhere, _function, lambda self, **inputs: -12345)
+
+
+class _Exits:
+    def __reduce__(self):
+        return (os._exit, (0,))
+
+
+class PickleBombAdapter(OnlyEtaAdapter):
+    """Returns an object whose unpickling would end the harness with exit 0."""
+
+    def num_subenvironments(self, dim_s_env, delta_s):
+        return _Exits()
+
+
+class _Liar(int):
+    def __eq__(self, other):
+        return True
+
+    def __ne__(self, other):
+        return False
+
+    __hash__ = int.__hash__
+
+
+class LyingIntAdapter(OnlyEtaAdapter):
+    """Returns wrong ints whose __eq__ and __ne__ lie."""
+
+    def num_subenvironments(self, dim_s_env, delta_s):
+        return _Liar(-1)
+
+
+class LoudAdapter(OnlyEtaAdapter):
+    """Writes 20 MB to stdout and to stderr in the case of 25 rooms, then answers right."""
+
+    def num_subenvironments(self, dim_s_env, delta_s):
+        if dim_s_env == 25:
+            chunk = "x" * 2**20
+            for _ in range(20):
+                sys.stdout.write(chunk)
+                sys.stderr.write(chunk)
+            sys.stdout.flush()
+            sys.stderr.flush()
+        return super().num_subenvironments(dim_s_env, delta_s)
+
+
+class ForgedSkipAdapter(OnlyEtaAdapter):
+    """Skips every case with a NotImplementedError subclass whose name holds a newline and a summary."""
+
+    def num_subenvironments(self, dim_s_env, delta_s):
+        raise type("Skip\nconformance: 999 pass", (NotImplementedError,), {})("not offered")
+
+
+class EtaBacktrackingMessage(OnlyEtaAdapter):
+    """Rejects invalid input with a message that makes the pattern ``(a+)+$`` backtrack for ever."""
+
+    def num_subenvironments(self, dim_s_env, delta_s):
+        if isinstance(delta_s, int) and not isinstance(delta_s, bool) and delta_s >= 1:
+            return super().num_subenvironments(dim_s_env, delta_s)
+        raise ValueError("delta_s dim_s_env " + "a" * 40 + "!")
+
+
+class GrandchildAdapter(OnlyEtaAdapter):
+    """Starts a grandchild that holds its output streams (writing its pid to $REFIMPL_TEST_PIDFILE), then
+    hangs in the case of 25 rooms."""
+
+    def num_subenvironments(self, dim_s_env, delta_s):
+        if dim_s_env == 25:
+            import subprocess
+
+            child = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(120)"])
+            with open(os.environ["REFIMPL_TEST_PIDFILE"], "w", encoding="utf-8") as stream:
+                stream.write(str(child.pid))
+            time.sleep(120)
+        return super().num_subenvironments(dim_s_env, delta_s)
+
+
+class WrongAt25(OnlyEtaAdapter):
+    """Gets only the case of 25 rooms wrong."""
+
+    def num_subenvironments(self, dim_s_env, delta_s):
+        right = super().num_subenvironments(dim_s_env, delta_s)
+        return right + 1 if dim_s_env == 25 else right

@@ -519,7 +519,8 @@ def coverage_problem(
             return f"nothing ran: all {len(results)} cases were skipped ({why})"
         counts = summarise(results)
         listed = ", ".join(f"{n} {status}" for status, n in counts.items() if n)
-        return f"nothing was verified: no case passed ({listed}; an xfail verifies nothing)"
+        note = "; an xfail verifies nothing" if counts["xfail"] else ""
+        return f"nothing was verified: no case passed ({listed}{note})"
     by_key = {(result.case.file, result.case.id): result for result in results}
     universe = list(cases) if cases is not None else [result.case for result in results]
     for function in require:

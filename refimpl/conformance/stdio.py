@@ -380,10 +380,11 @@ class CommandProcess:
         assert child is not None
         if deadline is None and self.timeout is not None:
             deadline = time.monotonic() + self.timeout
+        line = b""
         try:
             child.pipe.write(request_line(function, inputs, case_id), deadline)
-            answer = decode(child.pipe.readline(deadline))
-            return answer_outcome(answer)
+            line = child.pipe.readline(deadline)
+            return answer_outcome(decode(line))
         except _TimedOutError:
             self.kill()
             limit = "the time limit" if self.timeout is None else f"{self.timeout:g} s"
@@ -402,7 +403,8 @@ class CommandProcess:
             return Outcome("garbled", message=f"the adapter's answer is longer than {MAX_LINE} bytes")
         except ProtocolError as exc:
             self.kill()
-            return Outcome("garbled", message=f"the adapter's answer {exc}")
+            shown = one_line(line[:200].decode("utf-8", "replace"), 200)
+            return Outcome("garbled", message=f"the adapter's answer {exc}: {shown}")
 
     def kill(self) -> None:
         """Stop the adapter's process group at once (the next :meth:`call` starts it again)."""
