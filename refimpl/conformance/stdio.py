@@ -122,6 +122,8 @@ def decode(line: bytes) -> Any:
         raise ProtocolError(f"is not UTF-8 ({exc.reason} at byte {exc.start})") from None
     except json.JSONDecodeError as exc:
         raise ProtocolError(f"is not one JSON value ({exc.msg} at column {exc.colno})") from None
+    except ProtocolError:
+        raise
     except (RecursionError, ValueError) as exc:  # nesting too deep; an integer of too many digits
         raise ProtocolError(f"cannot be read as JSON data ({type(exc).__name__})") from None
 
