@@ -63,6 +63,7 @@ class OtherTieBreak(ReferenceAdapter):
 
     def asrp_action(self, q, e):
         super().asrp_action(q, e)
+        e = int(e)  # 2.0 is the integer 2 (A-140)
         if e == len(q):
             raise ValueError(f"e={e}: must be < len(q) (eq. (6))")
         values = np.asarray(q, dtype=float)[:e]
@@ -159,7 +160,7 @@ class LaxEtaAdapter:
     """Gets the mathematics of eq. (5) right but rejects no input: fails only the invalid cases."""
 
     def num_subenvironments(self, dim_s_env, delta_s):
-        return -(-dim_s_env // delta_s) if delta_s else 0
+        return int(-(-dim_s_env // delta_s)) if delta_s else 0
 
 
 class WrongEverywhere:

@@ -277,7 +277,7 @@ def test_failures_show_the_case_flags(capsys):
 def test_the_adapter_may_be_a_file_path_with_sibling_imports(capsys, tmp_path, eta):
     folder = tmp_path / "my project"
     folder.mkdir()
-    (folder / "helper.py").write_text("def blocks(n, d):\n    return -(-n // d)\n", encoding="utf-8")
+    (folder / "helper.py").write_text("def blocks(n, d):\n    return int(-(-n // d))\n", encoding="utf-8")
     (folder / "my_adapter.py").write_text(
         "import helper\n"
         "from refimpl.conformance.adapter import ReferenceAdapter\n\n\n"

@@ -9,6 +9,7 @@ does not have skips its cases; raising ``NotImplementedError`` skips one case. I
 
 from __future__ import annotations
 
+import functools
 import importlib
 import importlib.util
 import sys
@@ -193,8 +194,42 @@ def team_member(member: Any, index: int) -> object:
     return Greedy()
 
 
+_EXACT = 2**53
+
+
+def integers_by_value(value: Any) -> Any:
+    """``value`` with every integral float (``2.0``) an int, recursively: a number is an integer when its
+    value is integral, however JSON spells it (A-140); refimpl's own functions take Python ints."""
+    if isinstance(value, float) and value.is_integer() and abs(value) <= _EXACT:
+        return int(value)
+    if isinstance(value, list):
+        return [integers_by_value(item) for item in value]
+    if isinstance(value, dict):
+        return {key: integers_by_value(item) for key, item in value.items()}
+    return value
+
+
+def _by_value(method: Callable[..., Any]) -> Callable[..., Any]:
+    @functools.wraps(method)
+    def read(self: object, *args: Any, **inputs: Any) -> Any:
+        converted = {key: integers_by_value(item) for key, item in inputs.items()}
+        return method(self, *map(integers_by_value, args), **converted)
+
+    return read
+
+
+def _inputs_by_value(cls: type) -> type:
+    """Every public method of ``cls`` reads its inputs with :func:`integers_by_value`."""
+    for name, member in list(vars(cls).items()):
+        if not name.startswith("_") and callable(member):
+            setattr(cls, name, _by_value(member))
+    return cls
+
+
+@_inputs_by_value
 class ReferenceAdapter:
-    """refimpl behind the adapter protocol: each method converts the JSON values and calls the reference."""
+    """refimpl behind the adapter protocol: each method reads the JSON values by value (``2.0`` is the
+    integer 2, A-140), converts them and calls the reference."""
 
     def num_subenvironments(self, dim_s_env: int, delta_s: int) -> int:
         return subenvironments.num_subenvironments(dim_s_env, delta_s)

@@ -65,6 +65,10 @@ TABLE: dict[str, tuple[Row, ...]] = {
         *_scenario_rows(),
         Valid("equation-without-initial", "'equation' needs no N(0)",
               dict(counts=[3, 1], l=2, reading="equation", initial_counts=None), ("eq12-equation",)),
+        Valid("integral-floats-example",
+              "counts (1.0, 3.0), N(0) (3.0, 3.0) and l = 2.0 are integers (A-140): complete under 'example'",
+              dict(counts=[1.0, 3.0], l=2.0, reading="example", initial_counts=[3.0, 3.0]),
+              ("eq12-example",)),
         *invalid(
             ("example-without-initial", "'example' counts ended agents, so it needs N(0)",
              ve("initial_counts", "is required by reading 'example'"),

@@ -18,6 +18,8 @@ TABLE: dict[str, tuple[Row, ...]] = {
         Valid("18x5", "18L x 5A: 3 + 2", dict(r=5, eta=2)),
         Valid("25x8", "25L x 8A: 3 + 3 + 2", dict(r=8, eta=3)),
         Valid("10x3", "the PSE: one sub-environment with 3 agents", dict(r=3, eta=1)),
+        Valid("integral-floats", "r = 6.0 and eta = 2.0 are the integers 6 and 2: accepted (A-140)",
+              dict(r=6.0, eta=2.0)),
         Acceptable("r-equals-eta", "one agent each; §III-B asks r > eta", (ve("r", ""),),
                    dict(r=3, eta=3), EQUAL),
         *invalid(

@@ -74,6 +74,14 @@ TABLE: dict[str, tuple[Row, ...]] = {
         Valid("sure", "c = 8 >= K: end +200, rank 1 and 2 rooms 120 and 100", _at(3, SURE, 1, 0, 1), REWARDS),
         Valid("rank-tolerance", "rooms 0 and 1 lie within 1e-4: they share rank 1",
               _at(3, [0.19996, 0.30004, 0.3, 0.2], 3, 0, 1), REWARDS),
+        Valid("rank-ties-anchored",
+              "rooms 0.3, 0.29994, 0.29988: the third is 6e-5 below its neighbour but 1.2e-4 below the "
+              "rank's first, so rank 2 (anchored; chained ranks would give it rank 1, A-034)",
+              _at(4, [0.1, 0.3, 0.29994, 0.29988, 0.00018], 4, 0, 1), (*REWARDS, "rank-anchored")),
+        Valid("u-second-sets-c",
+              "u is the second largest entry: c = 0.5 / 0.3 < 0.667 K counts u (A-035), search; over "
+              "rooms alone c = 5 would be sure",
+              _at(3, [0.3, 0.5, 0.1, 0.1], 3, 0, 1), REWARDS),
         Valid("confidence-threshold",
               "c = 0.50025 / 0.25 = 2.001 lies just below 0.667 * 3 in float64: search",
               _at(2, [0.24975, 0.50025, 0.25], 2, 0, 1), (*REWARDS, "confidence-threshold")),

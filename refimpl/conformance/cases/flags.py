@@ -42,6 +42,11 @@ FLAGS: dict[str, tuple[str, tuple[str, ...]]] = {
         "drift, initial belief, sensor and end observation of the case study",
         ("A-030", "A-031", "A-032", "A-033", "A-046"),
     ),
+    "rank-anchored": (
+        "reward ranks are anchored: a room joins a rank within 1e-4 of the rank's first room, not of its "
+        "neighbour (chained)",
+        ("A-034", "A-184"),
+    ),
     "reward-of-1": (
         "the reward of [1]: ranks, cases, own-room penalty, tour term",
         ("A-034", "A-035", "A-036", "A-038", "A-039", "A-040"),

@@ -29,6 +29,10 @@ TABLE: dict[str, tuple[Row, ...]] = {
         Valid("reduced-at-home", "2 rooms: padded input with home at slot 3, argmax over e = 3 of 4 outputs",
               _at(2, 2, initial_belief(2)), FLAGS),
         Valid("reduced-in-room", "2 rooms, agent in room 1", _at(2, 1, [0.2, 0.3, 0.5]), FLAGS),
+        Valid("padded-home-decides",
+              "2 rooms at home: home is slot 3 of the padded one-hot (A-008); with home at slot 2 the "
+              "network's reduced argmax would be 2, not 1",
+              _at(2, 2, [0.125, 0.75, 0.125]), FLAGS),
         Valid("single-room", "1 room: e = 2 (end and scout room 0)", _at(1, 1, initial_belief(1)), FLAGS),
         Valid("single-room-pse", "a PSE of one room: 4 inputs, 2 outputs, the plain argmax",
               dict(layers=network(16, (4, 3, 2)), pse_rooms=1, n_rooms=1, location=1,
