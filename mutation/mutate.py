@@ -1,8 +1,10 @@
 """Mutation testing of the modules the conformance vectors cover, with the vectors as the only tests.
 
-    python mutation/mutate.py refimpl/subenvironments.py [more modules ...] [--out DIR]
+    python mutation/mutate.py refimpl/subenvironments.py [more modules ...] [--out DIR] [--scratch DIR]
 
-For each module: copy the committed tree (``git archive HEAD``) into a scratch folder, record which of
+For each module: copy the committed tree (``git archive HEAD``) into a scratch folder
+(``SCRATCH/refimpl-mutation-<module>``; ``--scratch`` or ``$REFIMPL_MUTATION_SCRATCH``, by default the
+system's temporary folder), record which of
 its lines the vectors execute (coverage of ``mutation/run_vectors.py``), and let mutmut mutate those
 lines only, running ``mutation/run_vectors.py`` against every mutant. Each module runs in its own copy,
 so modules may run in parallel (one per core). The summary (killed / survived / timeout per module) and
@@ -16,10 +18,12 @@ from __future__ import annotations
 import argparse
 import io
 import os
+import shutil
 import sqlite3
 import subprocess
 import sys
 import tarfile
+import tempfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -38,10 +42,17 @@ def _path() -> str:
     return os.environ.get("PATH", "/usr/bin:/bin")
 
 
-def _scratch(module: str) -> Path:
-    folder = Path("/tmp") / f"refimpl-mutation-{Path(module).stem}"
+def scratch_root(given: Path | None = None) -> Path:
+    """Where the scratch copies go: ``given``, else ``$REFIMPL_MUTATION_SCRATCH``, else the temp folder."""
+    if given is not None:
+        return given
+    return Path(os.environ.get("REFIMPL_MUTATION_SCRATCH") or tempfile.gettempdir())
+
+
+def _scratch(module: str, root: Path) -> Path:
+    folder = root / f"refimpl-mutation-{Path(module).stem}"
     if folder.exists():
-        subprocess.run(["rm", "-rf", str(folder)], check=True)
+        shutil.rmtree(folder)  # only a folder of this name, made by an earlier run
     folder.mkdir(parents=True)
     archive = subprocess.run(["git", "archive", "HEAD"], cwd=ROOT, capture_output=True, check=True).stdout
     with tarfile.open(fileobj=io.BytesIO(archive)) as tar:
@@ -49,9 +60,10 @@ def _scratch(module: str) -> Path:
     return folder
 
 
-def mutate(module: str, out: Path) -> str:
-    """Run mutmut on ``module`` (a path like ``refimpl/pomdp.py``); return its summary line."""
-    folder = _scratch(module)
+def mutate(module: str, out: Path, scratch: Path | None = None) -> str:
+    """Run mutmut on ``module`` (a path like ``refimpl/pomdp.py``) in a copy under ``scratch`` (see
+    :func:`scratch_root`); return its summary line."""
+    folder = _scratch(module, scratch_root(scratch))
     py = sys.executable
     _run([py, "-m", "coverage", "run", f"--include={module}", "mutation/run_vectors.py"], folder)
     _run(
@@ -85,9 +97,14 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("modules", nargs="+", help="paths such as refimpl/pomdp.py")
     parser.add_argument("--out", type=Path, default=ROOT / "mutation" / "results")
+    parser.add_argument(
+        "--scratch",
+        type=Path,
+        help="folder for the scratch copies (default $REFIMPL_MUTATION_SCRATCH, else the temp folder)",
+    )
     args = parser.parse_args()
     for module in args.modules:
-        print(mutate(module, args.out), flush=True)
+        print(mutate(module, args.out, args.scratch), flush=True)
 
 
 if __name__ == "__main__":

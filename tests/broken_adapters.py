@@ -251,3 +251,17 @@ class WrongAt25(OnlyEtaAdapter):
     def num_subenvironments(self, dim_s_env, delta_s):
         right = super().num_subenvironments(dim_s_env, delta_s)
         return right + 1 if dim_s_env == 25 else right
+
+
+class _ReplayFailed(RuntimeError):
+    def __init__(self, message, trace):
+        super().__init__(message)
+        self.trace = trace
+
+
+class RaisesMidReplay(ReferenceAdapter):
+    """Replays two steps right, then raises with those steps as the exception's ``trace``."""
+
+    def replay_mission(self, **inputs):
+        steps = super().replay_mission(**inputs)["trace"][:2]
+        raise _ReplayFailed("lost the table at step 3", steps)

@@ -147,3 +147,16 @@ def test_an_error_answer_is_judged_like_a_raised_exception(tmp_path):
         missing = runner.run(by_id["agent_counts/10x3"])
     assert (skipped.status, skipped.message) == ("skip", "not this one")
     assert missing.status == "skip" and "has no method 'agent_counts'" in missing.message
+
+
+def test_a_replay_that_raises_mid_way_reports_its_last_agreeing_step(capsys, tmp_path):
+    case = next(c for c in CASES if c.function == "replay_mission" and c.verdict == "valid")
+    (tmp_path / "skip.txt").write_text("\n".join(c.id for c in CASES if c.id != case.id) + "\n")
+    report = tmp_path / "r.json"
+    args = ["--adapter", "broken_adapters:RaisesMidReplay", "--skip", str(tmp_path / "skip.txt")]
+    code, out, _err = conformance(capsys, *args, "--report", str(report))
+    assert code == 1
+    wanted = "the first 2 steps agree (last agreeing step 2); expected an output, the adapter raised "
+    assert wanted + "_ReplayFailed: lost the table at step 3" in out
+    (entry,) = [c for c in json.loads(report.read_text(encoding="utf-8"))["cases"] if c["status"] == "fail"]
+    assert entry["message"].startswith(wanted) and entry["reproduce"].startswith("python -c ")
