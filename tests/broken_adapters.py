@@ -253,7 +253,7 @@ class WrongAt25(OnlyEtaAdapter):
         return right + 1 if dim_s_env == 25 else right
 
 
-class _ReplayFailed(RuntimeError):
+class _ReplayFailedError(RuntimeError):
     def __init__(self, message, trace):
         super().__init__(message)
         self.trace = trace
@@ -264,4 +264,4 @@ class RaisesMidReplay(ReferenceAdapter):
 
     def replay_mission(self, **inputs):
         steps = super().replay_mission(**inputs)["trace"][:2]
-        raise _ReplayFailed("lost the table at step 3", steps)
+        raise _ReplayFailedError("lost the table at step 3", steps)

@@ -157,6 +157,6 @@ def test_a_replay_that_raises_mid_way_reports_its_last_agreeing_step(capsys, tmp
     code, out, _err = conformance(capsys, *args, "--report", str(report))
     assert code == 1
     wanted = "the first 2 steps agree (last agreeing step 2); expected an output, the adapter raised "
-    assert wanted + "_ReplayFailed: lost the table at step 3" in out
+    assert wanted + "_ReplayFailedError: lost the table at step 3" in out
     (entry,) = [c for c in json.loads(report.read_text(encoding="utf-8"))["cases"] if c["status"] == "fail"]
     assert entry["message"].startswith(wanted) and entry["reproduce"].startswith("python -c ")
