@@ -140,3 +140,30 @@ def test_a_hostile_vector_file_is_a_usage_error_in_one_line(pytester):
     lines = [line for line in result.stderr.lines if line]
     assert len(lines) == 1
     assert lines[0].startswith(f"ERROR: refimpl conformance: path={str(folder / 'x.json')!r}: ")
+
+
+def test_an_adapter_module_in_the_current_folder_is_found(pytester):
+    pytester.makepyfile(
+        my_local_adapter=(
+            "from refimpl.conformance.adapter import ReferenceAdapter\n\n\n"
+            "class Adapter:\n"
+            "    def num_subenvironments(self, dim_s_env, delta_s):\n"
+            "        return ReferenceAdapter().num_subenvironments(dim_s_env, delta_s)\n"
+        )
+    )
+    result = _run(pytester, "--refimpl-adapter=my_local_adapter:Adapter", _eta(pytester))
+    result.assert_outcomes(passed=ETA_CASES)
+    assert result.ret == 0
+
+
+def test_the_plugin_registers_markers_by_function_verdict_and_flag(pytester):
+    args = (f"--refimpl-adapter={REFERENCE}", "--strict-markers", "-p", "no:randomly")
+    result = _run(pytester, *args, "-m", "refimpl_flag_eq12-half and refimpl_valid")
+    half = [c for c in CASES if "eq12-half" in c.flags and c.verdict == "valid"]
+    result.assert_outcomes(passed=len(half))
+    result = _run(pytester, *args, "-m", "refimpl_num_subenvironments and refimpl_invalid")
+    result.assert_outcomes(
+        passed=sum(c.function == "num_subenvironments" and c.verdict == "invalid" for c in CASES)
+    )
+    listed = _run(pytester, f"--refimpl-adapter={REFERENCE}", "--markers")
+    listed.stdout.fnmatch_lines(["@pytest.mark.refimpl_asrp_action: a conformance case of asrp_action*"])

@@ -248,10 +248,10 @@ def _problem(
             return f"expected {error['type']} naming {error['argument']!r}, got the output {got}"
         return _error_problem(expected["error"], outcome, strict, search)
     if outcome.kind == "raised":
-        where = ""
+        reached = ""
         if case.function == "replay_mission" and isinstance(outcome.partial, list):
-            where = _partial_problem(expected["output"], outcome, case)
-        return f"{where}expected an output, the adapter raised {outcome.exception}"
+            reached = _partial_problem(expected["output"], outcome, case)
+        return f"{reached}expected an output, the adapter raised {outcome.exception}"
     problem = compare(expected["output"], outcome.value, case.rtol, case.atol)
     if problem is not None and case.function == "replay_mission":
         where = departure(expected["output"], outcome.value, case.rtol, case.atol)
@@ -371,6 +371,7 @@ class Runner:
         self.skip, self.xfail, self.only = tuple(skip), tuple(xfail), tuple(only)
         self.strict_messages, self.timeout, self.vectors = strict_messages, timeout, vectors
         self._adapter: object = adapter
+        self.command: Command | None = None
         self._process: CommandProcess | None = None
         self._matcher: Matcher | None = None
         if isinstance(adapter, str):

@@ -99,8 +99,6 @@ class _State:
             raise pytest.UsageError(f"refimpl conformance: {one_line(str(exc))}") from None
         self.adapter = self.runner.name
         self.unmatched = unmatched_methods(self.runner.methods, functions)
-        for name, about in markers(self.cases).items():
-            config.addinivalue_line("markers", f"{name}: {about}")
         self.results: list[Any] = []
         self.problem: str | None = None
 
@@ -120,6 +118,21 @@ def markers(cases: Any) -> dict[str, str]:
 def _case_markers(case: Any) -> list[str]:
     flags = [f"refimpl_flag_{flag}" for flag in case.flags]
     return ["refimpl", f"refimpl_{case.function}", f"refimpl_{case.verdict}", *flags]
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    """Register the cases' markers (so that ``--markers`` and ``--strict-markers`` know them)."""
+    option = config.option
+    if not (getattr(option, "refimpl_adapter", None) or getattr(option, "refimpl_command", None)):
+        return
+    from .vectors import load_vectors
+
+    try:
+        cases = load_vectors(option.refimpl_vectors)
+    except (ValueError, OSError):  # reported as a usage error when the session starts
+        return
+    for name, about in markers(cases).items():
+        config.addinivalue_line("markers", f"{name}: {about}")
 
 
 def pytest_sessionstart(session: pytest.Session) -> None:
