@@ -218,7 +218,8 @@ class _Pipe:
         poller = select.poll()
         poller.register(self.inp, select.POLLOUT)
         while view:
-            if _remaining(deadline) is not None and _remaining(deadline) <= 0:  # type: ignore[operator]
+            left = _remaining(deadline)
+            if left is not None and left <= 0:
                 raise _TimedOutError
             if not poller.poll(_poll_ms(deadline)):
                 raise _TimedOutError
