@@ -390,3 +390,39 @@ def test_plugin_backtracking_pattern_times_out(pytester):
     )
     assert result.ret == pytest.ExitCode.TESTS_FAILED
     result.stdout.fnmatch_lines(["*timed out matching the message against the case's pattern*"])
+
+
+def test_plugin_half_written_answer_times_out(pytester, tmp_path):
+    body = (
+        "for line in sys.stdin:\n    sys.stdout.write('{\"output\": '); sys.stdout.flush(); time.sleep(60)\n"
+    )
+    command = _script(tmp_path, HELLO + body)
+    start = time.monotonic()
+    result = _pytest(
+        pytester, f"--refimpl-command={command}", _plugin_vectors(pytester), "--refimpl-timeout=0.5"
+    )
+    assert result.ret == pytest.ExitCode.TESTS_FAILED and time.monotonic() - start < 45
+    result.assert_outcomes(failed=len(ETA))
+    result.stdout.fnmatch_lines(["*timed out after 0.5 s*"])
+    _summary_line(result, "nothing was verified")
+
+
+def test_plugin_skip_reasons_and_adapter_output_stay_on_their_lines(pytester):
+    vectors = _plugin_vectors(pytester)
+    forged = _pytest(pytester, "--refimpl-adapter=broken_adapters:ForgedSkipAdapter", vectors, "-rs")
+    assert forged.ret == pytest.ExitCode.TESTS_FAILED
+    assert not any("conformance: 999" in line and "Skip\\n" not in line for line in forged.stdout.lines)
+    _summary_line(forged, "nothing ran")
+    loud = _pytest(pytester, "--refimpl-adapter=broken_adapters:LoudAdapter", vectors)
+    loud.assert_outcomes(passed=len(ETA))
+    assert sum(map(len, loud.stdout.lines + loud.stderr.lines)) < 20_000
+
+
+def test_plugin_refuses_a_fifo_among_the_vectors(pytester):
+    folder = pytester.mkdir("fifo")
+    os.mkfifo(folder / "eta.json")
+    start = time.monotonic()
+    result = _pytest(pytester, f"--refimpl-adapter={REFERENCE}", f"--refimpl-vectors={folder}")
+    assert result.ret == pytest.ExitCode.USAGE_ERROR and time.monotonic() - start < 30
+    lines = [line for line in result.stderr.lines if line]
+    assert len(lines) == 1 and "not a regular file" in lines[0]
