@@ -92,6 +92,12 @@ TABLE: dict[str, tuple[Row, ...]] = {
              dict(counts=[3, 2], l=2, reading="example", initial_counts=[3])),
             ("float-counts", "counts are integers (3.5 is not)", te("counts", "must hold integers"),
              dict(counts=[3.5, 1.0], l=2, reading="equation", initial_counts=None)),
+            ("negative-initial-count", "N(0) counts agents: entries >= 0",
+             ve("initial_counts", "entries must be >= 0"),
+             dict(counts=[1, 1], l=2, reading="half", initial_counts=[3, -1])),
+            ("float-initial-counts", "N(0) holds integers (2.5 is not)",
+             te("initial_counts", "must hold integers"),
+             dict(counts=[1, 1], l=2, reading="half", initial_counts=[2.5, 3])),
         ),
     ),
 }
