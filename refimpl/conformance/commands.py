@@ -72,7 +72,7 @@ def register(subparsers: Any) -> None:
         "  refimpl conformance --adapter refimpl.conformance.adapter:ReferenceAdapter --require shipped\n"
         "  refimpl conformance --adapter mypkg.adapter:make --skip skip.txt --report r.json\n"
         "  refimpl conformance --adapter ./my_adapter.py:Adapter --require all --only valid\n"
-        '  refimpl conformance --command "node my_adapter.js" --require subenvironments_functions',
+        '  refimpl conformance --command "node my_adapter.js" --require num_subenvironments,asrp_action',
         formatter_class=_FORMATTER,
     )
     which = conformance.add_mutually_exclusive_group(required=True)
