@@ -130,7 +130,7 @@ def test_a_misspelled_method_is_named(capsys, tmp_path):
 def test_require_all_fails_when_a_function_is_not_implemented(capsys):
     code, _out, err = conformance(capsys, "--adapter", "broken_adapters:OnlyEtaAdapter", "--require", "all")
     assert code == 2 and len(err) == 1
-    assert "required function agent_counts was not checked: all its" in err[0]
+    assert "required function agent_counts was not checked: none of its" in err[0]
 
 
 def test_require_a_function_that_is_implemented_passes(capsys):
@@ -154,7 +154,7 @@ def test_require_an_unknown_function_is_an_error_with_a_suggestion(capsys):
     )
     assert code == 2
     assert err == [
-        "refimpl: error: --require='agent_count': is not a function of the vectors "
+        "refimpl: error: --require='agent_count': is not a function of the vectors, 'all' or 'shipped' "
         "(did you mean 'agent_counts'?)"
     ]
 
@@ -277,7 +277,7 @@ def test_failures_show_the_case_flags(capsys):
 def test_the_adapter_may_be_a_file_path_with_sibling_imports(capsys, tmp_path, eta):
     folder = tmp_path / "my project"
     folder.mkdir()
-    (folder / "helper.py").write_text("def blocks(n, d):\n    return -(-n // d)\n", encoding="utf-8")
+    (folder / "helper.py").write_text("def blocks(n, d):\n    return int(-(-n // d))\n", encoding="utf-8")
     (folder / "my_adapter.py").write_text(
         "import helper\n"
         "from refimpl.conformance.adapter import ReferenceAdapter\n\n\n"
