@@ -343,7 +343,7 @@ def _fig2(Figure: Any, teams: list[StoredPolicy]) -> Any:
         ax.plot(episodes, smoothed(rewards), color="C0", label=mean_label(rewards.size))
         ax.set_ylim(low, high)
         ax.ticklabel_format(axis="y", useOffset=False)
-        ax.xaxis.set_major_locator(MaxNLocator(integer=True, min_n_ticks=1))  # episodes are counted
+        ax.xaxis.set_major_locator(MaxNLocator(nbins=6, integer=True, min_n_ticks=1))  # episodes are counted
         if rewards.size < 10:
             ax.set_xlim(0.5, rewards.size + 0.5)
         rooms, agents = stored.config.n_rooms, stored.config.n_agents
