@@ -134,14 +134,15 @@ def test_q_forward_single(benchmark, pse_networks):
 
 def test_q_forward_bare_numpy(benchmark, pse_networks):
     """The yardstick of ``test_q_forward_single`` (issue 15: ≤ 1.5×): the same weights as a bare
-    three-matmul numpy MLP, no checks."""
+    three-matmul numpy MLP, no checks. Its BLAS products round by the kernel's order, the network's are
+    exact digit sums (A-263), so the two agree to rounding, not bitwise."""
     (W0, b0), (W1, b1), (W2, b2) = pse_networks[0].layers
     x = FireSearch(10).input_vector(10, FireSearch(10).initial_belief())
 
     def bare(x):
         return np.maximum(np.maximum(x @ W0 + b0, 0.0) @ W1 + b1, 0.0) @ W2 + b2
 
-    assert np.array_equal(bare(x), pse_networks[0].forward(x))
+    np.testing.assert_allclose(bare(x), pse_networks[0].forward(x), rtol=1e-12, atol=1e-12)
     benchmark(bare, x)
 
 

@@ -33,6 +33,7 @@ matrix product as sums of products — not Strassen-like schemes, which add oper
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -62,6 +63,7 @@ class Factor:
 
     digits: np.ndarray
     scales: np.ndarray
+    blocks: np.ndarray | None = None  # [[hi, lo], [0, hi]], (2K, 2N), for one input row (2-D b only)
 
     @property
     def k(self) -> int:
@@ -76,6 +78,11 @@ class Factor:
     def __getitem__(self, index: slice) -> Factor:
         """The factor of ``b[index]`` (a slice of the batch dimensions): columns are split on their own."""
         return Factor(self.digits[index], self.scales[index])
+
+    @property
+    def beta(self) -> int:
+        """β of :func:`digit_bits` for this contraction."""
+        return digit_bits(self.k)
 
 
 def _split(a: np.ndarray, axis: int, beta: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -103,7 +110,38 @@ def split_columns(b: np.ndarray) -> Factor:
     """Split ``b`` (``(..., K, N)``, finite float64) column by column for :func:`matmul` (A-263)."""
     b = np.asarray(b, dtype=np.float64)
     scales, hi, lo = _split(b, -2, digit_bits(b.shape[-2]))
-    return Factor(np.concatenate([hi, lo], axis=-1), scales)
+    digits = np.concatenate([hi, lo], axis=-1)
+    if b.ndim != 2:
+        return Factor(digits, scales)
+    blocks = np.zeros((2 * b.shape[0], 2 * b.shape[1]))
+    blocks[: b.shape[0]], blocks[b.shape[0] :, b.shape[1] :] = digits, hi
+    return Factor(digits, scales, blocks)
+
+
+def _vector_product(a: np.ndarray, factor: Factor) -> np.ndarray:
+    """:func:`matmul` of one input vector in fewer numpy calls, the same bytes: one BLAS call on
+    ``[hi | lo] @ [[hi_b, lo_b], [0, hi_b]]``, and the row's scale kept in the digits (``2**e hi`` rounds at
+    ``2**(e-β)``: exact, since ``|e| < 900`` keeps every digit product a normal number)."""
+    assert factor.blocks is not None
+    k, n, beta = factor.k, factor.n, factor.beta
+    top = float(np.max(np.abs(a)))
+    exponent = math.frexp(top)[1]
+    if not -900 < exponent < 900:
+        return matmul(a[None, :], Factor(factor.digits, factor.scales))[0]
+    digits = np.empty(2 * k)
+    hi, lo = digits[:k], digits[k:]
+    shift = math.ldexp(1.5, exponent + _MANTISSA - 1 - beta)  # rounds to a multiple of 2**(e-β)
+    np.add(a, shift, out=hi)
+    hi -= shift
+    np.subtract(a, hi, out=lo)
+    shift = math.ldexp(shift, -beta)  # now to a multiple of 2**(e-2β)
+    lo += shift
+    lo -= shift
+    sums = np.matmul(digits, factor.blocks)  # 2**e (hi·hi | hi·lo + lo·hi), both exact
+    total = sums[n:] + sums[:n]  # the one rounding, as in matmul
+    total += 0.0
+    total *= factor.scales[0]
+    return total
 
 
 def matmul(a: np.ndarray, b: np.ndarray | Factor) -> np.ndarray:
@@ -116,6 +154,8 @@ def matmul(a: np.ndarray, b: np.ndarray | Factor) -> np.ndarray:
     Inputs must be finite float64 (the callers check them).
     """
     factor = b if isinstance(b, Factor) else split_columns(b)
+    if a.ndim == 1 and factor.blocks is not None:
+        return _vector_product(a, factor)
     rows = a[None, :] if a.ndim == 1 else a
     scales, hi, lo = _split(rows, -1, digit_bits(factor.k))
     n = factor.n
