@@ -119,15 +119,20 @@ def read_bounded(
     *,
     name: str = "path",
     chunk: Callable[[bytes], Any] | None = None,
+    dir_fd: int | None = None,
 ) -> bytes:
     """The bytes of the file at ``path``, refused with ``ValueError`` once they exceed ``limit`` (A-150).
 
     The size is checked before reading and again while reading in chunks (a file may grow, or lie about its
-    size, as ``/dev/zero`` does), so no more than ``limit`` bytes are ever held; ``chunk`` sees every chunk
-    as it is read (to hash the file in the same pass). Missing files and directories stay ``OSError``.
+    size), so no more than ``limit`` bytes are ever held; ``chunk`` sees every chunk as it is read (to hash
+    the file in the same pass). Only a regular file is read: a FIFO or a device is a ``ValueError`` at once
+    (:func:`refimpl.files.open_regular`, A-260). Missing files and directories stay ``OSError``;
+    ``dir_fd`` reads ``path`` relative to an open folder.
     """
+    from .files import open_regular
+
     shown = os.fspath(path)
-    with open(path, "rb") as handle:
+    with open_regular(path, name=name, dir_fd=dir_fd) as handle:
         if os.fstat(handle.fileno()).st_size > limit:
             fail(name, shown, f"is larger than the limit of {limit:,} bytes for this kind of file (A-150)")
         parts, total = [], 0
@@ -143,12 +148,36 @@ def read_bounded(
     return b"".join(parts)
 
 
-def read_json(data: bytes, name: str, source: str) -> Any:
+MAX_DIGITS = 1000  # an integer longer than this in a JSON file is no count or seed refimpl reads
+
+
+class HugeInt(str):
+    """The text of a JSON integer of more than :data:`MAX_DIGITS` digits, left unparsed (Python refuses
+    to parse ints beyond 4,300 digits, with a message that names neither file nor field)."""
+
+
+def _parse_int(text: str) -> int | HugeInt:
+    return int(text) if len(text.lstrip("-")) <= MAX_DIGITS else HugeInt(text)
+
+
+def read_json(data: bytes, name: str, source: str, *, huge_ints: bool = False) -> Any:
     """Parse JSON text read from ``source``; every problem, deep nesting included, is one ``ValueError``
-    naming the file (A-151). ``NaN`` and ``Infinity`` parse as floats here: the caller checks each field."""
+    naming the file (A-151). ``NaN`` and ``Infinity`` parse as floats here: the caller checks each field;
+    so, with ``huge_ints``, does an integer of more than :data:`MAX_DIGITS` digits, left as a
+    :class:`HugeInt` (without, it is refused here, naming the file)."""
     try:
-        return json.loads(data.decode("utf-8"))
+        parsed = json.loads(data.decode("utf-8"), parse_int=_parse_int)
     except (UnicodeDecodeError, json.JSONDecodeError) as exc:
         fail(name, source, f"is not valid JSON ({exc})")
     except RecursionError:
         fail(name, source, "is not valid JSON here: it nests deeper than the parser's recursion limit")
+    if not huge_ints and _has_huge(parsed):
+        fail(name, source, f"holds an integer of more than {MAX_DIGITS} digits")
+    return parsed
+
+
+def _has_huge(value: Any) -> bool:
+    if isinstance(value, HugeInt):
+        return True
+    items = value.values() if isinstance(value, dict) else value if isinstance(value, list) else ()
+    return any(_has_huge(item) for item in items)

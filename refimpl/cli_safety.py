@@ -156,11 +156,16 @@ def write_marked_figures(write: Callable[[Path], list[Path]], folder: Path) -> l
 # --- sizes -------------------------------------------------------------------------------------------
 
 
-def available_memory() -> int:
-    """Bytes a run may use: the physical memory, or the address-space limit of the process if lower."""
-    total = 8 << 30  # where the platform does not say
+def physical_memory() -> int:
+    """The machine's memory in bytes (8 GiB where the platform does not say)."""
     with contextlib.suppress(AttributeError, ValueError, OSError):
-        total = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    return 8 << 30
+
+
+def available_memory() -> int:
+    """Bytes a process may use: the physical memory, or the address-space limit of the process if lower."""
+    total = physical_memory()
     with contextlib.suppress(ImportError, ValueError, OSError):
         import resource
 
@@ -194,8 +199,47 @@ def mission_bytes(rooms: int, agents: int, max_steps: int) -> int:
     return 4096 + 32 * max_steps * agents * (rooms + 1)
 
 
+def study_mission_bytes(rooms: int, agents: int) -> int:
+    """Worst-case bytes one mission of the sensitivity study holds while its task runs (no trace is kept):
+    128 B × agents × (rooms + 1) plus 8 kB, over twice the 15.9 kB measured for 25Lx8A (A-263)."""
+    return 8192 + 128 * agents * (rooms + 1)
+
+
+WORKER_BYTES = 256 << 20  # a worker process's own memory (interpreter, numpy, Dask), A-263
+WORKERS_PER_CORE = 8  # beyond this, more single-threaded workers only share the same cores (A-263)
+
+
+def _check_study(args: argparse.Namespace) -> None:
+    """The up-front checks of ``sensitivity`` (A-263): the workers within bounds, the missions of one
+    task within one process's memory, and every worker's task and the results within the machine's."""
+    from .sensitivity.study import variants
+
+    cores = os.cpu_count() or 1
+    if args.workers is not None and not 1 <= args.workers <= WORKERS_PER_CORE * cores:
+        raise ValueError(
+            f"--workers={args.workers}: must lie in 1 … {WORKERS_PER_CORE * cores} "
+            f"({WORKERS_PER_CORE} per core of the {cores} here; each task runs on one core)"
+        )
+    per_task = max(args.missions, 1) * max(len(args.seeds), 1)
+    sizes = f"--missions={args.missions} --seeds={len(args.seeds)} seeds"
+    worst = max(study_mission_bytes(rooms, agents) for rooms, agents in SCENARIOS)
+    check_memory(sizes, per_task * worst, f"missions × seeds × {_human(worst)} per mission of one task")
+    tasks = len(variants(None)) * sum(2 if s == SCENARIOS[0] else 3 for s in SCENARIOS)
+    workers = args.workers if args.workers is not None else min(tasks, cores)
+    whole = workers * (WORKER_BYTES + per_task * worst) + tasks * per_task * 9
+    check_memory(
+        f"{sizes} --workers={workers}",
+        whole,
+        f"workers × ({_human(WORKER_BYTES)} + a task) + 9 B per mission of the {tasks} tasks",
+        budget=physical_memory(),
+    )
+
+
 def check_sizes(args: argparse.Namespace) -> None:
-    """The up-front size checks of ``evaluate``, ``reproduce`` and ``train`` (A-156)."""
+    """The up-front size checks of ``evaluate``, ``reproduce``, ``train`` and ``sensitivity`` (A-156,
+    A-263)."""
+    if args.command == "sensitivity":
+        _check_study(args)
     if args.command == "evaluate":  # sizes below 1 are left to the library, which names the rule
         per_mission = mission_bytes(args.rooms, args.agents, max(args.max_steps, 1))
         sizes = f"--rooms={args.rooms} --agents={args.agents} --missions={args.missions}"

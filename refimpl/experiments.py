@@ -9,10 +9,9 @@ Table I comes from the fast twin or the plain loop, which agree bitwise (A-090).
 
 from __future__ import annotations
 
-import multiprocessing
 import os
 from collections.abc import Callable, Sequence
-from concurrent.futures import FIRST_COMPLETED, Executor, wait
+from concurrent.futures import Executor
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -23,7 +22,7 @@ from .fast import evaluate_batched, train_batched, twin_trains
 from .learning import TrainingConfig, TrainingResult, train
 from .policies import QPolicy
 from .policy_store import StoredPolicy, scenario_label
-from .sweeps import interruptible_pool, sweep
+from .sweeps import note, pool_map, sweep
 
 __all__ = [
     "BUDGET",
@@ -59,12 +58,12 @@ PAPER_TABLE_I: dict[tuple[int, int, str], tuple[float, float, float]] = {
 }
 
 
-_REPORTS: Any = None  # in the workers of train_scenarios' own process pool: the queue of progress reports
+_REPORTS = False  # in the workers of train_scenarios' own process pool: whether to report progress
 
 
-def _start_worker(queue: Any) -> None:
+def _start_worker(reports: bool) -> None:
     global _REPORTS
-    _REPORTS = queue
+    _REPORTS = reports
 
 
 def _units(config: TrainingConfig) -> int:
@@ -79,7 +78,7 @@ def _train_one(task: tuple[TrainingConfig, int, int]) -> TrainingResult:
     config, seed, index = task
     twin = twin_trains(config)
     trainer = train_batched if twin else train
-    if _REPORTS is None:
+    if not _REPORTS:
         return trainer(config, seed)
     batches, episodes_per_tick = 0, config.replay_every if twin else 1
 
@@ -87,7 +86,7 @@ def _train_one(task: tuple[TrainingConfig, int, int]) -> TrainingResult:
         nonlocal batches
         batches += 1
         done = transitions if config.transitions is not None else batches * episodes_per_tick
-        _REPORTS.put((index, min(done, _units(config))))
+        note((index, min(done, _units(config))))
 
     return trainer(config, seed, progress=report)
 
@@ -140,26 +139,33 @@ def _train_in_pool(
     tasks: list[tuple[TrainingConfig, int, int]], order: list[int], progress: Callable[[int], None] | None
 ) -> list[TrainingResult]:
     """:func:`train_scenarios` on a process pool of its own, its workers reporting every episode batch."""
-    queue = multiprocessing.get_context().Queue() if progress is not None else None
-    done, reported = [0] * len(tasks), 0
-    results: dict[int, TrainingResult] = {}
+    done = [0] * len(tasks)
+
+    def report() -> None:
+        if progress is not None:
+            progress(sum(done))
+
+    def noted(payload: tuple[int, int]) -> None:
+        index, units = payload
+        if units > done[index]:
+            done[index] = units
+            report()
+
+    def finished(position: int, result: TrainingResult) -> None:
+        done[order[position]] = _units(result.config)
+        report()
+
     workers = min(len(tasks), os.cpu_count() or 1)
-    with interruptible_pool(workers, _start_worker, (queue,)) as pool:  # Ctrl-C stops it at once
-        futures = {pool.submit(_train_one, tasks[k]): k for k in order}
-        pending = set(futures)
-        while pending:
-            finished, pending = wait(pending, timeout=0.5, return_when=FIRST_COMPLETED)
-            for future in finished:
-                results[futures[future]] = future.result()
-            if queue is not None and progress is not None:
-                while not queue.empty():
-                    index, units = queue.get()
-                    done[index] = max(done[index], units)
-                for future in finished:
-                    done[futures[future]] = _units(tasks[futures[future]][0])
-                if sum(done) != reported:
-                    reported = sum(done)
-                    progress(reported)
+    in_order = pool_map(  # Ctrl-C, SIGTERM or a dead worker stops every worker at once (A-262)
+        _train_one,
+        [tasks[k] for k in order],
+        workers,
+        initializer=_start_worker,
+        initargs=(progress is not None,),
+        on_result=finished,
+        on_note=noted,
+    )
+    results = dict(zip(order, in_order, strict=True))
     return [results[k] for k in range(len(tasks))]
 
 

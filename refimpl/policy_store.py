@@ -24,9 +24,7 @@ import math
 import os
 import secrets
 import shutil
-import signal
 import stat
-import threading
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -34,7 +32,8 @@ from typing import Any
 
 import numpy as np
 
-from ._validation import check_int, fail, read_bounded, read_json
+from ._validation import MAX_DIGITS, HugeInt, check_int, fail, read_bounded, read_json
+from .interrupts import signals_deferred
 from .learning import TrainingConfig, TrainingResult
 from .network_file import MAX_FILE_BYTES, decode_layers, read_npy
 from .qnet import QNetwork
@@ -138,29 +137,6 @@ def _set_files(folder: Path) -> set[str]:
         return {"manifest.json"}
 
 
-@contextlib.contextmanager
-def _signals_deferred() -> Iterator[None]:
-    """Hold Ctrl-C and SIGTERM back while a few system calls must all happen; each arrives right after,
-    to the handler that was in place (main thread only: other threads cannot take signals in Python)."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    caught: list[int] = []
-    wanted = (signal.SIGINT, signal.SIGTERM)
-    previous = {s: signal.signal(s, lambda number, frame: caught.append(number)) for s in wanted}
-    try:
-        yield
-    finally:
-        for wanted_signal, handler in previous.items():
-            signal.signal(wanted_signal, handler)
-        for number in caught:
-            handler = previous[signal.Signals(number)]
-            if callable(handler):
-                handler(number, None)
-            elif handler == signal.SIG_DFL:
-                signal.raise_signal(number)
-
-
 def _acquire(folder: Path, path: Path) -> int:
     busy = f"is being written by another process (it holds {path}); try again when it has finished"
     for _ in range(10):
@@ -190,12 +166,12 @@ def _lock(folder: Path) -> Iterator[None]:
     """Hold the lock file beside ``folder`` (removed on release); refuse at once if another writer holds
     it (A-152). Taking and releasing it cannot be cut in half by Ctrl-C or SIGTERM."""
     path = _siblings(folder)[0]
-    with _signals_deferred():
+    with signals_deferred():
         fd = _acquire(folder, path)
     try:
         yield
     finally:
-        with _signals_deferred():
+        with signals_deferred():
             os.unlink(path)
             os.close(fd)
 
@@ -297,7 +273,7 @@ def save_policies(
         except BaseException:
             shutil.rmtree(staging, ignore_errors=True)
             raise
-        with _signals_deferred():  # the swap: two renames that Ctrl-C or SIGTERM cannot separate
+        with signals_deferred():  # the swap: two renames that Ctrl-C or SIGTERM cannot separate
             if folder.exists():
                 os.rename(folder, old)
             os.rename(ready, folder)
@@ -324,18 +300,36 @@ def _non_finite(value: Any, where: str) -> str | None:
     return None
 
 
-def _read_manifest(folder: Path) -> tuple[Path, dict[str, Any]]:
+def _read_manifest(folder: Path, fd: int) -> tuple[Path, dict[str, Any]]:
     path = folder / "manifest.json"
-    if not path.is_file():
+    try:
+        data = read_bounded("manifest.json", MAX_MANIFEST_BYTES, name="manifest", dir_fd=fd)
+    except (FileNotFoundError, IsADirectoryError):
         fail("directory", str(folder), "holds no manifest.json (train with `refimpl reproduce --train`)")
-    manifest = read_json(read_bounded(path, MAX_MANIFEST_BYTES, name="manifest"), "manifest", str(path))
+    except ValueError as exc:  # too large, or not a regular file: named by the manifest's path
+        fail("manifest", str(path), str(exc).partition(": ")[2])
+    manifest = read_json(data, "manifest", str(path), huge_ints=True)
     if not isinstance(manifest, dict) or manifest.get("format_version") != MANIFEST_VERSION:
         fail("manifest", str(path), f"must be a policy manifest of format_version {MANIFEST_VERSION}")
     if set(manifest) != {"format_version", "scenarios"} or not isinstance(manifest["scenarios"], dict):
         fail("manifest", str(path), "must hold exactly format_version and scenarios (labels to entries)")
     if where := _non_finite(manifest, ""):
         fail("manifest", str(path), f"field {where}: NaN and Infinity are not numbers a manifest may hold")
+    if where := _huge(manifest, ""):
+        fail("manifest", str(path), f"field {where}: an integer of more than {MAX_DIGITS} digits is no count "
+             "or seed a manifest may hold")  # fmt: skip
     return path, manifest
+
+
+def _huge(value: Any, where: str) -> str | None:
+    """The dotted path of the first integer too long to parse (:class:`HugeInt`) in a parsed JSON value."""
+    if isinstance(value, HugeInt):
+        return where
+    items = value.items() if isinstance(value, dict) else enumerate(value) if isinstance(value, list) else ()
+    for key, item in items:
+        if found := _huge(item, f"{where}.{key}" if where else str(key)):
+            return found
+    return None
 
 
 def _plain_name(path: Path, field: str, name: Any) -> str:
@@ -349,10 +343,12 @@ def _plain_name(path: Path, field: str, name: Any) -> str:
     return name
 
 
-def _read_file(folder: Path, manifest: Path, field: str, name: str, digest: str, limit: int) -> bytes:
+def _read_file(
+    folder: Path, fd: int, manifest: Path, field: str, name: str, digest: str, limit: int
+) -> bytes:
     path = folder / name
     try:
-        info = os.lstat(path)
+        info = os.lstat(name, dir_fd=fd)
     except FileNotFoundError:
         fail("policy file", str(path), f"is missing (named by {field} of {manifest})")
     if stat.S_ISLNK(info.st_mode):
@@ -362,13 +358,16 @@ def _read_file(folder: Path, manifest: Path, field: str, name: str, digest: str,
     elif not stat.S_ISREG(info.st_mode):
         fail("policy file", str(path), "is not a regular file")
     hasher = hashlib.sha256()
-    data = read_bounded(path, limit, name="policy file", chunk=hasher.update)
+    try:  # a link inside the folder to a FIFO or a device is refused on opening, without a wait (A-260)
+        data = read_bounded(name, limit, name="policy file", chunk=hasher.update, dir_fd=fd)
+    except ValueError as exc:
+        fail("policy file", str(path), str(exc).partition(": ")[2])
     if hasher.hexdigest() != digest:
         fail("policy file", str(path), "does not match the sha256 in the manifest (corrupted or replaced)")
     return data
 
 
-def _load_entry(folder: Path, manifest: Path, label: Any, entry: Any) -> StoredPolicy:
+def _load_entry(folder: Path, fd: int, manifest: Path, label: Any, entry: Any) -> StoredPolicy:
     where = f"scenarios.{label}"
     if not isinstance(entry, dict) or set(entry) != _ENTRY_KEYS:
         _field(manifest, where, sorted(entry) if isinstance(entry, dict) else entry,
@@ -407,14 +406,14 @@ def _load_entry(folder: Path, manifest: Path, label: Any, entry: Any) -> StoredP
     expected = (2 * (config.n_rooms + 1), *config.hidden, config.n_rooms + 1)
     networks = []
     for j, name in enumerate(names):
-        data = _read_file(folder, manifest, f"{where}.networks[{j}]", name, digests[name], MAX_FILE_BYTES)
+        data = _read_file(folder, fd, manifest, f"{where}.networks[{j}]", name, digests[name], MAX_FILE_BYTES)
         network = QNetwork(decode_layers(data, f"path={str(folder / name)!r}"))
         if network.layer_sizes != expected:
             fail("policy file", str(folder / name), f"has layer sizes {network.layer_sizes}; {where}.config "
                  f"(hidden {list(config.hidden)}) requires {expected}")  # fmt: skip
         networks.append(network)
     rewards_path = folder / rewards_name
-    data = _read_file(folder, manifest, f"{where}.rewards", rewards_name, digests[rewards_name],
+    data = _read_file(folder, fd, manifest, f"{where}.rewards", rewards_name, digests[rewards_name],
                       MAX_REWARDS_BYTES)  # fmt: skip
     try:
         rewards = read_npy(data, f"path={str(rewards_path)!r}", kinds="f")
@@ -433,16 +432,54 @@ def _load_entry(folder: Path, manifest: Path, label: Any, entry: Any) -> StoredP
 def load_policies(directory: str | os.PathLike[str] = SHIPPED) -> dict[str, StoredPolicy]:
     """Read every team of a policy set, validating manifest, digests and network files (A-150, A-151).
 
-    A save killed between its two renames left the whole new set beside the folder; it is read from there
-    (the next save finishes the swap). Every problem with the content is one ``ValueError`` naming the
-    file and the field; a missing folder or file is the ``OSError`` it is.
+    The set is read through its folder opened once, so a save that swaps a new set in meanwhile cannot
+    mix the two; a reader that meets a swap (the folder it read is no longer the one at ``directory``)
+    follows it and reads again (A-264). A save killed between its two renames left the whole new set
+    beside the folder; it is read from there (the next save finishes the swap). Every problem with the
+    content is one ``ValueError`` naming the file and the field; a missing folder or file is the
+    ``OSError`` it is.
     """
     folder = Path(directory)
+    for _ in range(_FOLLOWS):
+        opened = _open_set(folder)
+        if opened is None:  # no folder, or a file: the manifest check says so
+            fail("directory", str(folder), "holds no manifest.json (train with `refimpl reproduce --train`)")
+        where, fd = opened
+        try:
+            path, manifest = _read_manifest(where, fd)
+            scenarios = manifest["scenarios"].items()
+            return {label: _load_entry(where, fd, path, label, entry) for label, entry in scenarios}
+        except (OSError, ValueError):
+            if not _moved(where, fd):
+                raise
+        finally:
+            os.close(fd)
+    fail("directory", str(folder), f"was replaced by another save each of {_FOLLOWS} times it was read")
+
+
+_FOLLOWS = 100  # swaps a reader follows before it gives up (A-264)
+
+
+def _open_set(folder: Path) -> tuple[Path, int] | None:
+    """The folder of the set at ``folder`` and its descriptor: the folder itself or, between the two
+    renames of a swap, the finished new set beside it; None if neither is a folder."""
     ready = _siblings(Path(os.path.abspath(folder)))[1]
-    if not folder.exists() and (ready / "manifest.json").is_file():
-        folder = ready
-    path, manifest = _read_manifest(folder)
-    return {label: _load_entry(folder, path, label, entry) for label, entry in manifest["scenarios"].items()}
+    for where in (folder, ready, folder):  # the swap may rename ready to folder between two tries
+        try:
+            return where, os.open(where, os.O_RDONLY | getattr(os, "O_DIRECTORY", 0))
+        except (FileNotFoundError, NotADirectoryError):
+            continue
+    return None
+
+
+def _moved(where: Path, fd: int) -> bool:
+    """Whether ``where`` no longer names the folder open as ``fd``: a save swapped it meanwhile."""
+    opened = os.fstat(fd)
+    try:
+        now = os.stat(where)
+    except OSError:
+        return True
+    return (now.st_dev, now.st_ino) != (opened.st_dev, opened.st_ino)
 
 
 def require_scenarios(policies: dict[str, StoredPolicy], labels: list[str], source: str) -> None:

@@ -9,18 +9,21 @@ so the results do not depend on the executor: serial, threads, local processes o
 from __future__ import annotations
 
 import contextlib
+import multiprocessing
 import os
 import signal
-from collections.abc import Callable, Iterator, Mapping, Sequence
-from concurrent.futures import Executor, ProcessPoolExecutor
+from collections.abc import Callable, Mapping, Sequence
+from concurrent.futures import Executor
 from dataclasses import dataclass, field
-from typing import Any, TypeVar, cast
+from multiprocessing.connection import Connection, wait
+from typing import Any, TypeVar
 
 from ._validation import check_int, fail
 from .evaluation import Evaluation
 from .fast import evaluate_batched
+from .interrupts import signals_deferred
 
-__all__ = ["EvaluationTask", "evaluate_sweep", "run_evaluation", "sweep"]
+__all__ = ["EvaluationTask", "evaluate_sweep", "note", "pool_map", "run_evaluation", "sweep"]
 
 Task = TypeVar("Task")
 Result = TypeVar("Result")
@@ -49,8 +52,7 @@ def sweep(
     if len(tasks) == 0:
         return []
     if executor is None:
-        with interruptible_pool(min(len(tasks), os.cpu_count() or 1)) as pool:
-            return sweep(function, tasks, executor=pool, progress=progress)
+        return pool_map(function, tasks, min(len(tasks), os.cpu_count() or 1), on_result=_in_order(progress))
     results = []
     for result in executor.map(function, tasks):
         results.append(result)
@@ -59,51 +61,205 @@ def sweep(
     return results
 
 
-def _start_worker(initializer: Callable[..., None] | None, *initargs: Any) -> None:
-    """Pool workers ignore Ctrl-C (the parent stops them), so an interrupt prints one line, not one each;
-    SIGTERM ends a worker at once (a forked worker would otherwise inherit the parent's handler)."""
+def _in_order(progress: Callable[[Result], None] | None) -> Callable[[int, Result], None] | None:
+    """An ``on_result`` that calls ``progress`` with each result in task order, as soon as it can."""
+    if progress is None:
+        return None
+    report = progress
+    held: dict[int, Result] = {}
+    following = 0
+
+    def on_result(index: int, result: Result) -> None:
+        nonlocal following
+        held[index] = result
+        while following in held:
+            report(held.pop(following))
+            following += 1
+
+    return on_result
+
+
+def _describe(process: Any) -> str:
+    code = process.exitcode
+    if code is not None and code < 0:
+        with contextlib.suppress(ValueError):
+            return f"killed by {signal.Signals(-code).name}"
+    return f"exit status {code}"
+
+
+class _Pool:
+    """Local worker processes, each on a pipe of its own, driven by one thread: the caller's (A-262).
+
+    No thread of the pool runs beside the caller, so an interrupt, a worker's death or an error all take
+    one path, :meth:`stop`: every worker is terminated (killed if it does not end within a second) and
+    joined, every pipe closed, and nothing is left for the interpreter to wait for at exit.
+    """
+
+    def __init__(self, workers: int, initializer: Callable[..., None] | None, initargs: tuple[Any, ...]):
+        context = multiprocessing.get_context()
+        self.workers: list[tuple[Any, Connection]] = []
+        try:
+            for _ in range(workers):
+                ours, theirs = context.Pipe(duplex=True)
+                process = context.Process(
+                    target=_serve, args=(theirs, initializer, initargs), daemon=True, name="refimpl-worker"
+                )
+                self.workers.append((process, ours))
+                process.start()
+                theirs.close()
+        except BaseException:
+            self.stop()
+            raise
+
+    def map(
+        self,
+        function: Callable[[Any], Any],
+        tasks: Sequence[Any],
+        on_result: Callable[[int, Any], None],
+        on_note: Callable[[Any], None] | None,
+    ) -> None:
+        """Run every task once, each on an idle worker; ``on_result(index, result)`` as each finishes,
+        ``on_note(payload)`` for each :func:`note` a task sends. A task's exception is raised here; a
+        worker that dies is ``ChildProcessError``."""
+        waiting = list(range(len(tasks)))[::-1]
+        busy: dict[Connection, int] = {}
+        idle = [connection for _, connection in self.workers]
+        sentinels = {process.sentinel: process for process, _ in self.workers}
+        left = len(tasks)
+        while left:
+            while idle and waiting:
+                connection, index = idle.pop(), waiting.pop()
+                busy[connection] = index
+                with contextlib.suppress(BrokenPipeError):  # a dead worker is reported by its sentinel
+                    connection.send((function, tasks[index]))
+            ready = wait([*busy, *sentinels])
+            for connection in [c for c in busy if c in ready]:
+                try:
+                    kind, payload = connection.recv()
+                except EOFError:
+                    continue  # the worker died: its sentinel says how
+                if kind == "note":
+                    if on_note is not None:
+                        on_note(payload)
+                    continue
+                index = busy.pop(connection)
+                idle.append(connection)
+                if kind == "error":
+                    raise payload
+                left -= 1
+                on_result(index, payload)
+            for sentinel in [s for s in sentinels if s in ready]:
+                process = sentinels[sentinel]
+                process.join()
+                raise ChildProcessError(
+                    f"a worker process of the sweep died ({_describe(process)}: out of memory, or killed); "
+                    "the run is abandoned"
+                )
+
+    def stop(self) -> None:
+        """Terminate and join every worker, then close every pipe; a second Ctrl-C or SIGTERM waits until
+        this is done."""
+        with signals_deferred():
+            self._stop()
+
+    def _stop(self) -> None:
+        for process, _ in self.workers:
+            with contextlib.suppress(AttributeError, ValueError, OSError):  # never started, or gone
+                process.terminate()
+        for process, connection in self.workers:
+            with contextlib.suppress(AssertionError, ValueError):  # AssertionError: never started
+                process.join(1.0)
+                if process.exitcode is None:
+                    process.kill()
+                    process.join()
+            connection.close()
+
+    def close(self) -> None:
+        """Ask every worker to end once its pipe is read, then stop them all."""
+        for _, connection in self.workers:
+            with contextlib.suppress(OSError):
+                connection.send(None)
+        for process, _ in self.workers:
+            process.join(5.0)
+        self.stop()
+
+
+_CONNECTION: Connection | None = None  # in a worker: its pipe to the parent
+
+
+def _serve(
+    connection: Connection, initializer: Callable[..., None] | None, initargs: tuple[Any, ...]
+) -> None:
+    """A worker's loop: run each task received, send back its result or its exception.
+
+    Workers ignore Ctrl-C (the parent stops them), so an interrupt prints one line, not one each; SIGTERM
+    ends a worker at once (a forked worker would otherwise inherit the parent's handler)."""
+    global _CONNECTION
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    _CONNECTION = connection
     if initializer is not None:
         initializer(*initargs)
+    while True:
+        try:
+            item = connection.recv()
+        except (EOFError, OSError):
+            return
+        if item is None:
+            return
+        function, task = item
+        try:
+            reply: tuple[str, Any] = ("done", function(task))
+        except BaseException as exc:  # sent to the parent, which raises it
+            reply = ("error", exc)
+        try:
+            connection.send(reply)
+        except (OSError, EOFError):
+            return
+        except Exception as exc:  # a result or an exception that cannot be pickled
+            connection.send(("error", RuntimeError(f"a task's outcome cannot be sent back: {exc}")))
 
 
-@contextlib.contextmanager
-def interruptible_pool(
-    workers: int, initializer: Callable[..., None] | None = None, initargs: tuple[Any, ...] = ()
-) -> Iterator[ProcessPoolExecutor]:
-    """A local process pool that Ctrl-C or SIGTERM stops at once: its workers are terminated rather than
-    waited for (``ProcessPoolExecutor`` alone would finish every running task first)."""
-    pool = ProcessPoolExecutor(workers, initializer=_start_worker, initargs=(initializer, *initargs))
-    try:
-        yield pool
-    except BaseException:
-        _stop(pool)
-        raise
-    pool.shutdown()
+def note(payload: Any) -> None:
+    """In a worker of :func:`pool_map`, send ``payload`` to the parent's ``on_note`` (progress reports)."""
+    if _CONNECTION is None:
+        raise RuntimeError("note() is for the workers of refimpl.sweeps.pool_map")
+    _CONNECTION.send(("note", payload))
 
 
-def _stop(pool: ProcessPoolExecutor) -> None:
-    """Terminate the pool's workers and let its manager thread finish, so that the interpreter can exit.
+def pool_map(
+    function: Callable[[Task], Result],
+    tasks: Sequence[Task],
+    workers: int,
+    *,
+    initializer: Callable[..., None] | None = None,
+    initargs: tuple[Any, ...] = (),
+    on_result: Callable[[int, Result], None] | None = None,
+    on_note: Callable[[Any], None] | None = None,
+) -> list[Result]:
+    """``[function(task) for task in tasks]`` on ``workers`` local processes of their own (A-262).
 
-    A worker terminated while it sends a result leaves half a message in the result pipe; the pool's
-    manager thread would wait for the rest for ever, and the interpreter waits for that thread at exit.
-    Once the workers are gone, the parent's own end is the pipe's last writer: closing it turns the wait
-    into an end of file, which the manager treats as a broken pool and cleans up. There is no public way
-    to do either before Python 3.14, hence the private attributes.
+    Ctrl-C (``KeyboardInterrupt``), SIGTERM (whatever the handler raises), a task's exception or a
+    worker's death (``ChildProcessError``) all take one path: every worker is terminated and joined, its
+    results abandoned, and the exception raised here; no process or thread of the pool outlives the call.
+    ``on_result(index, result)`` is called as each task finishes; ``on_note`` receives what tasks send
+    with :func:`note`.
     """
-    processes = list((pool._processes or {}).values())
-    results = pool._result_queue
-    for process in processes:
-        process.terminate()
-    for process in processes:
-        process.join(5.0)
-        if process.exitcode is None:  # still starting, or ignoring SIGTERM
-            process.kill()
-            process.join()
-    if results is not None:
-        cast(Any, results)._writer.close()
-    pool.shutdown(wait=False, cancel_futures=True)
+    results: dict[int, Result] = {}
+
+    def finished(index: int, result: Result) -> None:
+        results[index] = result
+        if on_result is not None:
+            on_result(index, result)
+
+    pool = _Pool(workers, initializer, initargs)
+    try:
+        pool.map(function, tasks, finished, on_note)
+    except BaseException:
+        pool.stop()
+        raise
+    pool.close()
+    return [results[index] for index in range(len(tasks))]
 
 
 @dataclass(frozen=True)

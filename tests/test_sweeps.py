@@ -2,20 +2,21 @@
 
 from __future__ import annotations
 
+import multiprocessing
 import os
-import subprocess
-import sys
+import signal
+import time
 from concurrent.futures import ThreadPoolExecutor
-from pathlib import Path
 
 import numpy as np
 import pytest
 
+from refimpl import sweeps
 from refimpl.baselines import Greedy
 from refimpl.evaluation import evaluate
 from refimpl.policies import QPolicy
 from refimpl.qnet import QNetwork
-from refimpl.sweeps import EvaluationTask, evaluate_sweep, run_evaluation, sweep
+from refimpl.sweeps import EvaluationTask, evaluate_sweep, pool_map, run_evaluation, sweep
 
 
 def _square(x: int) -> int:
@@ -118,38 +119,74 @@ def test_sweep_reports_each_result_in_task_order():
     assert results == seen == [3, 1, 2, 5]
 
 
-HALF_SENT = """
-import struct, sys, time
-from concurrent.futures import wait
-from refimpl.sweeps import interruptible_pool
+def _half_sent(_):
+    """A worker killed part-way through sending its result: the length of a long message, then nothing."""
+    import struct
 
-def half_sent(_):
-    # A worker stopped part-way through sending its result: the length of a long message, then nothing.
-    caller = sys._getframe(1)
-    while "result_queue" not in caller.f_locals:
-        caller = caller.f_back
-    caller.f_locals["result_queue"]._writer._send(struct.pack("!i", 1 << 20))
-    time.sleep(600)
-
-if __name__ == "__main__":
-    try:
-        with interruptible_pool(1) as pool:
-            future = pool.submit(half_sent, 0)
-            time.sleep(2.0)  # the header is in the pipe, and the manager thread reads the rest
-            raise KeyboardInterrupt
-    except KeyboardInterrupt:
-        print("stopped")
-"""
+    sweeps._CONNECTION._send(struct.pack("!i", 1 << 20))
+    os.kill(os.getpid(), signal.SIGKILL)
 
 
-def test_an_interrupted_pool_exits_although_a_worker_died_mid_result(tmp_path):
-    """The hang a Ctrl-C once met (A-154): a worker terminated while it sent its result left the pool's
-    manager thread waiting for the rest, and the interpreter waiting for that thread at exit."""
-    script = tmp_path / "half_sent.py"
-    script.write_text(HALF_SENT)
-    root = Path(__file__).resolve().parents[1]
-    env = os.environ | {"PYTHONPATH": str(root)}
-    done = subprocess.run(
-        [sys.executable, str(script)], capture_output=True, text=True, env=env, timeout=60, check=False
-    )
-    assert done.returncode == 0 and done.stdout.strip() == "stopped", done.stderr
+def _killed(_):
+    os.kill(os.getpid(), signal.SIGKILL)
+
+
+def _hungry(_):
+    """A worker that runs out of memory under an address-space limit (RLIMIT_AS)."""
+    import resource
+
+    resource.setrlimit(resource.RLIMIT_AS, (1 << 30, resource.RLIM_INFINITY))
+    return bytearray(2 << 30)
+
+
+def _slow(seconds):
+    time.sleep(seconds)
+    return seconds
+
+
+def _refuse(x):
+    raise ValueError(f"x={x}: refused")
+
+
+@pytest.mark.parametrize(
+    ("function", "error", "pattern"),
+    [
+        (_half_sent, ChildProcessError, r"a worker process of the sweep died \(killed by SIGKILL"),
+        (_killed, ChildProcessError, r"died \(killed by SIGKILL: out of memory, or killed\)"),
+        (_hungry, MemoryError, None),
+        (_refuse, ValueError, r"x=\d: refused"),
+    ],
+)
+def test_a_failing_worker_stops_the_pool_at_once_and_leaves_no_process(function, error, pattern):
+    """The hangs of issue 21: a worker dying (killed mid-result, out of memory) or failing stops the
+    whole pool, the error is raised in the caller, and no worker outlives the call."""
+    started = time.monotonic()
+    with pytest.raises(error, match=pattern):
+        pool_map(function, [1, 2, 3], 2, initializer=time.sleep, initargs=(0.01,))
+    assert time.monotonic() - started < 20
+    assert multiprocessing.active_children() == []
+
+
+def test_an_interrupt_in_the_caller_stops_every_busy_worker():
+    def interrupt(index, result):
+        raise KeyboardInterrupt
+
+    started = time.monotonic()
+    with pytest.raises(KeyboardInterrupt):
+        pool_map(_slow, [0.0, 60.0, 60.0], 2, on_result=interrupt)
+    assert time.monotonic() - started < 20  # not the 60 s the busy worker would take
+    assert multiprocessing.active_children() == []
+
+
+def test_pool_map_returns_in_task_order_and_passes_notes():
+    seen, notes = [], []
+    assert sweep(_square, [3, 1, 2], progress=seen.append) == [9, 1, 4] == seen
+    assert pool_map(_noting, [5, 6], 2, on_note=notes.append) == [5, 6]
+    assert sorted(notes) == [("note", 5), ("note", 6)]
+    with pytest.raises(RuntimeError, match=r"note\(\) is for the workers"):
+        sweeps.note(1)
+
+
+def _noting(x):
+    sweeps.note(("note", x))
+    return x

@@ -234,6 +234,8 @@ def _run(args: argparse.Namespace, report: _ReportFile) -> int:
         skip, xfail = read_patterns(args.skip), read_patterns(args.xfail)
     except OSError as exc:
         return _error(report, f"cannot read a pattern file: {exc.filename}: {exc.strerror or exc}")
+    except ValueError as exc:  # not a regular file, too large, not UTF-8
+        return _error(report, f"cannot read a pattern file: {exc}")
     try:
         cases = load_vectors(args.vectors)
     except VectorFileError as exc:

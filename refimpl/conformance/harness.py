@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
-from .._validation import fail
+from .._validation import fail, read_bounded
 from .trace import departure
 from .vectors import VECTORS_DIR, Case
 from .worker import AdapterProcess, Outcome, call, one_line, plain, public_methods
@@ -53,6 +53,7 @@ __all__ = [
 ]
 
 REPORT_SCHEMA = "refimpl-conformance-report/2"
+MAX_PATTERN_BYTES = 1 << 20  # a skip or xfail file (A-150)
 DEFAULT_TIMEOUT = 60.0
 """Seconds a case may take in a worker process before it fails as timed out (A-131)."""
 Status = Literal["pass", "fail", "skip", "xfail", "xpass"]
@@ -250,7 +251,7 @@ def read_patterns(path: str | Path | None) -> tuple[str, ...]:
         return ()
     if not isinstance(path, (str, Path)):
         fail("path", path, "must be a str, a pathlib.Path or None", TypeError)
-    lines = Path(path).read_text(encoding="utf-8").splitlines()
+    lines = read_bounded(path, MAX_PATTERN_BYTES, name="pattern file").decode("utf-8").splitlines()
     return tuple(line.split("#", 1)[0].strip() for line in lines if line.split("#", 1)[0].strip())
 
 

@@ -20,6 +20,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from .._validation import read_bounded
+
 __all__ = [
     "ATOL_MAX",
     "MAX_BYTES",
@@ -104,9 +106,11 @@ def read_document(path: Path) -> Any:
         size = path.stat().st_size
         if size > MAX_BYTES:
             raise VectorFileError([f"{where}: {size} bytes is larger than the limit of {MAX_BYTES}"])
-        text = path.read_text(encoding="utf-8")
+        text = read_bounded(path, MAX_BYTES).decode("utf-8")
     except UnicodeDecodeError as exc:
         raise VectorFileError([f"{where}: is not UTF-8 text ({exc.reason} at byte {exc.start})"]) from None
+    except ValueError as exc:  # not a regular file, or grown past the limit while read
+        raise VectorFileError([one_line(str(exc))]) from None
     except OSError as exc:
         raise VectorFileError([f"{where}: cannot be read ({exc.strerror or exc})"]) from None
     try:

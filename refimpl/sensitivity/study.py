@@ -11,7 +11,10 @@ through :func:`refimpl.sweeps.sweep`, i.e. on local processes or on any executor
 
 from __future__ import annotations
 
+import contextlib
+import logging
 import math
+import multiprocessing
 import re
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from concurrent.futures import Executor
@@ -28,6 +31,7 @@ from ..distribution import agent_counts
 from ..evaluation import Z_95, mission_generators
 from ..experiments import PSE, SCENARIOS, table_rows_for
 from ..fast import run_mission_batched, twin_runs
+from ..interrupts import signals_deferred
 from ..mission import run_mission
 from ..options import MissionOptions
 from ..policy_store import StoredPolicy, scenario_label
@@ -489,10 +493,51 @@ def _dask_executor(scheduler: str | None, workers: int | None) -> Iterator[Execu
         from distributed import Client, LocalCluster
     except ImportError as exc:
         raise ImportError("a Dask scheduler needs dask.distributed: pip install 'refimpl[dask]'") from exc
-    if scheduler == "local":
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, dashboard_address=None)
-        with cluster, Client(cluster) as client:
+    if scheduler != "local":
+        with Client(scheduler) as client, _worker_deaths():
             yield client.get_executor()
-    else:
-        with Client(scheduler) as client:
+        return
+    cluster = client = None
+    try:
+        with signals_deferred():  # a cluster half started cannot be stopped: Ctrl-C waits for its start
+            cluster = LocalCluster(
+                n_workers=workers, threads_per_worker=1, dashboard_address=None, silence_logs=logging.ERROR
+            )
+            client = Client(cluster)
+        with _worker_deaths():
             yield client.get_executor()
+    except BaseException:
+        _abandon(cluster, client)
+        raise
+    client.close()
+    cluster.close()
+
+
+@contextmanager
+def _worker_deaths() -> Iterator[None]:
+    """A task whose workers kept dying (Dask's ``KilledWorker``) as ``ChildProcessError`` (exit 2)."""
+    from distributed import KilledWorker
+
+    try:
+        yield
+    except KilledWorker as exc:
+        raise ChildProcessError(
+            f"Dask workers died running a task of the study (out of memory, or killed): {exc}"
+        ) from None
+
+
+def _abandon(cluster: Any, client: Any) -> None:
+    """Stop a LocalCluster at once after Ctrl-C, SIGTERM or an error (A-262): Dask's logs silenced, its
+    worker processes killed and joined, then the cluster and client closed within seconds, whatever
+    they say."""
+    with signals_deferred():
+        logging.getLogger("distributed").setLevel(logging.CRITICAL + 1)
+        workers = multiprocessing.active_children()
+        for process in workers:
+            process.kill()
+        for process in workers:
+            process.join(5.0)
+        for closing in (client, cluster):
+            if closing is not None:
+                with contextlib.suppress(Exception):
+                    closing.close(timeout=2)
