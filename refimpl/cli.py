@@ -32,14 +32,16 @@ from .experiments import (
     train_scenarios,
 )
 from .fast import evaluate_batched, twin_runs
+from .files import printable
 from .layout import Layout
+from .learning import TrainingConfig
 from .options import CHOICES, MissionOptions
 from .plotting import write_figures
 from .policies import QPolicy
 from .policy_store import (
     SHIPPED,
-    check_target,
     load_policies,
+    locked_target,
     require_scenarios,
     save_policies,
     scenario_label,
@@ -292,17 +294,22 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     return 0
 
 
-def _train(args: argparse.Namespace, folder: Path) -> None:
+def _train(args: argparse.Namespace, folder: Path, shown: Path) -> None:
+    """Train every scenario into the policy set ``folder`` (``shown`` as the user spelled it)."""
     if args.episodes is None:
         budget, unit, options = args.budget, "agent transitions", {}
     else:
         budget, unit, options = args.episodes, "episodes", {"episodes": args.episodes}
+    readings = training_profile(args.profile, _settings(args, training=True))  # A-160 … A-241
+    for rooms, agents in SCENARIOS:  # every config checked before the banner: one line for a bad one
+        TrainingConfig(n_rooms=rooms, n_agents=agents, transitions=None if options else budget,
+                       **options, **readings)  # fmt: skip
     print(
-        f"training {len(SCENARIOS)} scenarios, {budget:,} {unit} each, seed {args.seed} -> {folder}",
+        f"training {len(SCENARIOS)} scenarios, {budget:,} {unit} each, seed {args.seed} -> "
+        f"{printable(shown)}",
         file=sys.stderr,
     )
     started = time.perf_counter()
-    readings = training_profile(args.profile, _settings(args, training=True))  # A-160 … A-241
     with progress_bar(budget * len(SCENARIOS), "training", unit=unit) as bar:
         results = train_scenarios(  # ticks after every episode batch of every scenario
             None if options else budget,
@@ -319,8 +326,8 @@ FIGURES = ("fig2_training_reward.png", "fig3_success_rate.png")
 
 
 def _cmd_train(args: argparse.Namespace) -> int:
-    check_target(args.out, force=args.force)
-    _train(args, args.out)
+    with locked_target(args.out, force=args.force) as folder:  # a second train --out waits for nothing
+        _train(args, folder, args.out)
     return 0
 
 
@@ -328,9 +335,9 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     weights = args.out / "weights" if args.train else args.weights
     check_figure_targets(args.out, FIGURES)
     if args.train:
-        check_target(weights, force=args.force)
         _profile(args)  # the evaluation's readings checked before the training
-        _train(args, weights)
+        with locked_target(weights, force=args.force) as folder:
+            _train(args, folder, weights)
     policies = load_policies(weights)
     require_scenarios(policies, [scenario_label(*s) for s in SCENARIOS], str(Path(weights) / "manifest.json"))
     _note_weights([policies[scenario_label(*s)].config for s in SCENARIOS], args)
@@ -378,7 +385,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     except ImportError as exc:
         print(f"figures skipped: {exc}", file=sys.stderr)
     else:
-        print("figures: " + ", ".join(str(p) for p in paths), file=sys.stderr)
+        print("figures: " + ", ".join(printable(p) for p in paths), file=sys.stderr)
     return 0
 
 

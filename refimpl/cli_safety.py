@@ -19,15 +19,15 @@ import contextlib
 import os
 import shutil
 import signal
-import struct
 import sys
+import tempfile
 import traceback
-import zlib
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from types import FrameType
 
 from .experiments import SCENARIOS
+from .files import PNG_MARK, is_marked_png, marked_png, open_regular, printable, write_file
 from .policies import PolicyError
 
 __all__ = [
@@ -55,9 +55,6 @@ EXPECTED: tuple[type[BaseException], ...] = (
     PolicyError,
     MemoryError,
 )
-PNG_MARK = b"Comment\x00written by refimpl reproduce"
-_PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
-_AFTER_IHDR = 8 + 25  # the signature, then IHDR: length, type, 13 bytes of data, CRC
 
 
 class Terminated(BaseException):
@@ -106,48 +103,33 @@ def guarded(run: Callable[[], int], *, debug: bool = False) -> int:
 # --- figures -----------------------------------------------------------------------------------------
 
 
-def _is_marked(path: Path) -> bool:
-    with open(path, "rb") as handle:
-        head = handle.read(_AFTER_IHDR + 12 + len(PNG_MARK))
-    return head.startswith(_PNG_SIGNATURE) and PNG_MARK in head
-
-
 def check_figure_targets(folder: Path, names: Sequence[str]) -> None:
     """Refuse, before any work, an output folder where a figure would replace a file refimpl did not
-    write (A-155): only a PNG that carries refimpl's mark may be overwritten."""
-    if folder.exists() and not folder.is_dir():
-        raise ValueError(f"--out={str(folder)!r}: is a file, not a folder")
+    write (A-155): only a PNG that carries refimpl's mark may be overwritten, and never through a link."""
+    if folder.is_symlink() or (folder.exists() and not folder.is_dir()):
+        raise ValueError(f"--out={printable(folder)!r}: is a file or a link, not a folder")
     for name in names:
         path = folder / name
-        if path.is_symlink() or (path.exists() and (not path.is_file() or not _is_marked(path))):
+        if os.path.lexists(path) and not is_marked_png(path):
             raise ValueError(
-                f"--out={str(folder)!r}: {name} exists and was not written by refimpl; "
+                f"--out={printable(folder)!r}: {name} exists and was not written by refimpl; "
                 "refimpl overwrites only its own figures (move the file or choose another --out)"
             )
 
 
-def _marked(png: bytes) -> bytes:
-    """``png`` with refimpl's ``tEXt`` chunk inserted after IHDR (the image itself is unchanged)."""
-    if not png.startswith(_PNG_SIGNATURE) or png[12:16] != b"IHDR":
-        raise ValueError("a figure is not a PNG file")
-    chunk = struct.pack(">I", len(PNG_MARK)) + b"tEXt" + PNG_MARK
-    chunk += struct.pack(">I", zlib.crc32(b"tEXt" + PNG_MARK))
-    return png[:_AFTER_IHDR] + chunk + png[_AFTER_IHDR:]
-
-
 def write_marked_figures(write: Callable[[Path], list[Path]], folder: Path) -> list[Path]:
-    """Let ``write`` draw the figures into a staging folder inside ``folder``, mark each, and move each
-    into place with an atomic rename; an interrupted run leaves no partial figure behind."""
+    """Let ``write`` draw the figures into a staging folder inside ``folder``, then write each, marked,
+    with refimpl's one writer (:func:`refimpl.files.write_file`): atomically, over nothing but a figure
+    refimpl wrote, never through a link; an interrupted run leaves no partial figure behind."""
     folder.mkdir(parents=True, exist_ok=True)
-    staging = folder / f".refimpl-figures-{os.getpid()}"
-    shutil.rmtree(staging, ignore_errors=True)
-    staging.mkdir()
+    staging = Path(tempfile.mkdtemp(prefix=".refimpl-figures-", dir=folder))
     try:
         paths = []
         for drawn in write(staging):
-            drawn.write_bytes(_marked(drawn.read_bytes()))
-            os.replace(drawn, folder / drawn.name)
-            paths.append(folder / drawn.name)
+            with open_regular(drawn) as handle:
+                png = handle.read()
+            data = png if PNG_MARK in png[:200] else marked_png(png)
+            paths.append(write_file(folder / drawn.name, data, replace=is_marked_png))
         return paths
     finally:
         shutil.rmtree(staging, ignore_errors=True)

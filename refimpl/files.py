@@ -15,6 +15,7 @@
 from __future__ import annotations
 
 import contextlib
+import io
 import os
 import secrets
 import stat
@@ -22,7 +23,7 @@ import struct
 import zlib
 from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import BinaryIO
+from typing import Any, BinaryIO
 
 __all__ = [
     "PNG_MARK",
@@ -31,6 +32,7 @@ __all__ = [
     "marked_png",
     "open_regular",
     "printable",
+    "write_figure",
     "write_file",
 ]
 
@@ -134,6 +136,18 @@ def always(path: Path) -> bool:
     """A ``replace`` rule for library writers given one path to write: the entry there is replaced (a
     link as a name, never through it)."""
     return True
+
+
+def write_figure(figure: Any, path: str | os.PathLike[str], **options: Any) -> Path:
+    """Draw a matplotlib ``figure`` (``savefig`` ``options``) and write it as the file ``path`` with
+    :func:`write_file`, replacing what is there as a name, never through a link; a PNG carries refimpl's
+    mark (A-155, A-261)."""
+    buffer = io.BytesIO()
+    figure.savefig(buffer, **options)
+    data = buffer.getvalue()
+    if options.get("format", "png") == "png":
+        data = marked_png(data)
+    return write_file(path, data, replace=always)
 
 
 def marked_png(png: bytes) -> bytes:

@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from ._validation import fail, read_bounded
+from .files import always, write_file
 
 __all__ = [
     "FORMAT_VERSION",
@@ -91,8 +92,7 @@ def check_path(path: Any) -> str:
 def write_network_file(layers: Sequence[tuple[np.ndarray, np.ndarray]], path: str | os.PathLike[str]) -> None:
     """Write :func:`encode_layers` to ``path`` exactly (no suffix is added)."""
     data = encode_layers(layers)
-    with open(check_path(path), "wb") as handle:
-        handle.write(data)
+    write_file(check_path(path), data, replace=always)  # atomically, never through a link (A-261)
 
 
 def read_network_file(path: str | os.PathLike[str]) -> Layers:

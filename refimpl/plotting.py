@@ -25,6 +25,7 @@ import numpy as np
 
 from ._validation import check_int, check_real_array, fail
 from .experiments import PSE, SCENARIOS, TableRow
+from .files import write_figure
 from .firesearch import END
 from .layout import Layout
 from .policy_store import StoredPolicy, scenario_label
@@ -136,7 +137,7 @@ def plot_mission(record: MissionRecord, path: str | os.PathLike[str] | None = No
         f"(fire in room {record.fire_room}, claimed {claimed})"
     )
     if path is not None:  # the format named, so matplotlib adds no suffix to a path without one
-        figure.savefig(path, format=Path(path).suffix[1:].lower() or "png")
+        write_figure(figure, path, format=Path(path).suffix[1:].lower() or "png")
     return figure
 
 
@@ -290,8 +291,8 @@ def write_figures(policies: dict[str, StoredPolicy], rows: Sequence[TableRow], f
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     paths = [folder / "fig2_training_reward.png", folder / "fig3_success_rate.png"]
-    _fig2(Figure, teams).savefig(paths[0], dpi=110)
-    _fig3(Figure, rows).savefig(paths[1], dpi=110)
+    write_figure(_fig2(Figure, teams), paths[0], format="png", dpi=110)
+    write_figure(_fig3(Figure, rows), paths[1], format="png", dpi=110)
     return paths
 
 

@@ -33,6 +33,7 @@ from typing import Any
 import numpy as np
 
 from ._validation import MAX_DIGITS, HugeInt, check_int, fail, read_bounded, read_json
+from .files import write_file
 from .interrupts import signals_deferred
 from .learning import TrainingConfig, TrainingResult
 from .network_file import MAX_FILE_BYTES, decode_layers, read_npy
@@ -44,6 +45,7 @@ __all__ = [
     "StoredPolicy",
     "check_target",
     "load_policies",
+    "locked_target",
     "require_scenarios",
     "save_policies",
     "scenario_label",
@@ -105,7 +107,7 @@ def check_target(directory: str | os.PathLike[str], *, force: bool = False) -> P
         ancestor = ancestor.parent
     if not ancestor.is_dir() or not os.access(ancestor, os.W_OK | os.X_OK):
         fail("directory", str(folder), f"cannot be created: {ancestor} is not a writable folder")
-    if folder.parent.is_dir():
+    if folder.parent.is_dir() and folder not in _HELD:
         with _lock(folder):
             pass
     return folder
@@ -161,10 +163,43 @@ def _acquire(folder: Path, path: Path) -> int:
     raise AssertionError  # unreachable: fail raises
 
 
+_HELD: set[Path] = set()  # the folders whose lock this process holds through locked_target
+
+
+@contextlib.contextmanager
+def locked_target(directory: str | os.PathLike[str], *, force: bool = False) -> Iterator[Path]:
+    """Check ``directory`` as :func:`check_target` does, then hold its lock until the block ends (A-265):
+    a second writer is refused at once, before it trains, and :func:`save_policies` into the folder
+    inside the block uses the lock already held. Missing parent folders are created, and removed again if
+    the block fails. Yields the folder as an absolute :class:`~pathlib.Path`."""
+    folder = check_target(directory, force=force)
+    created = []
+    for parent in reversed(folder.parents):
+        if not parent.exists():
+            parent.mkdir()
+            created.append(parent)
+    try:
+        with _lock(folder):
+            _HELD.add(folder)
+            try:
+                yield folder
+            finally:
+                _HELD.discard(folder)
+    except BaseException:
+        for parent in reversed(created):
+            with contextlib.suppress(OSError):
+                parent.rmdir()
+        raise
+
+
 @contextlib.contextmanager
 def _lock(folder: Path) -> Iterator[None]:
     """Hold the lock file beside ``folder`` (removed on release); refuse at once if another writer holds
-    it (A-152). Taking and releasing it cannot be cut in half by Ctrl-C or SIGTERM."""
+    it (A-152). Taking and releasing it cannot be cut in half by Ctrl-C or SIGTERM. Inside
+    :func:`locked_target` of the same folder, the lock is already held."""
+    if folder in _HELD:
+        yield
+        return
     path = _siblings(folder)[0]
     with signals_deferred():
         fd = _acquire(folder, path)
@@ -191,15 +226,9 @@ def _recover(folder: Path) -> None:
 
 
 def _write_file(folder: Path, name: str, data: bytes) -> str:
-    """Write ``data`` to a new file, flush it to the disk, and return its SHA-256."""
-    fd = os.open(folder / name, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
-    try:
-        view = memoryview(data)
-        while view:
-            view = view[os.write(fd, view) :]
-        os.fsync(fd)
-    finally:
-        os.close(fd)
+    """Write ``data`` as a new file of the staging folder, flushed to the disk (refimpl's one writer,
+    :func:`refimpl.files.write_file`), and return its SHA-256."""
+    write_file(folder / name, data)
     return hashlib.sha256(data).hexdigest()
 
 

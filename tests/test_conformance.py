@@ -536,8 +536,13 @@ def test_write_vectors_rejects_bad_directories(tmp_path):
     with pytest.raises(TypeError, match=r"directory=3: must be a str or pathlib.Path"):
         write_vectors(3)
     (tmp_path / "file").write_text("", encoding="utf-8")
-    with pytest.raises(ValueError, match="must be a directory"):
+    with pytest.raises(ValueError, match="is a file or a link, not a folder for the vectors"):
         write_vectors(tmp_path / "file")
+    (tmp_path / "link").symlink_to(tmp_path / "elsewhere", target_is_directory=True)
+    with pytest.raises(ValueError, match="is a file or a link, not a folder for the vectors"):
+        write_vectors(tmp_path / "link")
+    with pytest.raises(TypeError, match="force=1: must be True or False"):
+        write_vectors(tmp_path / "new", force=1)
 
 
 def test_dumps_refuses_non_finite_numbers():

@@ -7,15 +7,19 @@ parsed ``argparse.Namespace`` and returning the exit status (see :func:`cmd_conf
 from __future__ import annotations
 
 import argparse
+import contextlib
+import errno
 import json
 import math
 import os
+import stat
 import sys
 import time
 from collections import Counter
 from pathlib import Path
 from typing import Any
 
+from ..files import open_regular, printable, write_file
 from .generate import write_vectors
 from .harness import (
     DEFAULT_TIMEOUT,
@@ -56,6 +60,11 @@ def register(subparsers: Any) -> None:
         formatter_class=_FORMATTER,
     )
     generate.add_argument("directory", metavar="DIR", help="output directory (created if missing)")
+    generate.add_argument(
+        "--force",
+        action="store_true",
+        help="write into a folder that holds other files (they are kept; refimpl's own names are replaced)",
+    )
     generate.set_defaults(handler=cmd_vectors_generate)
 
     conformance = subparsers.add_parser(
@@ -139,8 +148,8 @@ def parse_seconds(text: str) -> float | None:
 
 def cmd_vectors_generate(args: argparse.Namespace) -> int:
     """Handler of ``refimpl vectors generate DIR``."""
-    paths = write_vectors(args.directory)
-    print(f"wrote {len(paths)} files to {args.directory}")
+    paths = write_vectors(args.directory, force=args.force)
+    print(f"wrote {len(paths)} files to {printable(args.directory)}")
     return 0
 
 
@@ -152,6 +161,7 @@ class _ReportFile:
 
     def __init__(self, args: argparse.Namespace) -> None:
         self.path = Path(args.report) if args.report else None
+        self.stream = self.path is not None and _report_target(self.path)
         self.results: list[Result] = []
         self.written = 0.0
         self.document: dict[str, Any] = {
@@ -188,15 +198,58 @@ class _ReportFile:
             "summary": summarise(self.results),
             "cases": [result.to_dict() for result in self.results],
         }
-        text = json.dumps(document, indent=1) + "\n"
-        if self.path.exists() and not self.path.is_file():  # a device or pipe: written once, at the end
+        data = (json.dumps(document, indent=1) + "\n").encode("utf-8")
+        if self.stream:  # a device or pipe: written once, at the end
             if final:
-                self.path.write_text(text, encoding="utf-8")
+                _write_stream(self.path, data)
             return
-        temporary = self.path.with_name(self.path.name + ".partial")
-        temporary.write_text(text, encoding="utf-8")
-        os.replace(temporary, self.path)
+        write_file(self.path, data, replace=_is_report, fsync=final)
         self.written = time.monotonic()
+
+
+_REPORT_MARK = b'"schema": "refimpl-conformance-report/'
+
+
+def _is_report(path: Path) -> bool:
+    """Whether ``path`` is a regular file (not a link) that is empty or a report refimpl wrote."""
+    if path.is_symlink() or not path.is_file():
+        return False
+    with open_regular(path) as handle:
+        head = handle.read(256)
+    return head == b"" or _REPORT_MARK in head
+
+
+def _report_target(path: Path) -> bool:
+    """Check ``--report`` before any work (A-267); True if it is a stream (a pipe or a terminal, also
+    through a link such as /dev/stdout), written once at the end, False for a file refimpl replaces."""
+    shown = f"--report={printable(path)!r}"
+    if not os.path.lexists(path):
+        return False
+    with contextlib.suppress(OSError):
+        if stat.S_ISFIFO(path.stat().st_mode) or stat.S_ISCHR(path.stat().st_mode):
+            return True
+    if path.is_symlink():
+        raise ValueError(f"{shown}: is a link; refimpl never writes through one (give the file's own path)")
+    if not _is_report(path):
+        raise ValueError(f"{shown}: exists and is not a refimpl report; refimpl replaces only its reports")
+    return False
+
+
+def _write_stream(path: Path, data: bytes) -> None:
+    """Write ``data`` to a pipe or terminal; a pipe that nobody reads is an error, not a wait."""
+    try:
+        fd = os.open(path, os.O_WRONLY | os.O_NONBLOCK)
+    except OSError as exc:
+        if exc.errno == errno.ENXIO:
+            raise OSError(exc.errno, "a pipe that nobody reads", str(path)) from None
+        raise
+    try:
+        os.set_blocking(fd, True)
+        view = memoryview(data)
+        while view:
+            view = view[os.write(fd, view) :]
+    finally:
+        os.close(fd)
 
 
 def _error(report: _ReportFile | None, reason: str, status: int = 2, outcome: str = "error") -> int:
@@ -217,6 +270,8 @@ def cmd_conformance(args: argparse.Namespace) -> int:
         report = _ReportFile(args)
     except OSError as exc:
         return _error(None, f"--report={args.report!r}: cannot be written ({exc.strerror or exc})")
+    except ValueError as exc:
+        return _error(None, str(exc))
     try:
         return _run(args, report)
     except KeyboardInterrupt:

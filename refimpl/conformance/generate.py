@@ -8,11 +8,13 @@ version and the cases, so regenerating gives identical bytes (a test checks the 
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Any
 
 from .. import __version__
 from .._validation import fail
+from ..files import always, open_regular, printable, write_file
 from ..paper import entry_of_vector
 from .cases import FILES, FLAGS, VectorFile
 from .neutral import check_language_neutral
@@ -68,25 +70,66 @@ def build_files() -> dict[str, str]:
     for name, text in texts.items():
         check_ties(name, documents[name]["cases"])
         check_language_neutral(name, text)
-    texts[SCHEMA_FILE] = (VECTORS_DIR / SCHEMA_FILE).read_text(encoding="utf-8")
+    with open_regular(VECTORS_DIR / SCHEMA_FILE) as handle:
+        texts[SCHEMA_FILE] = handle.read().decode("utf-8")
     return texts
 
 
-def write_vectors(directory: str | Path) -> list[Path]:
-    """Write every vector file and the schema into ``directory`` (created if missing); return the paths."""
+_MARKS = (b'"schema": "refimpl-conformance-vectors/', b'"$id": "urn:refimpl:conformance-vectors:')
+
+
+def _is_ours(path: Path) -> bool:
+    """Whether ``path`` is a regular file (not a link) that refimpl's generator wrote: a vector file or the
+    schema, known by its header."""
+    if path.is_symlink() or not path.is_file():
+        return False
+    try:
+        head = _read_head(path)
+    except (OSError, ValueError):
+        return False
+    return any(mark in head for mark in _MARKS)
+
+
+def _read_head(path: Path, size: int = 512) -> bytes:
+    """The first ``size`` bytes of the regular file ``path``."""
+    with open_regular(path) as handle:
+        return handle.read(size)
+
+
+def _check_folder(folder: Path, names: list[str], force: bool) -> None:
+    """Refuse, before any work, a ``folder`` the vectors may not be written into (A-266): a file or a
+    link, or, without ``force``, a non-empty folder that is not a vector set (every entry one of the
+    generator's files, written by it); with ``force`` the generator's names are replaced (a link as a
+    name, never through it) and every other entry is left alone."""
+    if folder.is_symlink() or (folder.exists() and not folder.is_dir()):
+        fail("directory", printable(folder), "is a file or a link, not a folder for the vectors")
+    if force or not folder.is_dir():
+        return
+    entries = sorted(os.listdir(folder))
+    foreign = [name for name in entries if name not in names or not _is_ours(folder / name)]
+    if foreign:
+        fail("directory", printable(folder), f"holds files that are not refimpl's vectors "
+             f"({', '.join(map(printable, foreign[:3]))}{' …' if len(foreign) > 3 else ''}); refimpl writes "
+             "only into an empty folder or a vector set: give --force (force=True) to write its files beside "
+             "them")  # fmt: skip
+
+
+def write_vectors(directory: str | Path, *, force: bool = False) -> list[Path]:
+    """Write every vector file and the schema into ``directory`` (created if missing); return the paths.
+
+    A non-empty folder that is not a vector set is refused unless ``force``; each file is written by
+    :func:`refimpl.files.write_file` (atomically, never through a link, A-261, A-266)."""
     if isinstance(directory, bool) or not isinstance(directory, (str, Path)):
         fail("directory", directory, "must be a str or pathlib.Path", TypeError)
+    if not isinstance(force, bool):
+        fail("force", force, "must be True or False", TypeError)
     folder = Path(directory)
-    if folder.exists() and not folder.is_dir():
-        fail("directory", str(folder), "must be a directory")
+    names = [f"{spec.name}.json" for spec in FILES] + [SCHEMA_FILE]
+    _check_folder(folder, names, force)
     texts = build_files()
     folder.mkdir(parents=True, exist_ok=True)
-    paths = []
-    for name, text in texts.items():
-        path = folder / name
-        path.write_text(text, encoding="utf-8", newline="\n")
-        paths.append(path)
-    return paths
+    replace = always if force else _is_ours
+    return [write_file(folder / name, text.encode("utf-8"), replace=replace) for name, text in texts.items()]
 
 
 def files_table(directory: str | Path | None = None) -> str:

@@ -9,12 +9,15 @@ import time
 from pathlib import Path
 from typing import Any
 
+from ..files import printable
 from ..policy_store import SHIPPED, load_policies
 from ..readings import READINGS
 from .report import format_study, study_json, write_heatmap
 from .study import MISSIONS, SEEDS, dask_executor, sensitivity, variants
 
 __all__ = ["register"]
+
+HEATMAP = "sensitivity.png"
 
 _EPILOG = """examples:
   refimpl sensitivity --out out/                      # the full study: 1,000 missions per row
@@ -98,7 +101,9 @@ def register(subparsers: Any) -> None:
 
 def _cmd_sensitivity(args: argparse.Namespace) -> int:
     from ..cli import progress_bar  # the command line's optional tqdm bar
+    from ..cli_safety import check_figure_targets
 
+    check_figure_targets(args.out, [HEATMAP])  # before any work: only refimpl's own figure is replaced
     policies = load_policies(args.weights)
     trained = {label: load_policies(folder) for label, folder in args.trained}
     chosen = variants(args.readings, companion=not args.no_companion)  # checks the names first
@@ -129,11 +134,11 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
         slow = ", ".join(variant for variant, _ in engines)
         print(f"run by the reference loop (the twin does not run them yet): {slow}", file=sys.stderr)
     try:
-        path = write_heatmap(study, args.out / "sensitivity.png")
+        path = write_heatmap(study, args.out / HEATMAP)
     except ImportError as exc:
         print(f"figure skipped: {exc}", file=sys.stderr)
     else:
-        print(f"figure: {path}", file=sys.stderr)
+        print(f"figure: {printable(path)}", file=sys.stderr)
     return 0
 
 

@@ -11,6 +11,7 @@ import numpy as np
 
 from .._validation import fail
 from ..experiments import PAPER_TABLE_I
+from ..files import write_figure
 from .study import Effect, Study
 
 __all__ = ["Gap", "format_study", "iteration_gap", "study_json", "write_heatmap"]
@@ -177,9 +178,10 @@ def write_heatmap(study: Study, path: Path) -> Path:
                  "evaluated (reward readings need retrained weights)")  # fmt: skip
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    try:
+        return write_figure(fig, path, format=path.suffix[1:].lower() or "png", dpi=110)
+    finally:
+        plt.close(fig)
 
 
 def study_json(study: Study) -> dict[str, object]:

@@ -26,6 +26,7 @@ from refimpl.policy_store import load_policies, save_policies
 ROOT = Path(__file__).resolve().parents[2]
 CHILD = """
 import atexit, os, sys, time
+import refimpl.files as files
 import refimpl.policy_store as store
 stop_at, calls = int(sys.argv[1]), []
 class Pausing:
@@ -44,7 +45,7 @@ def pausing(name):
 proxy = Pausing()
 for name in ("open", "write", "fsync", "close", "mkdir", "rename", "replace", "unlink", "lstat"):
     setattr(proxy, name, pausing(name))
-store.os = proxy
+store.os = files.os = proxy  # the policy store and its one writer
 atexit.register(lambda: sys.stderr.write("CALLS " + " ".join(calls) + "\\n"))
 from refimpl.cli import main
 sys.exit(main(["train", "--out", sys.argv[2], "--episodes", "5", "--seed", sys.argv[3], "--force"]))
@@ -205,9 +206,12 @@ def test_a_full_disk_leaves_the_old_set_and_no_debris(tiny_set, tmp_path, monkey
     target = tmp_path / "weights"
     shutil.copytree(folder, target)
     before = fingerprint(target)
+    import refimpl.files as files
     import refimpl.policy_store as store
 
-    monkeypatch.setattr(store, "os", FullDisk(n))
+    full = FullDisk(n)
+    monkeypatch.setattr(store, "os", full)
+    monkeypatch.setattr(files, "os", full)  # the one writer of the set's files
     with pytest.raises(OSError, match="No space left on device"):
         save_policies(results[::-1], target, force=True)
     monkeypatch.undo()
@@ -222,7 +226,8 @@ def test_a_full_disk_is_one_line_from_the_cli(tmp_path):
         "class Full:\n"
         "    def __getattr__(self, name): return getattr(os, name)\n"
         "    def write(self, fd, data): raise OSError(errno.ENOSPC, 'No space left on device')\n"
-        "store.os = Full()\n"
+        "import refimpl.files as files\n"
+        "store.os = files.os = Full()\n"
         "from refimpl.cli import main\n"
         f"sys.exit(main(['train', '--out', {str(tmp_path / 'w')!r}, '--episodes', '5']))\n"
     )

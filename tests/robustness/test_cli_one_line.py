@@ -63,7 +63,7 @@ def one_line(result, status, pattern):
         ),
         (["train", "--out", SHIPPED, "--episodes", 5], r"already holds a policy set; give --force"),
         (["train", "--out", "{tmp}/file", "--episodes", 5], r"is a file or a link, not a folder"),
-        (["reproduce", "--out", "{tmp}/file"], r"--out=.*file'?: is a file, not a folder"),
+        (["reproduce", "--out", "{tmp}/file"], r"--out=.*file'?: is a file or a link, not a folder"),
         (["reproduce", "--out", "{tmp}/foreign"], r"fig2_training_reward.png exists and was not written by"),
         (["conformance", "--adapter", "no_such_module:factory"], r"no_such_module"),
     ],

@@ -142,6 +142,7 @@ def test_promise_policy_sets_are_saved_atomically(tmp_path, monkeypatch):
     saves are in test_atomic_saves.py)."""
     import os
 
+    import refimpl.files as files
     import refimpl.policy_store as store
 
     folder = one_set(tmp_path / "set")
@@ -157,6 +158,7 @@ def test_promise_policy_sets_are_saved_atomically(tmp_path, monkeypatch):
     config = TrainingConfig(n_rooms=2, n_agents=1, transitions=2, hidden=(3,))
     network = QNetwork.init(6, 3, (3,), rng=np.random.default_rng(1))
     monkeypatch.setattr(store, "os", FullDisk())
+    monkeypatch.setattr(files, "os", FullDisk())  # the one writer of the set's files
     with pytest.raises(OSError, match="No space"):
         save_policies([TrainingResult(config, 1, (network,), np.zeros(3), 2)], folder, force=True)
     monkeypatch.undo()
