@@ -13,6 +13,7 @@ The public API, by section of the paper:
   :func:`replay_mission`, :class:`QPolicy`, :class:`Greedy` (BM), :func:`evaluate`, :func:`wilson_interval`
 """
 
+from . import _startup  # noqa: F401  (first: a signal while the command starts is one line, A-262)
 from .baselines import Greedy
 from .completion import coordinated_action, mission_complete, record_end
 from .consensus import average_consensus, consensus_step, novelty_biased_consensus

@@ -72,6 +72,7 @@ def _say(text: str) -> None:
 def guarded(run: Callable[[], int], *, debug: bool = False) -> int:
     """Run a command; turn every exception into one line on stderr and an exit status (A-154)."""
     previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    interrupt = signal.signal(signal.SIGINT, signal.default_int_handler)  # Ctrl-C: KeyboardInterrupt
     try:
         return run()
     except KeyboardInterrupt:
@@ -98,6 +99,7 @@ def guarded(run: Callable[[], int], *, debug: bool = False) -> int:
         return EXIT_INTERNAL
     finally:
         signal.signal(signal.SIGTERM, previous)
+        signal.signal(signal.SIGINT, interrupt)
 
 
 # --- figures -----------------------------------------------------------------------------------------

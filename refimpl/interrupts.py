@@ -1,14 +1,16 @@
 """Ctrl-C and SIGTERM held back while a few system calls must all happen (a swap of folders, the stop of
-a pool's workers)."""
+a pool's workers), and ended in one line while the command line starts."""
 
 from __future__ import annotations
 
 import contextlib
+import os
 import signal
+import sys
 import threading
 from collections.abc import Iterator
 
-__all__ = ["signals_deferred"]
+__all__ = ["blocked", "exit_on_signals", "signals_deferred"]
 
 
 @contextlib.contextmanager
@@ -32,3 +34,35 @@ def signals_deferred() -> Iterator[None]:
                 handler(number, None)
             elif handler == signal.SIG_DFL:
                 signal.raise_signal(number)
+
+
+@contextlib.contextmanager
+def blocked(*numbers: int) -> Iterator[None]:
+    """Block the signals ``numbers`` in this thread for the block's duration: they stay pending and
+    arrive when it ends. A process or thread started inside inherits the block (a process even across
+    ``exec``), so it cannot meet the signal before it has set its own handling up (A-262)."""
+    if not hasattr(signal, "pthread_sigmask"):  # pragma: no cover - not on the platforms CI runs
+        yield
+        return
+    before = signal.pthread_sigmask(signal.SIG_BLOCK, numbers)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, before)
+
+
+def exit_on_signals() -> None:
+    """While the command line starts (its imports, its arguments), Ctrl-C or SIGTERM end the process at
+    once with one line, exit 130 or 143: nothing is written or started yet (A-262). The command's own
+    run then takes the signals over (:func:`refimpl.cli_safety.guarded`)."""
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGINT, _exit_now)
+        signal.signal(signal.SIGTERM, _exit_now)
+
+
+def _exit_now(number: int, frame: object) -> None:
+    word, status = ("interrupted", 130) if number == signal.SIGINT else ("terminated", 143)
+    with contextlib.suppress(OSError):
+        sys.stdout.flush()
+    os.write(2, f"refimpl: {word}\n".encode())
+    os._exit(status)

@@ -21,7 +21,7 @@ from typing import Any, TypeVar
 from ._validation import check_int, fail
 from .evaluation import Evaluation
 from .fast import evaluate_batched
-from .interrupts import signals_deferred
+from .interrupts import blocked, signals_deferred
 
 __all__ = ["EvaluationTask", "evaluate_sweep", "note", "pool_map", "run_evaluation", "sweep"]
 
@@ -105,7 +105,8 @@ class _Pool:
                     target=_serve, args=(theirs, initializer, initargs), daemon=True, name="refimpl-worker"
                 )
                 self.workers.append((process, ours))
-                process.start()
+                with blocked(signal.SIGINT, signal.SIGTERM):  # until the worker handles them itself
+                    process.start()
                 theirs.close()
         except BaseException:
             self.stop()
@@ -197,6 +198,8 @@ def _serve(
     global _CONNECTION
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    if hasattr(signal, "pthread_sigmask"):  # blocked by the parent while this process started
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
     _CONNECTION = connection
     if initializer is not None:
         initializer(*initargs)

@@ -16,7 +16,7 @@ from __future__ import annotations
 import json
 import math
 import re
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -25,6 +25,7 @@ from .._validation import read_bounded
 __all__ = [
     "ATOL_MAX",
     "MAX_BYTES",
+    "MAX_CONTAINERS",
     "MAX_DEPTH",
     "RTOL_MAX",
     "SCHEMA_NAME",
@@ -38,6 +39,7 @@ SCHEMA_NAME = "refimpl-conformance-vectors/1"
 MAX_BYTES = 16 * 2**20
 """Largest vector file read (the shipped ones total about 130 kB)."""
 MAX_DEPTH = 64
+MAX_CONTAINERS = 100_000  # arrays and objects in one vector file: 110 × the shipped files' 904 (A-268)
 """Deepest nesting of arrays and objects in a vector file (the shipped ones reach 7)."""
 RTOL_MAX, ATOL_MAX = 1e-3, 1e-6
 """Upper bounds of a file's tolerances: looser ones would let wrong answers pass."""
@@ -106,7 +108,14 @@ def read_document(path: Path) -> Any:
         size = path.stat().st_size
         if size > MAX_BYTES:
             raise VectorFileError([f"{where}: {size} bytes is larger than the limit of {MAX_BYTES}"])
-        text = read_bounded(path, MAX_BYTES).decode("utf-8")
+        data = read_bounded(path, MAX_BYTES)
+        containers = data.count(b"[") + data.count(b"{")  # strings' brackets too: an upper bound
+        if containers > MAX_CONTAINERS:
+            raise VectorFileError([f"{where}: holds {containers:,} arrays and objects, more than the limit "
+                                   f"of {MAX_CONTAINERS:,} (A-268)"])  # fmt: skip
+        text = data.decode("utf-8")
+    except VectorFileError:
+        raise
     except UnicodeDecodeError as exc:
         raise VectorFileError([f"{where}: is not UTF-8 text ({exc.reason} at byte {exc.start})"]) from None
     except ValueError as exc:  # not a regular file (A-260), or grown past the limit while read
@@ -209,25 +218,45 @@ class _Checker:
                     self.add(f"{place}.match", f"is not a regular expression ({exc})")
 
     def walk(self, place: str, value: Any, depth: int) -> None:
-        """Numbers other languages read differently, duplicate keys and nesting beyond MAX_DEPTH."""
+        """Numbers other languages read differently, duplicate keys and nesting beyond MAX_DEPTH.
+
+        Depth first, one iterator per open container and no path built until a problem needs it: the
+        walk holds memory for the depth, not for the size, of the value (A-268)."""
         found: dict[str, str] = {}
-        stack = [(value, "", depth)]
+        keys: list[Any] = []  # the keys from ``value`` down to the container being walked
+        stack: list[Iterator[tuple[Any, Any]]] = [iter([(None, value)])]
         while stack:
-            item, path, level = stack.pop()
+            step = next(stack[-1], None)
+            if step is None:
+                stack.pop()
+                if keys:
+                    keys.pop()
+                continue
+            key, item = step
             if isinstance(item, _BadNumber):
-                found.setdefault("number", f"{path or 'value'}: {item.text} is not a finite JSON number")
+                where = _path(keys, key) or "value"
+                found.setdefault("number", f"{where}: {item.text} is not a finite JSON number")
             elif isinstance(item, (dict, list)):
-                if level >= MAX_DEPTH:
-                    found.setdefault("depth", f"{path or 'value'}: nested deeper than {MAX_DEPTH} levels")
+                if depth + len(stack) - 1 >= MAX_DEPTH:
+                    where = _path(keys, key) or "value"
+                    found.setdefault("depth", f"{where}: nested deeper than {MAX_DEPTH} levels")
                     continue
                 if isinstance(item, _Duplicated):
-                    found.setdefault("key", f"{path or 'object'}: the key {item.duplicate!r} occurs twice")
-                pairs = item.items() if isinstance(item, dict) else enumerate(item)
-                for key, child in pairs:
-                    step = f"[{key}]" if isinstance(key, int) else f".{key}" if path else str(key)
-                    stack.append((child, path + step, level + 1))
+                    where = _path(keys, key) or "object"
+                    found.setdefault("key", f"{where}: the key {item.duplicate!r} occurs twice")
+                if key is not None or stack[1:]:
+                    keys.append(key)
+                stack.append(iter(item.items() if isinstance(item, dict) else enumerate(item)))
         for problem in found.values():
             self.add(place, problem)
+
+
+def _path(keys: list[Any], key: Any) -> str:
+    """The dotted path of ``key`` below ``keys`` (``a.b[3].c``), as the problems name a place."""
+    path = ""
+    for step in [*keys, key] if key is not None else keys:
+        path += f"[{step}]" if isinstance(step, int) else f".{step}" if path else str(step)
+    return path
 
 
 def check_document(document: Any, where: str) -> list[str]:

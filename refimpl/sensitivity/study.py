@@ -16,6 +16,7 @@ import logging
 import math
 import multiprocessing
 import re
+import signal
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from concurrent.futures import Executor
 from contextlib import AbstractContextManager, contextmanager
@@ -31,7 +32,7 @@ from ..distribution import agent_counts
 from ..evaluation import Z_95, mission_generators
 from ..experiments import PSE, SCENARIOS, table_rows_for
 from ..fast import run_mission_batched, twin_runs
-from ..interrupts import signals_deferred
+from ..interrupts import blocked, signals_deferred
 from ..mission import run_mission
 from ..options import MissionOptions
 from ..policy_store import StoredPolicy, scenario_label
@@ -499,7 +500,9 @@ def _dask_executor(scheduler: str | None, workers: int | None) -> Iterator[Execu
         return
     cluster = client = None
     try:
-        with signals_deferred():  # a cluster half started cannot be stopped: Ctrl-C waits for its start
+        # A cluster half started cannot be stopped: Ctrl-C and SIGTERM wait for its start. Its processes
+        # and threads start with Ctrl-C blocked, for good: a terminal's Ctrl-C stops them through the parent.
+        with signals_deferred(), blocked(signal.SIGINT):
             cluster = LocalCluster(
                 n_workers=workers, threads_per_worker=1, dashboard_address=None, silence_logs=logging.ERROR
             )

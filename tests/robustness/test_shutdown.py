@@ -1,0 +1,160 @@
+"""Every pool refimpl starts ends cleanly (issue 21, A-262): Ctrl-C, SIGTERM or a worker's death during a
+real ``refimpl sensitivity`` (local processes, and a Dask LocalCluster with the dask extra) stop every
+worker and print one line, exit 130 / 143 / 2 within seconds, with no traceback and no process left.
+
+Ctrl-C goes to the whole process group, as a terminal sends it; SIGTERM to the process only, as ``kill``
+sends it. Each run is in a session of its own, so the test can see every process it left behind.
+"""
+
+import contextlib
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+ENV = os.environ | {"PYTHONPATH": str(ROOT)}
+STUDY = ["sensitivity", "--readings", "alignment,drift", "--missions", "400"]
+
+
+def start(argv, **options):
+    command = [sys.executable, "-m", "refimpl.cli", *map(str, argv)]
+    return subprocess.Popen(
+        command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=ENV,
+        start_new_session=True, **options,
+    )  # fmt: skip
+
+
+def group_left(pid, grace=5.0):
+    """The processes of the session ``pid`` led (zombies too), after up to ``grace`` seconds for them to
+    go."""
+    deadline = time.monotonic() + grace
+    while True:
+        found = subprocess.run(["ps", "-eo", "pid=,sid="], capture_output=True, text=True).stdout
+        alive = [row[0] for row in map(str.split, found.splitlines()) if row[1:] == [str(pid)]]
+        if not alive or time.monotonic() > deadline:
+            return alive
+        time.sleep(0.2)
+
+
+def stopped(process, send):
+    """Send the signal, then (exit status, seconds to exit, stderr, processes left)."""
+    send()
+    sent = time.monotonic()
+    try:
+        _, err = process.communicate(timeout=60)
+        seconds = time.monotonic() - sent
+    finally:
+        left = group_left(process.pid)
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(process.pid, signal.SIGKILL)
+        process.wait()
+    return process.returncode, seconds, err, left
+
+
+def check(result, status, word):
+    code, seconds, err, left = result
+    assert code == status, err
+    assert "Traceback" not in err and err.strip().splitlines()[-1] == f"refimpl: {word}", err
+    assert [line for line in err.strip().splitlines() if not line.startswith("sensitivity: ")] == [
+        f"refimpl: {word}"
+    ], err  # one line (a log's progress lines aside)
+    assert seconds < 20 and left == [], (seconds, left)
+    return seconds
+
+
+def ctrl_c(process):
+    return lambda: os.killpg(process.pid, signal.SIGINT)
+
+
+def sigterm(process):
+    return lambda: process.send_signal(signal.SIGTERM)
+
+
+SIGNALS = [(ctrl_c, 130, "interrupted"), (sigterm, 143, "terminated")]
+
+
+@pytest.mark.parametrize("delay", [0.3, 1.5, 3.0])
+@pytest.mark.parametrize(
+    ("send", "status", "word"), [(ctrl_c, 130, "interrupted"), (sigterm, 143, "terminated")]
+)
+def test_a_signal_stops_a_local_study_in_one_line(tmp_path, delay, send, status, word):
+    process = start([*STUDY, "--out", tmp_path])
+    time.sleep(delay)  # while it starts, loads the policies, or runs its tasks
+    check(stopped(process, send(process)), status, word)
+    assert not (tmp_path / "sensitivity.png").exists()
+
+
+def test_a_dead_worker_stops_the_study_in_one_line(tmp_path):
+    process = start([*STUDY, "--out", tmp_path])
+    deadline, workers = time.monotonic() + 60, []
+    while not workers and time.monotonic() < deadline:
+        time.sleep(0.2)
+        found = subprocess.run(["pgrep", "-P", str(process.pid)], capture_output=True, text=True).stdout
+        workers = [int(pid) for pid in found.split()]
+    assert workers, "no worker started"
+    time.sleep(0.5)
+    code, seconds, err, left = stopped(process, lambda: os.kill(workers[0], signal.SIGKILL))
+    assert code == 2 and "Traceback" not in err, err
+    assert err.strip().splitlines()[-1].startswith("refimpl: error: a worker process of the sweep died")
+    assert "killed by SIGKILL" in err and seconds < 20 and left == []
+
+
+OUT_OF_MEMORY = textwrap.dedent(
+    """
+    import resource, sys
+    from refimpl.cli_safety import guarded
+    from refimpl.sweeps import sweep
+
+    def hungry(gib):
+        resource.setrlimit(resource.RLIMIT_AS, (1 << 30, resource.RLIM_INFINITY))
+        return len(bytearray(gib << 30))
+
+    sys.exit(guarded(lambda: sweep(hungry, [2, 2, 2])))
+    """
+)
+
+
+def test_a_worker_out_of_memory_under_rlimit_as_is_one_line(tmp_path):
+    """A worker whose address space is limited runs out of memory: the parent stops the pool and prints
+    one line (exit 2), in seconds, with no worker left."""
+    process = subprocess.Popen(
+        [sys.executable, "-c", OUT_OF_MEMORY], stderr=subprocess.PIPE, text=True, env=ENV,
+        start_new_session=True,
+    )  # fmt: skip
+    code, seconds, err, left = stopped(process, lambda: None)
+    assert code == 2 and err.strip().splitlines() == ["refimpl: error: out of memory (give smaller sizes; "
+                                                      "see docs/security.md, Resources)"], err  # fmt: skip
+    assert seconds < 20 and left == []
+
+
+@pytest.mark.parametrize(
+    ("send", "status", "word"), [(ctrl_c, 130, "interrupted"), (sigterm, 143, "terminated")]
+)
+@pytest.mark.parametrize("delay", [1.0, 6.0])
+def test_a_signal_stops_a_dask_local_cluster_in_one_line(tmp_path, delay, send, status, word):
+    pytest.importorskip("distributed")
+    process = start([*STUDY, "--scheduler", "local", "--workers", "2", "--out", tmp_path])
+    time.sleep(delay)  # while the cluster starts, or while it runs the tasks
+    check(stopped(process, send(process)), status, word)
+
+
+def test_absurd_study_sizes_and_worker_counts_are_refused_before_any_work():
+    for argv, pattern in (
+        (["--missions", 10**12], "--missions=1000000000000 --seeds=4 seeds: the run needs up to"),
+        (["--scheduler", "local", "--workers", 10**6], "--workers=1000000: must lie in 1 …"),
+        (["--seeds", ",".join(map(str, range(4000))), "--missions", 10**5], "needs up to"),
+    ):
+        started = time.monotonic()
+        done = subprocess.run(
+            [sys.executable, "-m", "refimpl.cli", "sensitivity", *map(str, argv)],
+            capture_output=True, text=True, env=ENV, timeout=60, check=False,
+        )  # fmt: skip
+        assert done.returncode == 2 and done.stderr.count("\n") == 1, done.stderr
+        assert done.stderr.startswith("refimpl: error: ") and pattern in done.stderr
+        assert time.monotonic() - started < 10
