@@ -208,3 +208,88 @@ def test_promise_import_needs_numpy_only():
     code = f"import sys, refimpl; print(sorted(m for m in {extras} if m in sys.modules))"
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False)
     assert result.stdout.strip() == "[]", result.stderr
+
+
+def test_promise_only_regular_files_are_read(tmp_path):
+    folder = one_set(tmp_path / "set")
+    os.mkfifo(folder / "fifo")
+    (folder / "2Lx1A-rewards.npy").unlink()
+    (folder / "2Lx1A-rewards.npy").symlink_to("fifo")  # inside the folder, to a FIFO nobody writes
+    with pytest.raises(ValueError, match=r"2Lx1A-rewards\.npy'?: is a FIFO \(named pipe\), not a regular"):
+        load_policies(folder)
+
+
+def test_promise_vector_files_are_bounded_in_values(tmp_path):
+    from refimpl.conformance.vector_schema import MAX_CONTAINERS
+
+    path = tmp_path / "completion.json"
+    path.write_text("[" + ",".join(["[]"] * MAX_CONTAINERS) + "]")
+    with pytest.raises(ValueError, match=r"holds 100,001 arrays and objects, more than the limit of 100,000"):
+        load_file(path)
+
+
+def test_promise_loads_follow_a_replacing_save(tmp_path, monkeypatch):
+    """A save swaps a new set in while a load is between its manifest and its files: the load follows
+    the swap and returns the whole new set (the real race: test_load_races.py)."""
+    import refimpl.policy_store as store
+
+    folder = one_set(tmp_path / "set")
+    config = TrainingConfig(n_rooms=2, n_agents=1, transitions=1, hidden=(3,))
+    network = QNetwork.init(6, 3, (3,), rng=np.random.default_rng(7))
+    real, swapped = store._load_entry, []
+
+    def swapping(*args):
+        if not swapped:
+            swapped.append(save_policies([TrainingResult(config, 7, (network,), np.ones(2), 1)], folder,
+                                         force=True))  # fmt: skip
+        return real(*args)
+
+    monkeypatch.setattr(store, "_load_entry", swapping)
+    assert load_policies(folder)["2Lx1A"].seed == 7 and swapped
+
+
+def test_promise_a_second_train_is_refused_before_it_trains(tmp_path):
+    from refimpl.policy_store import locked_target
+
+    with locked_target(tmp_path / "set"):  # as a running train holds it
+        result = refimpl("train", "--out", tmp_path / "set", "--episodes", 5)
+    assert result.returncode == 2 and "is being written by another process" in result.stderr
+    assert "training" not in result.stderr.split("error:")[0]
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
+def test_promise_writers_keep_the_users_files(tmp_path):
+    (tmp_path / "vectors").mkdir()
+    (tmp_path / "vectors" / "mine.txt").write_text("mine")
+    result = refimpl("vectors", "generate", tmp_path / "vectors")
+    assert result.returncode == 2 and "holds files that are not refimpl's vectors (mine.txt)" in result.stderr
+    assert sorted(p.name for p in (tmp_path / "vectors").iterdir()) == ["mine.txt"]
+    (tmp_path / "target").write_text("the user's")
+    (tmp_path / "agent.npz").symlink_to(tmp_path / "target")
+    QNetwork.init(2, 2, (2,), rng=np.random.default_rng(0)).save(tmp_path / "agent.npz")
+    assert (tmp_path / "target").read_text() == "the user's"  # the link replaced, not written through
+
+
+def test_promise_every_pool_stops_in_one_line(tmp_path):
+    code = (
+        "import os, signal, sys\n"
+        "from refimpl.cli_safety import guarded\n"
+        "from refimpl.sweeps import sweep\n"
+        "def die(_): os.kill(os.getpid(), signal.SIGKILL)\n"
+        "if __name__ == '__main__':\n"
+        "    sys.exit(guarded(lambda: sweep(die, [1, 2])))\n"
+    )
+    script = tmp_path / "die.py"
+    script.write_text(code)
+    command = [sys.executable, str(script)]
+    env = os.environ | ENV
+    result = subprocess.run(command, capture_output=True, text=True, env=env, timeout=60, check=False)
+    assert result.returncode == 2 and result.stderr.count("\n") == 1 and "Traceback" not in result.stderr
+    assert "a worker process of the sweep died (killed by SIGKILL" in result.stderr
+
+
+def test_promise_study_sizes_are_refused_up_front():
+    result = refimpl("sensitivity", "--scheduler", "local", "--workers", 10**6)
+    assert result.returncode == 2 and result.stderr.count("\n") == 1 and "--workers=1000000" in result.stderr
+    result = refimpl("sensitivity", "--missions", 10**12)
+    assert result.returncode == 2 and "needs up to" in result.stderr and "available" in result.stderr
