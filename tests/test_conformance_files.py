@@ -139,7 +139,7 @@ RAW = {  # files whose hostility lies in the JSON text itself
         lambda text: text.replace('"dim_s_env": 25', '"dim_s_env": 25, "dim_s_env": 26', 1),
         "case 'num_subenvironments/25-rooms': inputs: the key 'dim_s_env' occurs twice",
     ),
-    "recursion": (lambda text: "[" * 200_000 + "]" * 200_000, "is nested too deeply to read"),
+    "recursion": (lambda text: "[" * 50_000 + "]" * 50_000, "is nested too deeply to read"),
     "not-json": (lambda text: text[:-10], "is not valid JSON"),
     "not-an-object": (lambda text: "[1, 2]", "is not a vector file: it must be a JSON object, got an array"),
 }

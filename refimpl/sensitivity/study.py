@@ -15,6 +15,7 @@ import contextlib
 import logging
 import math
 import multiprocessing
+import os
 import re
 import signal
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
@@ -502,7 +503,7 @@ def _dask_executor(scheduler: str | None, workers: int | None) -> Iterator[Execu
     try:
         # A cluster half started cannot be stopped: Ctrl-C and SIGTERM wait for its start. Its processes
         # and threads start with Ctrl-C blocked, for good: a terminal's Ctrl-C stops them through the parent.
-        with signals_deferred(), blocked(signal.SIGINT):
+        with signals_deferred(), blocked(signal.SIGINT), _quiet_resource_tracker():
             cluster = LocalCluster(
                 n_workers=workers, threads_per_worker=1, dashboard_address=None, silence_logs=logging.ERROR
             )
@@ -514,6 +515,23 @@ def _dask_executor(scheduler: str | None, workers: int | None) -> Iterator[Execu
         raise
     client.close()
     cluster.close()
+
+
+@contextmanager
+def _quiet_resource_tracker() -> Iterator[None]:
+    """Start processes (the cluster's workers and multiprocessing's resource tracker) whose warnings about
+    the semaphores of killed workers are silenced: after an abandoned cluster (A-262) the tracker would
+    print them to the terminal once the command has exited."""
+    quiet = "ignore::UserWarning:multiprocessing.resource_tracker"
+    before = os.environ.get("PYTHONWARNINGS")
+    os.environ["PYTHONWARNINGS"] = quiet if not before else f"{before},{quiet}"
+    try:
+        yield
+    finally:
+        if before is None:
+            del os.environ["PYTHONWARNINGS"]
+        else:
+            os.environ["PYTHONWARNINGS"] = before
 
 
 @contextmanager
@@ -531,8 +549,8 @@ def _worker_deaths() -> Iterator[None]:
 
 def _abandon(cluster: Any, client: Any) -> None:
     """Stop a LocalCluster at once after Ctrl-C, SIGTERM or an error (A-262): Dask's logs silenced, its
-    worker processes killed and joined, then the cluster and client closed within seconds, whatever
-    they say."""
+    worker processes killed and joined, then the client and cluster closed within seconds, whatever
+    they say, and the cluster marked closed."""
     with signals_deferred():
         logging.getLogger("distributed").setLevel(logging.CRITICAL + 1)
         workers = multiprocessing.active_children()
@@ -544,3 +562,7 @@ def _abandon(cluster: Any, client: Any) -> None:
             if closing is not None:
                 with contextlib.suppress(Exception):
                     closing.close(timeout=2)
+        if cluster is not None:  # closed as far as it goes: Dask's exit hook would wait 10 s more for it
+            from distributed.core import Status
+
+            cluster.status = Status.closed
