@@ -185,16 +185,16 @@ def mission_bytes(rooms: int, agents: int, max_steps: int) -> int:
 
 def study_mission_bytes(rooms: int, agents: int) -> int:
     """Worst-case bytes one mission of the sensitivity study holds while its task runs (no trace is kept):
-    128 B × agents × (rooms + 1) plus 8 kB, over twice the 15.9 kB measured for 25Lx8A (A-263)."""
+    128 B × agents × (rooms + 1) plus 8 kB, over twice the 15.9 kB measured for 25Lx8A (A-269)."""
     return 8192 + 128 * agents * (rooms + 1)
 
 
-WORKER_BYTES = 256 << 20  # a worker process's own memory (interpreter, numpy, Dask), A-263
-WORKERS_PER_CORE = 8  # beyond this, more single-threaded workers only share the same cores (A-263)
+WORKER_BYTES = 256 << 20  # a worker process's own memory (interpreter, numpy, Dask), A-269
+WORKERS_PER_CORE = 8  # beyond this, more single-threaded workers only share the same cores (A-269)
 
 
 def _check_study(args: argparse.Namespace) -> None:
-    """The up-front checks of ``sensitivity`` (A-263): the workers within bounds, the missions of one
+    """The up-front checks of ``sensitivity`` (A-269): the workers within bounds, the missions of one
     task within one process's memory, and every worker's task and the results within the machine's."""
     from .sensitivity.study import variants
 
@@ -221,7 +221,7 @@ def _check_study(args: argparse.Namespace) -> None:
 
 def check_sizes(args: argparse.Namespace) -> None:
     """The up-front size checks of ``evaluate``, ``reproduce``, ``train`` and ``sensitivity`` (A-156,
-    A-263)."""
+    A-269)."""
     if args.command == "sensitivity":
         _check_study(args)
     if args.command == "evaluate":  # sizes below 1 are left to the library, which names the rule
