@@ -19,15 +19,15 @@ import contextlib
 import os
 import shutil
 import signal
-import struct
 import sys
+import tempfile
 import traceback
-import zlib
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from types import FrameType
 
 from .experiments import SCENARIOS
+from .files import PNG_MARK, is_marked_png, marked_png, open_regular, printable, write_file
 from .policies import PolicyError
 
 __all__ = [
@@ -55,9 +55,6 @@ EXPECTED: tuple[type[BaseException], ...] = (
     PolicyError,
     MemoryError,
 )
-PNG_MARK = b"Comment\x00written by refimpl reproduce"
-_PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
-_AFTER_IHDR = 8 + 25  # the signature, then IHDR: length, type, 13 bytes of data, CRC
 
 
 class Terminated(BaseException):
@@ -75,6 +72,7 @@ def _say(text: str) -> None:
 def guarded(run: Callable[[], int], *, debug: bool = False) -> int:
     """Run a command; turn every exception into one line on stderr and an exit status (A-154)."""
     previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    interrupt = signal.signal(signal.SIGINT, signal.default_int_handler)  # Ctrl-C: KeyboardInterrupt
     try:
         return run()
     except KeyboardInterrupt:
@@ -101,53 +99,39 @@ def guarded(run: Callable[[], int], *, debug: bool = False) -> int:
         return EXIT_INTERNAL
     finally:
         signal.signal(signal.SIGTERM, previous)
+        signal.signal(signal.SIGINT, interrupt)
 
 
 # --- figures -----------------------------------------------------------------------------------------
 
 
-def _is_marked(path: Path) -> bool:
-    with open(path, "rb") as handle:
-        head = handle.read(_AFTER_IHDR + 12 + len(PNG_MARK))
-    return head.startswith(_PNG_SIGNATURE) and PNG_MARK in head
-
-
 def check_figure_targets(folder: Path, names: Sequence[str]) -> None:
     """Refuse, before any work, an output folder where a figure would replace a file refimpl did not
-    write (A-155): only a PNG that carries refimpl's mark may be overwritten."""
-    if folder.exists() and not folder.is_dir():
-        raise ValueError(f"--out={str(folder)!r}: is a file, not a folder")
+    write (A-155): only a PNG that carries refimpl's mark may be overwritten, and never through a link."""
+    if folder.is_symlink() or (folder.exists() and not folder.is_dir()):
+        raise ValueError(f"--out={printable(folder)!r}: is a file or a link, not a folder")
     for name in names:
         path = folder / name
-        if path.is_symlink() or (path.exists() and (not path.is_file() or not _is_marked(path))):
+        if os.path.lexists(path) and not is_marked_png(path):
             raise ValueError(
-                f"--out={str(folder)!r}: {name} exists and was not written by refimpl; "
+                f"--out={printable(folder)!r}: {name} exists and was not written by refimpl; "
                 "refimpl overwrites only its own figures (move the file or choose another --out)"
             )
 
 
-def _marked(png: bytes) -> bytes:
-    """``png`` with refimpl's ``tEXt`` chunk inserted after IHDR (the image itself is unchanged)."""
-    if not png.startswith(_PNG_SIGNATURE) or png[12:16] != b"IHDR":
-        raise ValueError("a figure is not a PNG file")
-    chunk = struct.pack(">I", len(PNG_MARK)) + b"tEXt" + PNG_MARK
-    chunk += struct.pack(">I", zlib.crc32(b"tEXt" + PNG_MARK))
-    return png[:_AFTER_IHDR] + chunk + png[_AFTER_IHDR:]
-
-
 def write_marked_figures(write: Callable[[Path], list[Path]], folder: Path) -> list[Path]:
-    """Let ``write`` draw the figures into a staging folder inside ``folder``, mark each, and move each
-    into place with an atomic rename; an interrupted run leaves no partial figure behind."""
+    """Let ``write`` draw the figures into a staging folder inside ``folder``, then write each, marked,
+    with refimpl's one writer (:func:`refimpl.files.write_file`): atomically, over nothing but a figure
+    refimpl wrote, never through a link; an interrupted run leaves no partial figure behind."""
     folder.mkdir(parents=True, exist_ok=True)
-    staging = folder / f".refimpl-figures-{os.getpid()}"
-    shutil.rmtree(staging, ignore_errors=True)
-    staging.mkdir()
+    staging = Path(tempfile.mkdtemp(prefix=".refimpl-figures-", dir=folder))
     try:
         paths = []
         for drawn in write(staging):
-            drawn.write_bytes(_marked(drawn.read_bytes()))
-            os.replace(drawn, folder / drawn.name)
-            paths.append(folder / drawn.name)
+            with open_regular(drawn) as handle:
+                png = handle.read()
+            data = png if PNG_MARK in png[:200] else marked_png(png)
+            paths.append(write_file(folder / drawn.name, data, replace=is_marked_png))
         return paths
     finally:
         shutil.rmtree(staging, ignore_errors=True)
@@ -156,11 +140,16 @@ def write_marked_figures(write: Callable[[Path], list[Path]], folder: Path) -> l
 # --- sizes -------------------------------------------------------------------------------------------
 
 
-def available_memory() -> int:
-    """Bytes a run may use: the physical memory, or the address-space limit of the process if lower."""
-    total = 8 << 30  # where the platform does not say
+def physical_memory() -> int:
+    """The machine's memory in bytes (8 GiB where the platform does not say)."""
     with contextlib.suppress(AttributeError, ValueError, OSError):
-        total = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    return 8 << 30
+
+
+def available_memory() -> int:
+    """Bytes a process may use: the physical memory, or the address-space limit of the process if lower."""
+    total = physical_memory()
     with contextlib.suppress(ImportError, ValueError, OSError):
         import resource
 
@@ -194,8 +183,47 @@ def mission_bytes(rooms: int, agents: int, max_steps: int) -> int:
     return 4096 + 32 * max_steps * agents * (rooms + 1)
 
 
+def study_mission_bytes(rooms: int, agents: int) -> int:
+    """Worst-case bytes one mission of the sensitivity study holds while its task runs (no trace is kept):
+    128 B × agents × (rooms + 1) plus 8 kB, over twice the 15.9 kB measured for 25Lx8A (A-269)."""
+    return 8192 + 128 * agents * (rooms + 1)
+
+
+WORKER_BYTES = 256 << 20  # a worker process's own memory (interpreter, numpy, Dask), A-269
+WORKERS_PER_CORE = 8  # beyond this, more single-threaded workers only share the same cores (A-269)
+
+
+def _check_study(args: argparse.Namespace) -> None:
+    """The up-front checks of ``sensitivity`` (A-269): the workers within bounds, the missions of one
+    task within one process's memory, and every worker's task and the results within the machine's."""
+    from .sensitivity.study import variants
+
+    cores = os.cpu_count() or 1
+    if args.workers is not None and not 1 <= args.workers <= WORKERS_PER_CORE * cores:
+        raise ValueError(
+            f"--workers={args.workers}: must lie in 1 … {WORKERS_PER_CORE * cores} "
+            f"({WORKERS_PER_CORE} per core of the {cores} here; each task runs on one core)"
+        )
+    per_task = max(args.missions, 1) * max(len(args.seeds), 1)
+    sizes = f"--missions={args.missions} --seeds={len(args.seeds)} seeds"
+    worst = max(study_mission_bytes(rooms, agents) for rooms, agents in SCENARIOS)
+    check_memory(sizes, per_task * worst, f"missions × seeds × {_human(worst)} per mission of one task")
+    tasks = len(variants(None)) * sum(2 if s == SCENARIOS[0] else 3 for s in SCENARIOS)
+    workers = args.workers if args.workers is not None else min(tasks, cores)
+    whole = workers * (WORKER_BYTES + per_task * worst) + tasks * per_task * 9
+    check_memory(
+        f"{sizes} --workers={workers}",
+        whole,
+        f"workers × ({_human(WORKER_BYTES)} + a task) + 9 B per mission of the {tasks} tasks",
+        budget=physical_memory(),
+    )
+
+
 def check_sizes(args: argparse.Namespace) -> None:
-    """The up-front size checks of ``evaluate``, ``show``, ``reproduce`` and ``train`` (A-156)."""
+    """The up-front size checks of ``evaluate``, ``show``, ``reproduce``, ``train`` and ``sensitivity``
+    (A-156, A-269)."""
+    if args.command == "sensitivity":
+        _check_study(args)
     if args.command in ("evaluate", "show"):  # sizes below 1 are left to the library, which names the rule
         per_mission = mission_bytes(args.rooms, args.agents, max(args.max_steps, 1))
         missions = getattr(args, "missions", 1)  # show runs one mission

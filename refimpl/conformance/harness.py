@@ -62,6 +62,7 @@ __all__ = [
 ]
 
 REPORT_SCHEMA = "refimpl-conformance-report/2"
+MAX_PATTERN_BYTES = 1 << 20  # a skip or xfail file (A-150)
 DEFAULT_TIMEOUT = 60.0
 """Seconds a case may take in a worker process before it fails as timed out (A-131)."""
 MAX_TIMEOUT = 86400.0

@@ -11,6 +11,7 @@ import numpy as np
 
 from .._validation import check_int, fail
 from ..experiments import PAPER_TABLE_I
+from ..files import write_figure
 from ..readings import READINGS
 from .study import Effect, Study
 
@@ -214,9 +215,10 @@ def write_heatmap(study: Study, path: Path) -> Path:
                  "evaluated (reward readings need retrained weights)")  # fmt: skip
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    try:
+        return write_figure(fig, path, format=path.suffix[1:].lower() or "png", dpi=110)
+    finally:
+        plt.close(fig)
 
 
 def study_json(study: Study) -> dict[str, object]:

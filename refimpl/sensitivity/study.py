@@ -11,8 +11,13 @@ through :func:`refimpl.sweeps.sweep`, i.e. on local processes or on any executor
 
 from __future__ import annotations
 
+import contextlib
+import logging
 import math
+import multiprocessing
+import os
 import re
+import signal
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from concurrent.futures import Executor
 from contextlib import AbstractContextManager, contextmanager
@@ -28,6 +33,7 @@ from ..distribution import agent_counts
 from ..evaluation import Z_95, mission_generators
 from ..experiments import PSE, SCENARIOS, table_rows_for
 from ..fast import run_mission_batched, twin_runs
+from ..interrupts import blocked, signals_deferred
 from ..mission import run_mission
 from ..options import MissionOptions
 from ..policy_store import StoredPolicy, scenario_label
@@ -489,10 +495,74 @@ def _dask_executor(scheduler: str | None, workers: int | None) -> Iterator[Execu
         from distributed import Client, LocalCluster
     except ImportError as exc:
         raise ImportError("a Dask scheduler needs dask.distributed: pip install 'refimpl[dask]'") from exc
-    if scheduler == "local":
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, dashboard_address=None)
-        with cluster, Client(cluster) as client:
+    if scheduler != "local":
+        with Client(scheduler) as client, _worker_deaths():
             yield client.get_executor()
-    else:
-        with Client(scheduler) as client:
+        return
+    cluster = client = None
+    try:
+        # A cluster half started cannot be stopped: Ctrl-C and SIGTERM wait for its start. Its processes
+        # and threads start with Ctrl-C blocked, for good: a terminal's Ctrl-C stops them through the parent.
+        with signals_deferred(), blocked(signal.SIGINT), _quiet_resource_tracker():
+            cluster = LocalCluster(
+                n_workers=workers, threads_per_worker=1, dashboard_address=None, silence_logs=logging.ERROR
+            )
+            client = Client(cluster)
+        with _worker_deaths():
             yield client.get_executor()
+    except BaseException:
+        _abandon(cluster, client)
+        raise
+    client.close()
+    cluster.close()
+
+
+@contextmanager
+def _quiet_resource_tracker() -> Iterator[None]:
+    """Start processes (the cluster's workers and multiprocessing's resource tracker) whose warnings about
+    the semaphores of killed workers are silenced: after an abandoned cluster (A-262) the tracker would
+    print them to the terminal once the command has exited."""
+    quiet = "ignore::UserWarning:multiprocessing.resource_tracker"
+    before = os.environ.get("PYTHONWARNINGS")
+    os.environ["PYTHONWARNINGS"] = quiet if not before else f"{before},{quiet}"
+    try:
+        yield
+    finally:
+        if before is None:
+            del os.environ["PYTHONWARNINGS"]
+        else:
+            os.environ["PYTHONWARNINGS"] = before
+
+
+@contextmanager
+def _worker_deaths() -> Iterator[None]:
+    """A task whose workers kept dying (Dask's ``KilledWorker``) as ``ChildProcessError`` (exit 2)."""
+    from distributed import KilledWorker
+
+    try:
+        yield
+    except KilledWorker as exc:
+        raise ChildProcessError(
+            f"Dask workers died running a task of the study (out of memory, or killed): {exc}"
+        ) from None
+
+
+def _abandon(cluster: Any, client: Any) -> None:
+    """Stop a LocalCluster at once after Ctrl-C, SIGTERM or an error (A-262): Dask's logs silenced, its
+    worker processes killed and joined, then the client and cluster closed within seconds, whatever
+    they say, and the cluster marked closed."""
+    with signals_deferred():
+        logging.getLogger("distributed").setLevel(logging.CRITICAL + 1)
+        workers = multiprocessing.active_children()
+        for process in workers:
+            process.kill()
+        for process in workers:
+            process.join(5.0)
+        for closing in (client, cluster):
+            if closing is not None:
+                with contextlib.suppress(Exception):
+                    closing.close(timeout=2)
+        if cluster is not None:  # closed as far as it goes: Dask's exit hook would wait 10 s more for it
+            from distributed.core import Status
+
+            cluster.status = Status.closed
