@@ -199,6 +199,13 @@ def _remaining(deadline: float | None) -> float | None:
     return None if deadline is None else deadline - time.monotonic()
 
 
+def _wait(poller: select.poll, deadline: float | None) -> None:
+    """Wait until ``poller`` is ready; :class:`_TimedOutError` once ``deadline`` has passed."""
+    left = _remaining(deadline)
+    if (left is not None and left <= 0) or not poller.poll(_poll_ms(deadline)):
+        raise _TimedOutError
+
+
 def _poll_ms(deadline: float | None) -> int | None:
     left = _remaining(deadline)
     return None if left is None else max(0, math.ceil(left * 1000))
@@ -218,11 +225,7 @@ class _Pipe:
         poller = select.poll()
         poller.register(self.inp, select.POLLOUT)
         while view:
-            left = _remaining(deadline)
-            if left is not None and left <= 0:
-                raise _TimedOutError
-            if not poller.poll(_poll_ms(deadline)):
-                raise _TimedOutError
+            _wait(poller, deadline)
             try:
                 written = os.write(self.inp, view[:_CHUNK])
             except BlockingIOError:
@@ -242,11 +245,7 @@ class _Pipe:
             self.scanned = len(self.buffer)
             if len(self.buffer) > limit:
                 raise _TooLongError
-            left = _remaining(deadline)
-            if left is not None and left <= 0:
-                raise _TimedOutError
-            if not poller.poll(_poll_ms(deadline)):
-                raise _TimedOutError
+            _wait(poller, deadline)
             try:
                 chunk = os.read(self.out, _CHUNK)
             except BlockingIOError:
