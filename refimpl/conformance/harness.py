@@ -28,8 +28,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
-from .._validation import fail
-from .bounded import read_text
+from .._validation import fail, read_bounded
 from .stdio import Command, CommandProcess, Matcher, request_line
 from .trace import departure
 from .vectors import VECTORS_DIR, Case, load_vectors
@@ -318,7 +317,11 @@ def read_patterns(path: str | Path | None) -> tuple[str, ...]:
         return ()
     if not isinstance(path, (str, Path)):
         fail("path", path, "must be a str, a pathlib.Path or None", TypeError)
-    lines = read_text(Path(path), MAX_PATTERN_BYTES).splitlines()
+    data = read_bounded(path, MAX_PATTERN_BYTES, name="pattern file")  # a regular file only
+    try:
+        lines = data.decode("utf-8").splitlines()
+    except UnicodeDecodeError as exc:
+        fail("pattern file", str(path), f"is not UTF-8 text ({exc.reason} at byte {exc.start})")
     return tuple(line.split("#", 1)[0].strip() for line in lines if line.split("#", 1)[0].strip())
 
 
