@@ -28,7 +28,7 @@ from typing import Any
 from .conformance.vectors import VECTORS_DIR
 from .policy_store import SHIPPED
 
-__all__ = ["KERNELS", "Variant", "VariantResult", "check", "cpu_flags", "variants"]
+__all__ = ["KERNELS", "REPORTED_AS", "Variant", "VariantResult", "check", "cpu_flags", "variants"]
 
 KERNELS: dict[str, frozenset[str]] = {
     "SkylakeX": frozenset({"avx512f", "avx512cd", "avx512bw", "avx512dq", "avx512vl"}),
@@ -37,6 +37,8 @@ KERNELS: dict[str, frozenset[str]] = {
     "Prescott": frozenset({"pni"}),  # SSE3 ("pni" in /proc/cpuinfo)
 }
 """OpenBLAS's x86-64 kernels this check tries, with the CPU flags each one needs."""
+REPORTED_AS = {"Prescott": "Katmai"}
+"""Kernels OpenBLAS reports under another core name (its dynamic builds run Prescott as Katmai)."""
 
 THREADS = (1, 2)
 
@@ -167,6 +169,15 @@ def check(
         if report is not None:
             report(results[-1])
     problems = []
+    for result in results:
+        asked = result.variant.env.get("OPENBLAS_CORETYPE")
+        known = not result.kernel.startswith("unknown")  # without threadpoolctl nobody can tell
+        if (
+            asked
+            and known
+            and result.kernel.lower() not in (asked.lower(), REPORTED_AS.get(asked, asked).lower())
+        ):
+            problems.append(f"{result.variant.name}: OpenBLAS ran the {result.kernel} kernel, not {asked}")
     for product in results[0].digests if results else ():
         reference = expected.get(product, results[0].digests[product])
         source = "the shipped files" if product in expected else results[0].variant.name

@@ -190,8 +190,8 @@ def test_the_training_banner_escapes_control_characters_of_out(tmp_path):
     process = subprocess.Popen(command, stderr=subprocess.PIPE, text=True, env=ENV, start_new_session=True)
     try:
         banner = process.stderr.readline()
-    finally:
-        os.killpg(process.pid, signal.SIGINT)
+    finally:  # only the banner is under test; Ctrl-C during training: test_shutdown.py, test_training_runs.py
+        os.killpg(process.pid, signal.SIGKILL)
         process.communicate(timeout=60)
     assert banner.startswith("training 4 scenarios") and "\x1b" not in banner
     assert banner.rstrip("\n").endswith("a\\nb\\x1b[31m")
