@@ -11,14 +11,14 @@ fixed grids, ``x = 2**e (hi + lo + residual)`` with ``|hi| <= 1`` a multiple of 
 2**-(β+1)`` a multiple of ``2**-2β`` (the residual, below ``2**-(2β+1)``, is dropped). A product of two
 digits is then an integer times a power of two with at most 2β bits, and the sum of K of them stays below
 ``2**53`` units when ``β = ⌊(53 − ⌈log2 K⌉) / 2⌋`` — so BLAS computes it without a single rounding, in
-whatever order, with or without FMA, on however many threads. The three exact sums
+whatever order, with or without FMA, on however many threads. The two exact sums
 
     hh = Σ_k hi_a hi_b,      cross = Σ_k (hi_a lo_b + lo_a hi_b)      (also exact: K·2**2β units of 2**-3β)
 
 are combined in one fixed order, ``((hh + cross) + 0.0) · 2**e_a · 2**e_b``, where ``+ 0.0`` makes an
-exact zero ``+0`` whatever sign the BLAS gave it. The sums come
-out of two BLAS calls, ``hi_a @ [hi_b | lo_b]`` and ``lo_a @ hi_b`` (three plain products' work). The
-result is a deterministic function of the operands' values. Its error is at most
+exact zero ``+0`` whatever sign the BLAS gave it. The sums come out of two BLAS calls,
+``hi_a @ [hi_b | lo_b]`` and ``lo_a @ hi_b`` (three plain products' work). The result is a deterministic
+function of the operands' values. Its error is at most
 ``5 K 2**-2β max|a_i·| max|b_·j|`` plus one rounding (``2**-2β ≈ K 2**-53``): below ``5e-12 max·max``
 for the network's K = 64, about ``1e-14`` in practice — a plain float64 product's error bound is
 ``K 2**-53 Σ|a_ik b_kj|``.
@@ -28,7 +28,7 @@ IEEE-754 operations that are correctly rounded (``+``, ``−``, ``×`` by a powe
 ``ldexp``), so any IEEE-754 binary64 machine computes the same digits; the BLAS is asked only for exact
 sums. It needs round-to-nearest without flush-to-zero (numpy's default), and a BLAS that computes a
 matrix product as sums of products — not Strassen-like schemes, which add operands before multiplying
-(none of OpenBLAS, MKL or BLIS does for these sizes).
+(OpenBLAS uses the classical algorithm).
 """
 
 from __future__ import annotations
