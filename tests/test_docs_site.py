@@ -142,8 +142,8 @@ def test_anchors_mark_each_equation_once_and_each_register_entry():
     )
 
 
+@pytest.mark.optional("docs")
 def test_docstring_citations_become_links():
-    pytest.importorskip("griffe")
     links = load("griffe_links")
     text = "Eq. (5), §III-A; eqs. (8)–(10) and A-050 – A-057; not ``eq. (3)`` in code\n    A-001 (code block)"
     assert links._outside_code(text, links._cite) == (
@@ -161,8 +161,6 @@ def inventory(path):
 
 @pytest.fixture(scope="module")
 def site(tmp_path_factory):
-    for module in ("mkdocs", "material", "mkdocstrings", "mkdocstrings_handlers.python"):
-        pytest.importorskip(module, reason="the docs extra is not installed (pip install -e '.[docs]')")
     out = tmp_path_factory.mktemp("site")
     env = os.environ | {"PYTHONPATH": str(ROOT), "NO_MKDOCS_2_WARNING": "1"}
     command = [sys.executable, "-m", "mkdocs", "build", "--strict", "--site-dir", str(out)]
@@ -171,6 +169,7 @@ def site(tmp_path_factory):
     return out
 
 
+@pytest.mark.optional("docs")
 def test_the_site_builds_in_strict_mode_with_every_page(site):
     for page in ("index", "tutorial", "equations", "ambiguities", "api/index", "api/cli", "404"):
         assert (site / f"{page}.html").is_file(), page
@@ -186,6 +185,7 @@ RESOURCE = re.compile(
 )
 
 
+@pytest.mark.optional("docs")
 def test_the_site_loads_nothing_from_the_network(site):
     pages = sorted(site.rglob("*.html"))
     assert len(pages) > 20
@@ -202,6 +202,7 @@ def local_links(page):
             yield link
 
 
+@pytest.mark.optional("docs")
 def test_the_404_page_and_every_page_link_within_the_site_from_disk(site):
     for page in (site / "404.html", site / "index.html", site / "api" / "show.html", site / "tutorial.html"):
         links = list(local_links(page))
@@ -210,6 +211,7 @@ def test_the_404_page_and_every_page_link_within_the_site_from_disk(site):
         assert not broken, f"{page.relative_to(site)} links to missing files: {broken[:5]}"
 
 
+@pytest.mark.optional("docs")
 def test_the_api_reference_pages_are_small_and_internals_stand_apart(site):
     pages = re.findall(r"^::: ([\w.]+)$", (API / "conformance.md").read_text(encoding="utf-8"), re.M)
     assert not [m for m in pages if re.search(r"\.(cases|neutral|ties|worker|generate)\b", m)]
@@ -219,12 +221,14 @@ def test_the_api_reference_pages_are_small_and_internals_stand_apart(site):
         assert n <= small, f"{page.name} documents {n} modules: split it"
 
 
+@pytest.mark.optional("docs")
 def test_the_built_reference_renders_every_public_name(site):
     rendered = inventory(site / "objects.inv")
     missing = sorted(f"{m}.{n}" for m, n in public_names() if f"{m}.{n}" not in rendered)
     assert not missing, f"not rendered in the API reference: {missing}"
 
 
+@pytest.mark.optional("docs", "browser")
 @pytest.mark.parametrize("name", ["tutorial.html", "404.html", "api/show.html"])
 def test_a_browser_opens_the_site_from_disk_without_the_network(site, tmp_path, name):
     from browser import Page, chromium

@@ -5,7 +5,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-pytest.importorskip("gymnasium")
+pytest.importorskip("gymnasium")  # the module imports PettingZoo's test helpers below
 pytest.importorskip("pettingzoo")
 
 from pettingzoo.test import parallel_api_test, parallel_seed_test
@@ -16,6 +16,8 @@ from refimpl.distribution import agent_counts
 from refimpl.firesearch import END, FireSearch
 from refimpl.mission import run_mission
 from refimpl.parallel_env import FireSearchParallelEnv
+
+pytestmark = pytest.mark.optional("pettingzoo")
 
 LAYOUTS = [(10, 3), (18, 5), (20, 6), (25, 8), (4, 2)]  # (4, 1) at l = 2 is a fixed outcome
 

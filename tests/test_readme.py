@@ -1,6 +1,6 @@
 """The README's Python example runs and prints what it says, docs/index.md gives the same commands, and
 .ci/run uses only commands the README gives: its set-up and test commands, then every extra and the
-browser."""
+browser, and the tests of the opt-in features."""
 
 import re
 from pathlib import Path
@@ -49,7 +49,9 @@ def test_ci_runs_only_the_readme_commands_and_every_extra():
     assert lines[:2] == [setup, tests], "CI first runs the README's set-up and tests as they stand"
     every_extra = 'python -m pip install -e ".[all]"'
     browser = "apt-get update && apt-get install -y chromium"  # the replay page's browser tests
-    assert every_extra in inline and browser in inline and lines[2:] == [every_extra, browser, tests]
+    optional = f"{tests} -m optional"  # then the tests of the opt-in features, which skipped before
+    assert every_extra in inline and browser in inline and optional in inline
+    assert lines[2:] == [every_extra, browser, optional]
 
 
 def test_all_installs_every_extra():

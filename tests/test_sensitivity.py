@@ -162,8 +162,10 @@ def test_local_processes_give_the_same_study(policies, study):
     assert again == study
 
 
+@pytest.mark.optional("dask")
 def test_a_local_dask_cluster_gives_the_same_study(policies):
-    distributed = pytest.importorskip("distributed")
+    import distributed
+
     kwargs = {"readings": ("reading",), "companion": False} | SMALL
     with (
         distributed.LocalCluster(

@@ -13,6 +13,8 @@ from refimpl.evaluation import mission_generators
 from refimpl.mission import run_mission
 from refimpl.show import replay_frames, write_replay
 
+pytestmark = pytest.mark.optional("browser")
+
 
 @pytest.fixture(scope="module")
 def mission(tmp_path_factory):

@@ -60,8 +60,10 @@ def test_run_evaluation_is_evaluate():
     assert run_evaluation(task) == _serial([task])[0]
 
 
+@pytest.mark.optional("dask")
 def test_evaluations_on_a_local_dask_cluster():
-    distributed = pytest.importorskip("distributed")
+    import distributed
+
     tasks = _tasks()[:4]
     with (
         distributed.LocalCluster(

@@ -79,6 +79,7 @@ def test_core_snippets_run_and_print_their_output_chapter_by_chapter(tmp_path, m
     )
 
 
+@pytest.mark.optional("pettingzoo")
 def test_every_snippet_runs_with_the_extras(tmp_path, monkeypatch):
     for *_, required in snippets():
         if required:

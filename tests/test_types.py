@@ -1,5 +1,6 @@
 """refimpl ships py.typed, so the package type-checks: ``python -m mypy`` (settings in pyproject.toml)
-reports no error. Skipped where mypy is not installed (pip install -e '.[test]')."""
+reports no error, with the README's set-up and again with the typed opt-in extras installed, whose
+modules mypy then checks refimpl against. Skipped where mypy is not installed (pip install -e '.[test]')."""
 
 import hashlib
 import subprocess
@@ -13,6 +14,15 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_mypy_reports_no_error():
+    check_types()
+
+
+@pytest.mark.optional("dask", "pettingzoo")
+def test_mypy_reports_no_error_against_the_typed_extras():
+    check_types()
+
+
+def check_types():
     pytest.importorskip("mypy")
     # One incremental cache per checkout, outside the repository: a warm run takes about a second.
     key = hashlib.sha256(str(ROOT).encode()).hexdigest()[:12]

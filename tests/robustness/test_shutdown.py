@@ -137,8 +137,8 @@ def test_a_worker_out_of_memory_under_rlimit_as_is_one_line(tmp_path):
     ("send", "status", "word"), [(ctrl_c, 130, "interrupted"), (sigterm, 143, "terminated")]
 )
 @pytest.mark.parametrize("delay", [1.0, 6.0])
+@pytest.mark.optional("dask")
 def test_a_signal_stops_a_dask_local_cluster_in_one_line(tmp_path, delay, send, status, word):
-    pytest.importorskip("distributed")
     process = start([*STUDY, "--scheduler", "local", "--workers", "2", "--out", tmp_path])
     time.sleep(delay)  # while the cluster starts, or while it runs the tasks
     check(stopped(process, send(process)), status, word)
