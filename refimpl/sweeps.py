@@ -102,10 +102,13 @@ class _Pool:
             for _ in range(workers):
                 ours, theirs = context.Pipe(duplex=True)
                 process = context.Process(
-                    target=_serve, args=(theirs, initializer, initargs), daemon=True, name="refimpl-worker"
+                    target=_serve, args=(theirs, ours, initializer, initargs), daemon=True, name="refimpl-worker"
                 )
                 self.workers.append((process, ours))
-                with blocked(signal.SIGINT, signal.SIGTERM):  # until the worker handles them itself
+                # No interrupt may land between the fork and the moment the process object knows its child:
+                # another thread (a progress bar's) can take the signal while this one blocks it, and the
+                # interrupt would then be raised inside start(), leaving a child no one stops (A-262).
+                with signals_deferred(), blocked(signal.SIGINT, signal.SIGTERM):  # the child inherits the block
                     process.start()
                 theirs.close()
         except BaseException:
@@ -189,17 +192,23 @@ _CONNECTION: Connection | None = None  # in a worker: its pipe to the parent
 
 
 def _serve(
-    connection: Connection, initializer: Callable[..., None] | None, initargs: tuple[Any, ...]
+    connection: Connection,
+    parents_end: Connection,
+    initializer: Callable[..., None] | None,
+    initargs: tuple[Any, ...],
 ) -> None:
     """A worker's loop: run each task received, send back its result or its exception.
 
     Workers ignore Ctrl-C (the parent stops them), so an interrupt prints one line, not one each; SIGTERM
-    ends a worker at once (a forked worker would otherwise inherit the parent's handler)."""
+    ends a worker at once (a forked worker would otherwise inherit the parent's handler). A forked worker
+    closes its copy of the parent's end of its pipe, so that it reads the end of the pipe, and ends, if
+    the parent dies without stopping it."""
     global _CONNECTION
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     if hasattr(signal, "pthread_sigmask"):  # blocked by the parent while this process started
         signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
+    parents_end.close()
     _CONNECTION = connection
     if initializer is not None:
         initializer(*initargs)

@@ -5,6 +5,8 @@ from __future__ import annotations
 import multiprocessing
 import os
 import signal
+import subprocess
+import sys
 import time
 from concurrent.futures import ThreadPoolExecutor
 
@@ -192,3 +194,70 @@ def test_pool_map_returns_in_task_order_and_passes_notes():
 def _noting(x):
     sweeps.note(("note", x))
     return x
+
+
+def _alive(pid: int) -> bool:
+    """Whether process ``pid`` still runs (a zombie has ended)."""
+    try:
+        with open(f"/proc/{pid}/status") as status:
+            return "\nState:\tZ" not in status.read()
+    except FileNotFoundError:
+        return False
+
+
+LINUX = os.path.isdir("/proc/self/task")
+
+INTERRUPTED_DURING_START = """
+import multiprocessing.popen_fork, os, signal, threading, time
+from refimpl.sweeps import pool_map
+threading.Thread(target=time.sleep, args=(60,), daemon=True).start()  # as a progress bar's monitor thread
+launch = multiprocessing.popen_fork.Popen._launch
+def launch_then_interrupt(self, process_obj):
+    launch(self, process_obj)
+    os.kill(os.getpid(), signal.SIGINT)  # the main thread blocks it: the other thread takes it
+    time.sleep(0.5)
+multiprocessing.popen_fork.Popen._launch = launch_then_interrupt
+try:
+    pool_map(time.sleep, [30.0], 1)
+except KeyboardInterrupt:
+    children = [int(c) for t in os.listdir("/proc/self/task") for c in open(f"/proc/self/task/{t}/children").read().split()]
+    print("children left:", children, flush=True)
+    for child in children:
+        os.kill(child, signal.SIGKILL)
+"""
+
+
+@pytest.mark.skipif(not LINUX or multiprocessing.get_start_method() != "fork", reason="Linux, fork workers")
+def test_an_interrupt_taken_by_another_thread_while_a_worker_starts_leaves_no_worker():
+    """The hang of issue 21 (`train` after its banner): another thread took Ctrl-C while the caller
+    started a worker, the interrupt was raised inside start() before the process object knew its child,
+    and that worker outlived the command, holding its output open."""
+    done = subprocess.run([sys.executable, "-c", INTERRUPTED_DURING_START], capture_output=True, text=True,
+                          timeout=60)  # fmt: skip
+    assert done.stdout.strip() == "children left: []", done.stdout + done.stderr
+
+
+PARENT_KILLED = r"""
+import os, sys, time
+from refimpl.sweeps import pool_map
+def started():
+    os.write(1, f"{os.getpid()}\n".encode())
+pool_map(time.sleep, [2.0], 2, initializer=started)
+"""
+
+
+@pytest.mark.skipif(not LINUX, reason="reads /proc")
+def test_workers_end_when_their_parent_is_killed():
+    """A parent killed outright (the OOM killer, SIGKILL) cannot stop its workers: each must read the end
+    of its pipe, so none may hold the parent's end open itself."""
+    parent = subprocess.Popen([sys.executable, "-c", PARENT_KILLED], stdout=subprocess.PIPE, text=True)
+    workers = [int(parent.stdout.readline()) for _ in range(2)]  # the workers' pids, once they run
+    parent.kill()
+    parent.wait()
+    deadline = time.monotonic() + 30
+    while any(_alive(pid) for pid in workers) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    left = [pid for pid in workers if _alive(pid)]
+    for pid in left:
+        os.kill(pid, signal.SIGKILL)
+    assert left == []

@@ -90,6 +90,18 @@ def test_a_signal_stops_a_local_study_in_one_line(tmp_path, delay, send, status,
     assert not (tmp_path / "sensitivity.png").exists()
 
 
+@pytest.mark.parametrize("delay", [0.0, 0.02])
+@pytest.mark.parametrize(("send", "status", "word"), SIGNALS)
+def test_a_signal_right_after_the_training_banner_stops_it_in_one_line(tmp_path, delay, send, status, word):
+    """While ``refimpl train`` starts its workers (its progress bar's thread already running): the hang
+    of issue 21, a worker started as the interrupt landed and left holding the command's stderr."""
+    process = start(["train", "--out", tmp_path / "set"])
+    assert process.stderr.readline().startswith("training 4 scenarios")
+    time.sleep(delay)
+    check(stopped(process, send(process)), status, word)
+    assert not (tmp_path / "set").exists()
+
+
 def test_a_dead_worker_stops_the_study_in_one_line(tmp_path):
     process = start([*STUDY, "--out", tmp_path])
     deadline, workers = time.monotonic() + 60, []
