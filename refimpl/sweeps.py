@@ -101,14 +101,14 @@ class _Pool:
         try:
             for _ in range(workers):
                 ours, theirs = context.Pipe(duplex=True)
-                process = context.Process(
-                    target=_serve, args=(theirs, ours, initializer, initargs), daemon=True, name="refimpl-worker"
-                )
+                arguments = (theirs, ours, initializer, initargs)
+                process = context.Process(target=_serve, args=arguments, daemon=True, name="refimpl-worker")
                 self.workers.append((process, ours))
                 # No interrupt may land between the fork and the moment the process object knows its child:
                 # another thread (a progress bar's) can take the signal while this one blocks it, and the
                 # interrupt would then be raised inside start(), leaving a child no one stops.
-                with signals_deferred(), blocked(signal.SIGINT, signal.SIGTERM):  # the child inherits the block
+                # The child inherits the block, until it handles the signals itself.
+                with signals_deferred(), blocked(signal.SIGINT, signal.SIGTERM):
                     process.start()
                 theirs.close()
         except BaseException:

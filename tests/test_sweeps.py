@@ -220,7 +220,8 @@ multiprocessing.popen_fork.Popen._launch = launch_then_interrupt
 try:
     pool_map(time.sleep, [30.0], 1)
 except KeyboardInterrupt:
-    children = [int(c) for t in os.listdir("/proc/self/task") for c in open(f"/proc/self/task/{t}/children").read().split()]
+    tasks = [f"/proc/self/task/{t}/children" for t in os.listdir("/proc/self/task")]
+    children = [int(c) for task in tasks for c in open(task).read().split()]
     print("children left:", children, flush=True)
     for child in children:
         os.kill(child, signal.SIGKILL)
