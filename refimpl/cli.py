@@ -51,6 +51,7 @@ from .policy_store import (
 from .portability import register as register_portability
 from .readings import (
     PROFILES,
+    TRAINED_CONSENSUS_READINGS,
     TRAINED_MODEL_READINGS,
     TRAINING_READINGS,
     profile,
@@ -181,12 +182,12 @@ def _profile_options(parser: argparse.ArgumentParser) -> None:
         help="one reading on top of the profile (repeatable): "
         + ", ".join(r.name for r in (*SOURCE_READINGS, *TRAINING_READINGS))
         + "; training takes the training readings and "
-        + ", ".join(r.name for r in TRAINED_MODEL_READINGS),
+        + ", ".join(r.name for r in (*TRAINED_MODEL_READINGS, *TRAINED_CONSENSUS_READINGS)),
     )
 
 
 _TRAINING_ONLY = {reading.name for reading in TRAINING_READINGS}
-_TRAINED = _TRAINING_ONLY | {reading.name for reading in TRAINED_MODEL_READINGS}
+_TRAINED = _TRAINING_ONLY | {r.name for r in (*TRAINED_MODEL_READINGS, *TRAINED_CONSENSUS_READINGS)}
 
 
 def _settings(args: argparse.Namespace, training: bool) -> dict[str, str]:
@@ -335,10 +336,11 @@ def _train(args: argparse.Namespace, folder: Path, shown: Path) -> None:
         budget, unit, options = args.budget, "agent transitions", {}
     else:
         budget, unit, options = args.episodes, "episodes", {"episodes": args.episodes}
-    readings = training_profile(args.profile, _settings(args, training=True))  # A-160 … A-241
+    settings = _settings(args, training=True)  # A-160 … A-241, A-280; a scenario's own settings, A-281
+    readings = {scenario: training_profile(args.profile, settings, scenario) for scenario in SCENARIOS}
     for rooms, agents in SCENARIOS:  # every config checked before the banner: one line for a bad one
         TrainingConfig(n_rooms=rooms, n_agents=agents, transitions=None if options else budget,
-                       **options, **readings)  # fmt: skip
+                       **options, **readings[rooms, agents])  # fmt: skip
     print(
         f"training {len(SCENARIOS)} scenarios, {budget:,} {unit} each, seed {args.seed} -> "
         f"{printable(shown)}",
@@ -350,8 +352,8 @@ def _train(args: argparse.Namespace, folder: Path, shown: Path) -> None:
             None if options else budget,
             args.seed,
             progress=lambda done: bar.update(done - bar.n),
+            per_scenario=readings,
             **options,
-            **readings,
         )
     save_policies(results, folder, force=args.force)
     print(f"trained in {time.perf_counter() - started:.0f} s", file=sys.stderr)
@@ -483,7 +485,11 @@ def build_parser() -> argparse.ArgumentParser:
         "train",
         help="train the PSE and dedicated policies into a policy set",
         description="Train one Q-network per agent for 10Lx3A, 18Lx5A, 20Lx6A and 25Lx8A (§II-B) with the "
-        "same budget of agent transitions, and write the policy set (the shipped one is made this way).",
+        "same budget of agent transitions, and write the policy set (the shipped one is made this way). "
+        "--profile companion trains as the authors' code: FireModel_ver2.py's replay, targets, reward and NB "
+        "consensus (A-160, A-161, A-240, A-241, A-280), and for 20Lx6A FireModel_ver2_POMDP20x6.py's "
+        "settings: γ 0.05, ε from 0.3, a replay every 30 episodes of 512 samples and 4,024 steps, 51-step "
+        "episodes (A-281; hours of CPU at the default budget).",
         epilog="example (regenerates the shipped weights):\n  refimpl train --out refimpl/weights",
         formatter_class=_formatter,
     )

@@ -10,7 +10,7 @@ Table I comes from the fast twin or the plain loop, which agree bitwise (A-090).
 from __future__ import annotations
 
 import os
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import Executor
 from dataclasses import dataclass
 from typing import Any, Literal
@@ -98,6 +98,7 @@ def train_scenarios(
     scenarios: Sequence[tuple[int, int]] = SCENARIOS,
     executor: Executor | None = None,
     progress: Callable[[int], None] | None = None,
+    per_scenario: Mapping[tuple[int, int], Mapping[str, Any]] | None = None,
     **config: Any,
 ) -> list[TrainingResult]:
     """Train the PSE and the dedicated teams, one task per scenario (§IV, A-080), with the vectorised
@@ -111,11 +112,18 @@ def train_scenarios(
     2-core machine busy until near the end. By default a process pool on the local cores runs them;
     ``executor`` may be any :class:`concurrent.futures.Executor` instead.
 
+    ``per_scenario`` maps a scenario (rooms, agents) to config keywords of its own, on top of ``config``
+    (a training profile per scenario, :func:`refimpl.readings.training_profile`, A-281).
+
     ``progress`` is called with the work done so far, summed over the scenarios, in the budget's unit
     (at most ``budget × len(scenarios)``): after every episode batch of every scenario with the default
     pool, after every finished scenario with another executor.
     """
-    configs = [TrainingConfig(n_rooms=n, n_agents=r, transitions=budget, **config) for n, r in scenarios]
+    own = _checked_per_scenario(per_scenario)
+    configs = [
+        TrainingConfig(n_rooms=n, n_agents=r, transitions=budget, **(config | dict(own.get((n, r), {}))))
+        for n, r in scenarios
+    ]
     tasks = [(c, seed, index) for index, c in enumerate(configs)]
     order = sorted(range(len(tasks)), key=lambda k: (configs[k].n_agents, k))  # longest first
     if not tasks:
@@ -133,6 +141,21 @@ def train_scenarios(
         results = dict(zip(order, in_order, strict=True))
         return [results[k] for k in range(len(tasks))]
     return _train_in_pool(tasks, order, progress)
+
+
+def _checked_per_scenario(per_scenario: Any) -> Mapping[tuple[int, int], Mapping[str, Any]]:
+    if per_scenario is None:
+        return {}
+    if not isinstance(per_scenario, Mapping) or not all(
+        isinstance(v, Mapping) for v in per_scenario.values()
+    ):
+        fail(
+            "per_scenario",
+            per_scenario,
+            "must map (rooms, agents) to a mapping of config keywords",
+            TypeError,
+        )
+    return per_scenario
 
 
 def _train_in_pool(

@@ -4,7 +4,8 @@ Eq. (2), §II-B: every agent i learns its own policy π_i. Training follows [1] 
 an episode places the fire in one room, chosen uniformly; every agent starts at home with the initial
 belief; each step every active agent picks an ε-greedy action from its own network, receives the reward of
 [1] for its belief and location, scouts (or ends), updates its belief, and the scouting agents agree on a
-novelty-biased belief (§II-C). The transition (input, action, reward, next input, ended) goes to the agent's
+novelty-biased belief (§II-C; which entry a room biases and the all-on-one case are the consensus readings,
+A-188, A-189, A-280). The transition (input, action, reward, next input, ended) goes to the agent's
 replay memory. Every ``replay_every`` episodes each network takes ``updates_per_replay`` gradient steps on
 minibatches (the replay regime is a reading, A-160) with the target of [1]
 
@@ -31,12 +32,13 @@ from typing import Any, cast
 import numpy as np
 
 from ._validation import check_int, fail
-from .consensus import novelty_biased_consensus
+from .consensus import ALL_ON_ONE, novelty_biased_consensus
 from .firesearch import DRIFTS, END, END_TOURS, HOME_TOURS, MODELS_20, RANK_TIES, FireSearch
 from .qnet import Adam, QNetwork, train_step
 
 __all__ = [
     "COMPANION_REPLAY",
+    "CONSENSUS_READINGS",
     "END_TARGETS",
     "MODEL_READINGS",
     "NEXT_STATES",
@@ -66,7 +68,16 @@ MODEL_READINGS: dict[str, tuple[str, ...]] = {
 }
 """The readings of :class:`refimpl.firesearch.FireSearch` a learner sees (its belief updates and its
 reward), fields of :class:`TrainingConfig` too (A-241); ``bm_ties`` acts on BM only."""
-_READINGS = {"replay": REPLAYS, "next_state": NEXT_STATES, "end_target": END_TARGETS, **MODEL_READINGS}
+CONSENSUS_READINGS: dict[str, tuple[str, ...]] = {"alignment": ("room", "shifted"), "all_on_one": ALL_ON_ONE}
+"""The NB consensus readings of the mission (A-188, A-189) that the learners' consensus takes too, fields
+of :class:`TrainingConfig` (A-280)."""
+_READINGS = {
+    "replay": REPLAYS,
+    "next_state": NEXT_STATES,
+    "end_target": END_TARGETS,
+    **MODEL_READINGS,
+    **CONSENSUS_READINGS,
+}
 
 
 DEFAULT_TRANSITIONS = 300_000  # the budget when neither transitions nor episodes is given (A-080)
@@ -94,6 +105,10 @@ class TrainingConfig:
     - ``drift``, ``rank_ties``, ``home_tours``, ``end_tour``, ``model_20`` (A-183, A-184, A-181, A-182,
       A-186; :data:`MODEL_READINGS`): the learners' model is ``FireSearch(n_rooms, **model_readings)``
       (:attr:`model`), so its belief updates and its reward R(b, a) follow them (A-241).
+    - ``alignment``, ``all_on_one`` (A-188, A-189; :data:`CONSENSUS_READINGS`): the learners' NB consensus,
+      as the mission's: room k biases entry k (``"room"``) or entry k − 1 (``"shifted"``, the companion
+      code's ``ConsensusFunction``, which its training calls too); a component every observer stands on
+      is their plain mean (``"mean"``) or 0.8 × it (``"scaled"``) (A-280).
 
     The defaults are the readings the shipped weights were trained with (the ``paper`` profile);
     :meth:`to_dict` lists a reading only when it differs from its default, so the shipped manifest is
@@ -124,6 +139,8 @@ class TrainingConfig:
     home_tours: str = "spread"  # A-181
     end_tour: str = "none"  # A-182
     model_20: str = "general"  # … A-186: the model readings of the learners (A-241)
+    alignment: str = "room"  # A-188 …
+    all_on_one: str = "mean"  # … A-189: the learners' NB consensus (A-280)
 
     def __post_init__(self) -> None:
         for name in ("n_rooms", "n_agents", "replay_every", "updates_per_replay"):
@@ -284,7 +301,7 @@ def run_episode(
 ) -> tuple[float, int]:
     """Play one episode, storing every agent transition; returns the team reward and the transitions.
     The stored next input is taken after the step's consensus or, under ``next_state="own"``, before it
-    (A-161)."""
+    (A-161); the consensus takes the config's ``alignment`` and ``all_on_one`` (A-188, A-189, A-280)."""
     model, total, count, max_steps = episode.model, 0.0, 0, config.max_steps
     while any(episode.active) and episode.steps < max_steps:
         acting = [j for j in range(episode.n_agents) if episode.active[j]]
@@ -301,9 +318,11 @@ def run_episode(
             episode.beliefs[j] = model.belief_update(episode.beliefs[j], actions[j], observation)
         own = {j: episode.inputs(j) for j in acting} if config.next_state == "own" else {}
         if len(scouts) > 1:
+            shift = 0 if config.alignment == "shifted" else 1  # A-188: room k biases entry k − 1 or k
             common = novelty_biased_consensus(
                 np.stack([episode.beliefs[j] for j in scouts]),
-                np.array([1 + episode.locations[j] for j in scouts]),
+                np.array([shift + episode.locations[j] for j in scouts]),
+                all_on_one=config.all_on_one,  # A-189
             )
             for j in scouts:
                 episode.beliefs[j] = common.copy()

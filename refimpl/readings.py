@@ -5,10 +5,11 @@ the authors' companion code of [1] plays (the ``companion`` profile), its regist
 acts: ``"model"`` (a field of :class:`refimpl.firesearch.FireSearch`), ``"mission"`` (an option of the
 mission loop), ``"summary"`` (how Table I's figures are computed). ``retrain`` is True when the reading
 changes the reward, so that a learned policy sees it only through weights trained under it (BM sees it
-at once). Training takes the ``retrain`` readings and ``drift`` as fields of
-:class:`refimpl.learning.TrainingConfig` (A-241) beside its own readings (:data:`TRAINING_READINGS`),
-with its profiles (:data:`TRAINING_PROFILES`). A study enumerates :data:`READINGS` and applies a profile
-or single readings with :func:`profile`; see docs/case-study-model.md, "Readings and profiles".
+at once). Training takes the ``retrain`` readings and ``drift`` (A-241) and the NB consensus readings
+(A-280) as fields of :class:`refimpl.learning.TrainingConfig` beside its own readings
+(:data:`TRAINING_READINGS`), with its profiles (:data:`TRAINING_PROFILES`, and a scenario's own settings,
+:data:`SCENARIO_TRAINING`). A study enumerates :data:`READINGS` and applies a profile or single readings
+with :func:`profile`; see docs/case-study-model.md, "Readings and profiles".
 """
 
 from __future__ import annotations
@@ -16,17 +17,28 @@ from __future__ import annotations
 from collections.abc import Iterable, Mapping
 from typing import Any, Literal, NamedTuple
 
-from ._validation import fail
+from ._validation import check_int, fail
 from .completion import READINGS as EQ12_READINGS
 from .completion import SINGLE, TIMINGS
 from .consensus import ALL_ON_ONE
 from .firesearch import BM_TIES, DRIFTS, END_TOURS, HOME_TOURS, MODELS_20, RANK_TIES
-from .learning import COMPANION_REPLAY, END_TARGETS, MODEL_READINGS, NEXT_STATES, REPLAYS, TrainingConfig
+from .learning import (
+    COMPANION_REPLAY,
+    CONSENSUS_READINGS,
+    END_TARGETS,
+    MODEL_READINGS,
+    NEXT_STATES,
+    REPLAYS,
+    TrainingConfig,
+)
 from .success import SUCCESS_RULES
 
 __all__ = [
+    "COMPANION_20_TRAINING",
     "PROFILES",
     "READINGS",
+    "SCENARIO_TRAINING",
+    "TRAINED_CONSENSUS_READINGS",
     "TRAINING_PROFILES",
     "TRAINING_READINGS",
     "Reading",
@@ -61,7 +73,7 @@ READINGS: tuple[Reading, ...] = (
     Reading("single", SINGLE, "uncoordinated", "A-191", "mission", False, "whether Eq. (12) acts when η = 1"),
     Reading(
         "alignment",
-        ("room", "shifted"),
+        CONSENSUS_READINGS["alignment"],
         "shifted",
         "A-188",
         "mission",
@@ -141,25 +153,61 @@ TRAINED_MODEL_READINGS: tuple[Reading, ...] = tuple(r for r in READINGS if r.nam
 """The model readings a learner sees (its belief updates and its reward), fields of
 :class:`refimpl.learning.TrainingConfig` too: every ``retrain`` reading and ``drift`` (A-241)."""
 
+TRAINED_CONSENSUS_READINGS: tuple[Reading, ...] = tuple(r for r in READINGS if r.name in CONSENSUS_READINGS)
+"""The NB consensus readings a learner's consensus takes, fields of
+:class:`refimpl.learning.TrainingConfig` too (A-188, A-189, A-280)."""
+_LEARNERS_SEE = (*TRAINED_MODEL_READINGS, *TRAINED_CONSENSUS_READINGS)
+
 TRAINING_PROFILES: dict[str, dict[str, Any]] = {
-    "paper": {reading.name: reading.paper for reading in (*TRAINING_READINGS, *TRAINED_MODEL_READINGS)},
+    "paper": {reading.name: reading.paper for reading in (*TRAINING_READINGS, *_LEARNERS_SEE)},
     "companion": {
         "next_state": "own",
         "end_target": "reward",
         **COMPANION_REPLAY,  # 256 samples, 512 full-batch steps
-        **{reading.name: reading.companion for reading in TRAINED_MODEL_READINGS},
+        **{reading.name: reading.companion for reading in _LEARNERS_SEE},  # FireModel_ver2.py (A-280)
     },
 }
 
 
-def training_profile(name: str = "paper", overrides: Mapping[str, str] | None = None) -> dict[str, Any]:
-    """The :class:`refimpl.learning.TrainingConfig` keywords of training profile ``name`` with
-    ``overrides`` (reading name → value: a training reading, or a model reading the learners see) applied,
-    each checked (A-160, A-161, A-240, A-241)."""
+COMPANION_20_TRAINING: dict[str, Any] = {
+    "gamma": 0.05,  # FireModel_ver2_POMDP20x6.py: CustomAgent's self.gamma = 0.05
+    "epsilon_start": 0.3,  # Epsilon = 0.3 (the resumed run's)
+    "replay_every": 30,  # a replay when Epizode % 30 == 0
+    "batch_size": 512,  # Replay(batch_size=512, epochs=4024)
+    "updates_per_replay": 4024,
+    "max_steps": 51,  # MaxIteration = 50, tested as i > MaxIteration after the step: 51 steps
+}
+"""The companion's 20-room training (``FireModel_ver2_POMDP20x6.py``) on top of its 10-room one: the
+companion training profile's settings for 20Lx6A (A-281)."""
+
+SCENARIO_TRAINING: dict[str, dict[tuple[int, int], dict[str, Any]]] = {
+    "paper": {},
+    "companion": {(20, 6): COMPANION_20_TRAINING},
+}
+"""Per training profile, the settings of a scenario (rooms, agents) that has a training of its own (A-281)."""
+
+
+def training_profile(
+    name: str = "paper",
+    overrides: Mapping[str, str] | None = None,
+    scenario: tuple[int, int] | None = None,
+) -> dict[str, Any]:
+    """The :class:`refimpl.learning.TrainingConfig` keywords of training profile ``name`` — for
+    ``scenario`` (rooms, agents), with that scenario's own settings (:data:`SCENARIO_TRAINING`, A-281) —
+    with ``overrides`` (reading name → value: a training reading, or a model or consensus reading the
+    learners see) applied, each checked (A-160, A-161, A-240, A-241, A-280)."""
     if name not in TRAINING_PROFILES:
         fail("profile", name, f"must be one of {', '.join(TRAINING_PROFILES)}")
     chosen = dict(TRAINING_PROFILES[name])
-    by_name = {reading.name: reading for reading in (*TRAINING_READINGS, *TRAINED_MODEL_READINGS)}
+    if scenario is not None:
+        if not isinstance(scenario, tuple) or len(scenario) != 2:
+            fail("scenario", scenario, "must be a (rooms, agents) tuple, or None", TypeError)
+        rooms, agents = (
+            check_int(part, value, minimum=1)
+            for part, value in zip(("rooms", "agents"), scenario, strict=True)
+        )
+        chosen |= SCENARIO_TRAINING[name].get((rooms, agents), {})
+    by_name = {reading.name: reading for reading in (*TRAINING_READINGS, *_LEARNERS_SEE)}
     for reading, value in _checked_overrides(overrides).items():
         if reading not in by_name:
             fail("reading name", reading, f"must be one of {', '.join(by_name)} for training")

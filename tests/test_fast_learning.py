@@ -117,13 +117,44 @@ def test_twin_equals_reference_under_a_model_reading(name, value, rooms, agents)
     assert twin.episode_rewards.tobytes() == reference.episode_rewards.tobytes()
 
 
+_CONSENSUS_CASES = [
+    {"alignment": "shifted"},
+    {"all_on_one": "scaled"},
+    {"alignment": "shifted", "all_on_one": "scaled"},
+]
+
+
+@pytest.mark.parametrize("readings", _CONSENSUS_CASES, ids=["shifted", "scaled", "both"])
+def test_twin_equals_reference_under_the_consensus_readings(readings):
+    """A-280: both learners take the NB consensus readings, bitwise equal; each changes the training."""
+    config = TrainingConfig(n_rooms=4, n_agents=3, transitions=1_200, hidden=(8,), **readings)
+    reference, twin = train(config, 7), train_batched(config, 7)
+    assert [n.to_bytes() for n in twin.networks] == [n.to_bytes() for n in reference.networks]
+    assert twin.episode_rewards.tobytes() == reference.episode_rewards.tobytes()
+    paper = train_batched(TrainingConfig(n_rooms=4, n_agents=3, transitions=1_200, hidden=(8,)), 7)
+    assert [n.to_bytes() for n in paper.networks] != [n.to_bytes() for n in twin.networks]
+
+
 def test_twin_equals_reference_under_the_companion_training_profile():
     """Every companion training reading at once, at a reduced replay (A-160, A-161, A-240, A-241)."""
     from refimpl.readings import training_profile
 
     chosen = training_profile("companion") | {"batch_size": 32, "updates_per_replay": 4}
+    assert (chosen["alignment"], chosen["all_on_one"]) == ("shifted", "scaled")  # A-280
     config = TrainingConfig(n_rooms=10, n_agents=3, transitions=1_500, hidden=(8,), **chosen)
     reference, twin = train(config, 6), train_batched(config, 6)
+    assert [n.to_bytes() for n in twin.networks] == [n.to_bytes() for n in reference.networks]
+    assert twin.episode_rewards.tobytes() == reference.episode_rewards.tobytes()
+
+
+def test_twin_equals_reference_under_the_companion_20_room_training():
+    """A-281: the 20-room companion settings, the replay reduced, train bitwise equal in both learners."""
+    from refimpl.readings import training_profile
+
+    reduced = {"batch_size": 24, "updates_per_replay": 3, "replay_every": 4}
+    chosen = training_profile("companion", None, (20, 6)) | reduced
+    config = TrainingConfig(n_rooms=20, n_agents=6, transitions=None, episodes=9, hidden=(8,), **chosen)
+    reference, twin = train(config, 4), train_batched(config, 4)
     assert [n.to_bytes() for n in twin.networks] == [n.to_bytes() for n in reference.networks]
     assert twin.episode_rewards.tobytes() == reference.episode_rewards.tobytes()
 

@@ -76,6 +76,10 @@ def entry(m):
         (lambda m: entry(m).update(transitions=-5), r"field scenarios\.10Lx3A\.transitions: .*must be >= 1"),
         (lambda m: entry(m)["config"].update(transitions=-5), r"scenarios\.10Lx3A\.config: transitions=-5"),
         (
+            lambda m: entry(m)["config"].update(alignment="diagonal"),
+            r"scenarios\.10Lx3A\.config: alignment='diagonal': must be one of",
+        ),
+        (
             lambda m: entry(m).update(episodes=True),
             r"scenarios\.10Lx3A\.episodes: .*an integer",
         ),
@@ -184,3 +188,5 @@ def test_shipped_policies_load():
     assert sorted(stored) == sorted(scenario_label(n, r) for n, r in SCENARIOS)
     transitions = {p.config.transitions for p in stored.values()}
     assert len(transitions) == 1  # every scenario had the same budget
+    # a manifest without the consensus readings means the paper's
+    assert {(p.config.alignment, p.config.all_on_one) for p in stored.values()} == {("room", "mean")}

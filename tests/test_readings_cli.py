@@ -28,7 +28,7 @@ def test_training_readings_match_the_trainer_and_reach_its_config():
     assert TrainingConfig(**training_profile("paper")) == TrainingConfig()
     assert TrainingConfig(**training_profile("paper", {"next_state": "own"})).next_state == "own"
     with pytest.raises(ValueError, match="for training"):
-        training_profile("paper", {"alignment": "shifted"})
+        training_profile("paper", {"timing": "same-step"})
     with pytest.raises(ValueError, match=r"drift='per-rooms': must be one of"):
         training_profile("paper", {"drift": "per-rooms"})
 
@@ -81,8 +81,8 @@ def test_cli_set_reaches_evaluate_and_a_fixed_outcome_exits_2(capsys):
 
 def test_cli_training_readings_are_never_ignored(capsys, tmp_path):
     """A-241: train refuses a reading it does not take; an evaluation refuses a training reading."""
-    assert main(["train", "--set", "alignment=shifted", "--episodes", "1", "--out", str(tmp_path / "a")]) == 2
-    assert "alignment" in capsys.readouterr().err and not (tmp_path / "a").exists()
+    assert main(["train", "--set", "timing=same-step", "--episodes", "1", "--out", str(tmp_path / "a")]) == 2
+    assert "timing" in capsys.readouterr().err and not (tmp_path / "a").exists()
     evaluate = ["evaluate", "--rooms", "10", "--agents", "3", "--missions", "2"]
     assert main([*evaluate, "--set", "end_target=reward"]) == 2
     assert "end_target=reward: a training reading" in capsys.readouterr().err
@@ -110,11 +110,46 @@ def test_cli_train_under_the_companion_profile_records_its_readings(tmp_path):
     from refimpl.policy_store import load_policies
 
     configs = [stored.config for stored in load_policies(folder).values()]
-    expected = training_profile("companion", {"end_target": "blended"})
-    assert configs and all(
-        all(getattr(config, name) == value for name, value in expected.items()) for config in configs
-    )
+    assert len(configs) == 4
+    for config in configs:
+        scenario = (config.n_rooms, config.n_agents)
+        expected = training_profile("companion", {"end_target": "blended"}, scenario)
+        assert all(getattr(config, name) == value for name, value in expected.items())
+        assert (config.alignment, config.all_on_one) == ("shifted", "scaled")  # A-280
+        assert (config.gamma, config.replay_every) == ((0.05, 30) if scenario == (20, 6) else (0.001, 10))
     assert untrained_readings(configs, profile("companion")) is None
+
+
+def test_the_learners_consensus_readings_are_the_missions():
+    """A-280: training takes the mission's NB consensus readings, with their values and companion values."""
+    from refimpl.learning import CONSENSUS_READINGS
+    from refimpl.readings import TRAINED_CONSENSUS_READINGS
+
+    assert {r.name: r.values for r in TRAINED_CONSENSUS_READINGS} == CONSENSUS_READINGS
+    assert set(CONSENSUS_READINGS) == {"alignment", "all_on_one"}
+    companion = TrainingConfig(**training_profile("companion"))
+    assert (companion.alignment, companion.all_on_one) == ("shifted", "scaled")
+    assert TrainingConfig(**training_profile("paper", {"alignment": "shifted"})).alignment == "shifted"
+    assert "alignment" not in TrainingConfig().to_dict()  # a paper value is not written to the manifest
+    assert TrainingConfig(all_on_one="scaled").to_dict()["all_on_one"] == "scaled"
+    with pytest.raises(ValueError, match=r"alignment='diagonal': must be one of"):
+        TrainingConfig(alignment="diagonal")
+
+
+def test_the_companion_20_room_training_is_its_scripts():
+    """A-281: FireModel_ver2_POMDP20x6.py's settings apply to 20Lx6A under the companion profile only."""
+    from refimpl.readings import COMPANION_20_TRAINING
+
+    twenty = TrainingConfig(n_rooms=20, n_agents=6, **training_profile("companion", None, (20, 6)))
+    assert (twenty.gamma, twenty.epsilon_start, twenty.replay_every) == (0.05, 0.3, 30)
+    assert (twenty.batch_size, twenty.updates_per_replay, twenty.max_steps) == (512, 4024, 51)
+    assert training_profile("companion", None, (18, 5)) == training_profile("companion")
+    assert training_profile("paper", None, (20, 6)) == training_profile("paper")
+    assert set(COMPANION_20_TRAINING) <= set(TrainingConfig.__dataclass_fields__)
+    with pytest.raises(TypeError, match="scenario"):
+        training_profile("companion", None, [20, 6])
+    with pytest.raises(ValueError, match="rooms=0"):
+        training_profile("companion", None, (0, 6))
 
 
 def test_cli_reproduce_train_checks_the_evaluation_readings_before_training(tmp_path, capsys):

@@ -3,6 +3,8 @@ first, progress per episode batch, plain progress lines in logs."""
 
 from concurrent.futures import ThreadPoolExecutor
 
+import pytest
+
 from refimpl.cli import main
 from refimpl.experiments import SCENARIOS, train_scenarios
 from refimpl.learning import TrainingConfig, train
@@ -58,3 +60,15 @@ def test_the_longest_training_is_handed_out_first():
         results = train_scenarios(100, 0, scenarios=scenarios, executor=pool, **TINY)
     assert pool.order == [(10, 3), (18, 5), (20, 6), (25, 8)]  # fewest agents: most episode batches
     assert [(r.config.n_rooms, r.config.n_agents) for r in results] == scenarios
+
+
+def test_a_scenario_takes_its_own_settings_and_bad_ones_are_refused():
+    """A-281: ``per_scenario`` gives one scenario config keywords of its own, on top of the common ones."""
+    with ThreadPoolExecutor(1) as pool:
+        common, own = train_scenarios(
+            None, 0, scenarios=[(3, 2), (4, 2)], executor=pool, per_scenario={(4, 2): {"gamma": 0.05}},
+            episodes=2, **TINY,
+        )  # fmt: skip
+    assert (common.config.gamma, own.config.gamma) == (0.001, 0.05)
+    with pytest.raises(TypeError, match="per_scenario"):
+        train_scenarios(None, 0, scenarios=[(3, 2)], per_scenario={(3, 2): 0.05}, episodes=2, **TINY)

@@ -353,8 +353,9 @@ def _play_group(group: _Group, team: _Team, epsilon: float, config: TrainingConf
         if several.size:
             beliefs = group.beliefs.reshape(-1, m, model.n_states)
             chosen = members[several]
-            components = np.where(chosen, 1 + group.locations.reshape(-1, m)[several], -1)
-            common = novelty_biased_rows(beliefs[several], components, chosen, 0.8)
+            shift = 0 if config.alignment == "shifted" else 1  # A-188, as learning.run_episode
+            components = np.where(chosen, shift + group.locations.reshape(-1, m)[several], -1)
+            common = novelty_biased_rows(beliefs[several], components, chosen, 0.8, config.all_on_one)
             which, j = np.nonzero(chosen)
             beliefs[several[which], j] = common[which]
         group.current[rows] = group.inputs(rows)
