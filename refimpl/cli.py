@@ -61,6 +61,7 @@ from .readings import (
 from .readings import READINGS as SOURCE_READINGS
 from .sensitivity.command import register as register_sensitivity
 from .show.command import register as register_show
+from .training_seeds import register as register_training_seeds
 
 __all__ = ["main"]
 
@@ -501,6 +502,7 @@ def build_parser() -> argparse.ArgumentParser:
     register_conformance(sub)
     register_sensitivity(sub)
     register_portability(sub)
+    register_training_seeds(sub)
     return parser
 
 
