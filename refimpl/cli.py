@@ -38,7 +38,7 @@ from .files import printable
 from .layout import Layout
 from .learning import TrainingConfig
 from .options import CHOICES, MissionOptions
-from .plotting import write_figures
+from .plotting import FIG2_CURVES, write_figures
 from .policies import QPolicy
 from .policy_store import (
     SHIPPED,
@@ -420,7 +420,9 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         print(format_table(rows))
         print(f"(evaluated in {seconds:.1f} s)")
     try:
-        paths = write_marked_figures(lambda folder: write_figures(policies, rows, folder), args.out)
+        paths = write_marked_figures(
+            lambda folder: write_figures(policies, rows, folder, fig2=args.fig2), args.out
+        )
     except ImportError as exc:
         print(f"figures skipped: {exc}", file=sys.stderr)
     else:
@@ -477,6 +479,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--reference",
         action="store_true",
         help="evaluate with the plain reference loop instead of its vectorised twin (same table, slower)",
+    )
+    reproduce_parser.add_argument(
+        "--fig2",
+        choices=FIG2_CURVES,
+        default="mean",
+        help="Fig. 2's curve: the 100-episode mean, or the companion code's running reward (A-283)",
     )
     _training_options(reproduce_parser)
     reproduce_parser.add_argument("--json", action="store_true", help="print the table as JSON")

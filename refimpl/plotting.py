@@ -33,6 +33,7 @@ from .records import NOT_ACTING, MissionRecord
 
 __all__ = [
     "CLIP_PERCENTILES",
+    "FIG2_CURVES",
     "agent_paths",
     "bar_kind",
     "belief_history",
@@ -41,6 +42,7 @@ __all__ = [
     "mean_label",
     "plot_mission",
     "reward_limits",
+    "running_reward",
     "smoothed",
     "write_figures",
 ]
@@ -209,18 +211,53 @@ def smoothed(values: np.ndarray, window: int = 100) -> np.ndarray:
     return (cumulative[idx] - cumulative[start]) / (idx - start)
 
 
-def reward_limits(rewards: np.ndarray) -> tuple[float, float, int, int]:
+RUNNING_RATE = 0.05  # the companion's running reward: 0.05 · R + 0.95 · running (A-283)
+RUNNING_EVERY = 10  # … logged every 10 episodes
+FIG2_CURVES = ("mean", "running")  # Fig. 2's curve: the 100-episode mean, or the companion's (A-283)
+
+
+def running_reward(values: np.ndarray, rate: float = RUNNING_RATE) -> np.ndarray:
+    """The exponential running reward of the companion code of [1] after each episode, from 0:
+    running ← rate · R + (1 − rate) · running (``FireModel_ver2.py``, A-283). It is linear, so on team
+    rewards it equals the sum of the per-agent running rewards the code logs."""
+    values = _summable("values", values)
+    if isinstance(rate, bool) or not isinstance(rate, (int, float)) or not 0.0 < rate <= 1.0:
+        fail("rate", rate, "must be a real number in (0, 1]")
+    out, running = np.empty_like(values), 0.0
+    for k, value in enumerate(values.tolist()):
+        running = rate * value + (1.0 - rate) * running
+        out[k] = running
+    return out
+
+
+def _curve(rewards: np.ndarray, curve: str) -> tuple[np.ndarray, np.ndarray, str]:
+    """(episodes, values, label) of Fig. 2's curve ``curve`` for one panel's episode rewards (A-283)."""
+    if curve not in FIG2_CURVES:
+        fail("curve", curve, f"must be one of {', '.join(map(repr, FIG2_CURVES))}")
+    episodes = np.arange(1, rewards.size + 1)
+    if curve == "mean":
+        return episodes, smoothed(rewards), mean_label(rewards.size)
+    logged = episodes % RUNNING_EVERY == 0
+    if not logged.any():
+        logged[-1] = True  # fewer episodes than one logging interval: the last value
+    label = (
+        f"running reward ({RUNNING_RATE:g}·R + {1 - RUNNING_RATE:g}·running), every {RUNNING_EVERY} episodes"
+    )
+    return episodes[logged], running_reward(rewards)[logged], label
+
+
+def reward_limits(rewards: np.ndarray, curve: str = "mean") -> tuple[float, float, int, int]:
     """Fig. 2's y-range for one panel and how many episodes fall below and above it (A-171).
 
     The range spans the :data:`CLIP_PERCENTILES` of the episode rewards (finite, 1-D, at least one),
-    widened to hold the whole moving-average curve, plus a 5 % margin; single episodes outside it are
-    counted, not drawn.
+    widened to hold the whole curve (``curve``: the moving average, or the running reward, A-283), plus a
+    5 % margin; single episodes outside it are counted, not drawn.
     """
     rewards = _summable("rewards", rewards)
     if rewards.size == 0:
         fail("rewards", rewards, "must hold at least one episode's reward")
     low, high = np.percentile(rewards, CLIP_PERCENTILES)
-    mean = smoothed(rewards)
+    mean = _curve(rewards, curve)[1]
     low, high = min(low, mean.min()), max(high, mean.max())
     with np.errstate(over="ignore"):
         margin = 0.05 * (high - low or max(abs(high), 1.0))  # one value: 5 % of it
@@ -280,11 +317,16 @@ _FIG3_BARS = {  # kind: (slot in the group, colour, hatch, legend)
 }
 
 
-def write_figures(policies: dict[str, StoredPolicy], rows: Sequence[TableRow], folder: Path) -> list[Path]:
+def write_figures(
+    policies: dict[str, StoredPolicy], rows: Sequence[TableRow], folder: Path, *, fig2: str = "mean"
+) -> list[Path]:
     """Fig. 2 (training reward per scenario, §IV) and Fig. 3 (success rates, Table I) as PNG files in
     ``folder`` (created); returns their paths. ``policies`` holds a team for every scenario of Table I,
-    ``rows`` one or more rows of Table I. Needs the ``plot`` extra."""
+    ``rows`` one or more rows of Table I; ``fig2`` is Fig. 2's curve: ``"mean"`` (the 100-episode moving
+    average) or ``"running"`` (the companion's running reward, A-283). Needs the ``plot`` extra."""
     teams = _scenario_teams(policies)
+    if fig2 not in FIG2_CURVES:
+        fail("fig2", fig2, f"must be one of {', '.join(map(repr, FIG2_CURVES))}")
     if isinstance(rows, (str, bytes)) or not isinstance(rows, Sequence):
         fail("rows", rows, "must be a sequence of refimpl.experiments.TableRow", TypeError)
     if not all(isinstance(row, TableRow) for row in rows):
@@ -297,7 +339,7 @@ def write_figures(policies: dict[str, StoredPolicy], rows: Sequence[TableRow], f
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     paths = [folder / "fig2_training_reward.png", folder / "fig3_success_rate.png"]
-    write_figure(_fig2(Figure, teams), paths[0], format="png", dpi=110)
+    write_figure(_fig2(Figure, teams, fig2), paths[0], format="png", dpi=110)
     write_figure(_fig3(Figure, rows), paths[1], format="png", dpi=110)
     return paths
 
@@ -330,18 +372,19 @@ def mean_label(n: int, window: int = 100) -> str:
     return f"mean of the last {window} episodes" if n > window else "mean of the episodes so far"
 
 
-def _fig2(Figure: Any, teams: list[StoredPolicy]) -> Any:
+def _fig2(Figure: Any, teams: list[StoredPolicy], curve: str = "mean") -> Any:
     from matplotlib.ticker import MaxNLocator
 
     figure = Figure(figsize=(10, 7.5), layout="constrained")
     axes = figure.subplots(2, 2)
     for ax, stored in zip(axes.flat, teams, strict=True):
         rewards = stored.episode_rewards
-        low, high, below, above = reward_limits(rewards)
+        low, high, below, above = reward_limits(rewards, curve)
         episodes = np.arange(1, rewards.size + 1)
         dots = {"marker": "o", "markersize": 3} if rewards.size < 50 else {}  # a tiny budget: see each one
         ax.plot(episodes, rewards, color="0.6", linewidth=0.5, label="one episode", **dots)
-        ax.plot(episodes, smoothed(rewards), color="C0", label=mean_label(rewards.size))
+        x, y, label = _curve(rewards, curve)
+        ax.plot(x, y, color="C0", label=label)
         ax.set_ylim(low, high)
         ax.ticklabel_format(axis="y", useOffset=False)
         ax.xaxis.set_major_locator(MaxNLocator(nbins=6, integer=True, min_n_ticks=1))  # episodes are counted

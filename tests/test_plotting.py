@@ -21,6 +21,7 @@ from refimpl.plotting import (
     mean_label,
     plot_mission,
     reward_limits,
+    running_reward,
     smoothed,
     write_figures,
 )
@@ -156,6 +157,31 @@ def test_fig2_limits_clip_single_episodes_but_keep_the_mean_curve():
     shipped = load_policies(SHIPPED)[scenario_label(*PSE)].episode_rewards
     _, high, _, above = reward_limits(shipped)
     assert shipped.max() == 17_480 > high and above >= 1  # the outlier of docs/results.md is not drawn
+
+
+def test_the_running_reward_is_the_companions_and_sums_the_agents():
+    """A-283: running ← 0.05·R + 0.95·running from 0; linear, so the team's equals the agents' sum."""
+    agents = np.array([[10.0, -4.0, 7.0], [2.0, 6.0, -1.0]])
+    team = running_reward(agents.sum(axis=0))
+    assert team[0] == pytest.approx(0.05 * 12.0) and team[1] == pytest.approx(0.05 * 2 + 0.95 * team[0])
+    assert team == pytest.approx(running_reward(agents[0]) + running_reward(agents[1]))
+    with pytest.raises(ValueError, match="rate=0"):
+        running_reward(agents[0], rate=0)
+    shipped = load_policies(SHIPPED)[scenario_label(*PSE)].episode_rewards
+    low, high, _, _ = reward_limits(shipped, "running")
+    assert low <= running_reward(shipped)[9::10].min() and running_reward(shipped)[9::10].max() <= high
+    with pytest.raises(ValueError, match="curve='ema'"):
+        reward_limits(shipped, "ema")
+
+
+def test_fig2_draws_the_running_reward_when_asked(episode_set, figure_module):
+    from refimpl import plotting
+
+    figure = plotting._fig2(figure_module, plotting._scenario_teams(episode_set), "running")
+    for ax in figure.axes:
+        legend = [t.get_text() for t in ax.get_legend().get_texts()]
+        assert legend[1].startswith("running reward (0.05·R + 0.95·running)")
+        assert len(ax.get_lines()[1].get_xdata()) == 1  # 4 episodes: the last value, before a 10th
 
 
 def test_the_budget_is_said_as_trained(episode_set):

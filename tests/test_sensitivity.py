@@ -221,3 +221,19 @@ def test_command_line_errors_are_one_line(capsys):
     assert err.count("\n") == 1 and "readings='nope'" in err
     with pytest.raises(SystemExit):
         main(["sensitivity", "--seeds", "a,b"])
+
+
+def test_a_row_against_the_papers_counts_both_samples():
+    """A-285: the difference from the paper's 100-mission row, its interval counting both samples."""
+    from refimpl.sensitivity.report import paper_difference
+    from refimpl.sensitivity.study import Effect
+
+    row = Effect(10, 3, "BM", "companion", "run", missions=1000, success_rate=0.967,
+                 iterations_mean=5.61, iterations_std=1.84)  # fmt: skip
+    (ds, ds_low, ds_high), (di, di_low, di_high) = paper_difference(row)
+    assert ds == pytest.approx(0.067) and di == pytest.approx(-1.47)
+    assert (round(di_low, 2), round(di_high, 2)) == (-2.02, -0.92)  # √(2.74²/100 + 1.84²/1000) · 1.96
+    half = Z_95 * math.sqrt(0.967 * 0.033 / 1000 + 0.9 * 0.1 / 100)
+    assert (ds_low, ds_high) == pytest.approx((0.067 - half, 0.067 + half))
+    with pytest.raises(TypeError, match="effect"):
+        paper_difference(Effect(10, 3, "BM", "companion", "needs retrained weights"))

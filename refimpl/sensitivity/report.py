@@ -10,12 +10,25 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from .._validation import check_int, fail
+from ..evaluation import Z_95
 from ..experiments import PAPER_TABLE_I
 from ..files import write_figure
 from ..readings import READINGS
 from .study import Effect, Study
 
-__all__ = ["Gap", "format_study", "iteration_gap", "signed", "study_json", "variant_meaning", "write_heatmap"]
+__all__ = [
+    "PAPER_MISSIONS",
+    "Gap",
+    "format_study",
+    "iteration_gap",
+    "paper_difference",
+    "signed",
+    "study_json",
+    "variant_meaning",
+    "write_heatmap",
+]
+
+PAPER_MISSIONS = 100  # the paper's missions per row of Table I (§IV-A, A-284)
 
 
 class Gap(NamedTuple):
@@ -103,6 +116,29 @@ def _signed(value: tuple[float, float, float], scale: float, digits: int) -> str
     return f"{mean:+.{digits}f} [{low:+.{digits}f}, {high:+.{digits}f}]"
 
 
+def paper_difference(effect: Effect) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+    """A row's difference from the paper's figure, (mean, low, high) for the success rate and for the mean
+    iterations, with a 95 % normal interval that counts both samples: the row's missions and the
+    paper's 100 (A-285): √(p̂(1−p̂)/n + p(1−p)/100) and √(s²/n + s_paper²/100)."""
+    if not isinstance(effect, Effect) or effect.status != "run":
+        fail("effect", effect, "must be an Effect that was run", TypeError)
+    paper_success, paper_mean, paper_std = PAPER_TABLE_I[(effect.rooms, effect.agents, effect.policy)]
+    p, q, n = effect.success_rate, paper_success / 100, effect.missions
+    d_success = p - q
+    half = Z_95 * math.sqrt(p * (1 - p) / n + q * (1 - q) / PAPER_MISSIONS)
+    d_iterations = effect.iterations_mean - paper_mean
+    half_i = Z_95 * math.sqrt(effect.iterations_std**2 / n + paper_std**2 / PAPER_MISSIONS)
+    return (d_success, d_success - half, d_success + half), (
+        d_iterations,
+        d_iterations - half_i,
+        d_iterations + half_i,
+    )
+
+
+def _beyond(value: tuple[float, float, float]) -> str:
+    return " *" if value[1] > 0 or value[2] < 0 else ""
+
+
 def format_study(study: Study) -> str:
     """The study as Markdown tables: Table I under the profiles, the effects (``*`` marks an interval that
     excludes zero), the readings not evaluated, the iteration gap, and extended vs dedicated (§IV-A)."""
@@ -126,6 +162,16 @@ def format_study(study: Study) -> str:
                 else e.status
             )
         lines.append(f"| {row} | " + " | ".join(cells) + " |")
+    lines += ["", "### Against the paper's rows (100 missions each, A-285)", "",
+              "| row | profile | success − paper (points) | iterations − paper |",
+              "|---|---|---|---|"]  # fmt: skip
+    for row in study.rows:
+        for label in profiles:
+            e = study.effect(label, row)
+            if e.status == "run":
+                gap_s, gap_i = paper_difference(e)
+                lines.append(f"| {row} | {label} | {_signed(gap_s, 100, 1)}{_beyond(gap_s)} "
+                             f"| {_signed(gap_i, 1, 2)}{_beyond(gap_i)} |")  # fmt: skip
     lines += ["", "### Effects", "", "| variant | row | engine | success | Δ success (points) | iterations "
               "| Δ iterations |", "|---|---|---|---|---|---|---|"]  # fmt: skip
     skipped: dict[tuple[str, str], list[str]] = {}
