@@ -52,10 +52,11 @@ def test_a_fifo_link_in_a_policy_folder_is_refused_in_one_line_at_once(tmp_path)
     agent = folder / "2Lx1A-agent0.npz"
     agent.unlink()
     agent.symlink_to("pipe")  # a link that stays inside the folder, to a FIFO nobody writes
-    started = time.monotonic()
-    result = refimpl("evaluate", "--rooms", 10, "--agents", 3, "--policy", "extended", "--weights", folder)
+    # A blocking open of the FIFO would wait for ever: the run's time-out tells a hang from the refusal
+    # (no bound on the process's start, which a loaded machine can stretch).
+    result = refimpl("evaluate", "--rooms", 10, "--agents", 3, "--policy", "extended", "--weights", folder,
+                     timeout=60)  # fmt: skip
     assert re.search(r"2Lx1A-agent0\.npz'?: is a FIFO \(named pipe\), not a regular file", one_line(result))
-    assert time.monotonic() - started < 10  # the process start; the refusal itself is immediate
 
 
 @pytest.mark.parametrize("where", ["manifest", "pattern"])

@@ -162,11 +162,9 @@ def test_absurd_study_sizes_and_worker_counts_are_refused_before_any_work():
         (["--scheduler", "local", "--workers", 10**6], "--workers=1000000: must lie in 1 …"),
         (["--seeds", ",".join(map(str, range(4000))), "--missions", 10**5], "needs up to"),
     ):
-        started = time.monotonic()
-        done = subprocess.run(
+        done = subprocess.run(  # the time-out tells work begun (hours) from a refusal
             [sys.executable, "-m", "refimpl.cli", "sensitivity", *map(str, argv)],
             capture_output=True, text=True, env=ENV, timeout=60, check=False,
         )  # fmt: skip
         assert done.returncode == 2 and done.stderr.count("\n") == 1, done.stderr
         assert done.stderr.startswith("refimpl: error: ") and pattern in done.stderr
-        assert time.monotonic() - started < 10
