@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -17,6 +17,9 @@ from ._validation import check_int
 from .distribution import counts_from_matrix, distribution_matrix
 from .firesearch import FireSearch
 from .subenvironments import partition_states
+
+if TYPE_CHECKING:
+    from .options import MissionOptions
 
 __all__ = ["Layout"]
 
@@ -76,6 +79,13 @@ class Layout:
             subenv=_frozen(np.argmax(D, axis=1)),  # i mod eta
             local=_frozen(np.arange(n_agents) // eta),
         )
+
+    @classmethod
+    def of_mission(cls, n_rooms: int, n_agents: int, options: MissionOptions) -> Layout:
+        """The layout of a mission with these ``options``: Δ_S and the model readings (A-180) are the
+        options'. Every engine of a mission (the loop, the twin, the environment, the plots) builds its
+        layout here, so none can run another model than the mission's."""
+        return cls.of(n_rooms, n_agents, options.pse_rooms, options.model_readings)
 
     @property
     def eta(self) -> int:

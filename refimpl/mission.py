@@ -71,7 +71,7 @@ class Mission:
     ) -> None:
         n_rooms, n_agents = Layout.check_sizes(n_rooms, n_agents)
         self.options = MissionOptions.of(options, **keywords)
-        self.layout = Layout.of(n_rooms, n_agents, self.options.pse_rooms, self.options.model_readings)
+        self.layout = Layout.of_mission(n_rooms, n_agents, self.options)
         self.D = self.layout.D.copy()  # Eqs. (5), (8)-(9)
         self.coordinated = coordination_applies(self.layout.eta, self.options.single)
         self.rules: tuple[DecisionRule, ...] | None = (

@@ -10,8 +10,9 @@ distribution of agents (Eqs. (8)–(9)), the coordinated end (Eq. (12)), consens
 - Action: ``Discrete(e)`` with e the number of actions of the agent's own sub-environment (0 = ``end``,
   1 + k = scout room k): ASRP's truncation, Eq. (7), is the space itself (A-111).
 - Reward: the reward of [1] (:meth:`FireSearch.reward`) of the executed action on the belief the agent
-  acted on (A-112). Termination: the agent executed ``end`` (its own or Eq. (12)'s); truncation: the step
-  cap retired it (A-113). ``infos`` carry the belief over the agent's sub-environment and its location.
+  acted on (A-112), under the mission's own model readings (its layout's models, A-180). Termination:
+  the agent executed ``end`` (its own or Eq. (12)'s); truncation: the step cap retired it (A-113).
+  ``infos`` carry the belief over the agent's sub-environment and its location.
 
 Needs the optional ``pettingzoo`` extra; ``import refimpl`` does not import this module.
 """
@@ -64,7 +65,7 @@ class FireSearchParallelEnv(ParallelEnv):
     ) -> None:
         n_rooms, n_agents = Layout.check_sizes(n_rooms, n_agents)
         self._options = MissionOptions.of(options, **keywords)
-        self._layout = Layout.of(n_rooms, n_agents, self._options.pse_rooms)
+        self._layout = Layout.of_mission(n_rooms, n_agents, self._options)  # the mission's own
         self.possible_agents = [f"agent_{i}" for i in range(self._layout.n_agents)]
         self.agents: list[str] = []
         size = 2 * (self._options.pse_rooms + 1)
@@ -170,13 +171,14 @@ class FireSearchParallelEnv(ParallelEnv):
         return cast(Mission, self._mission)
 
     def _reward_vector(self, i: int) -> np.ndarray:
-        mission, layout = self._live(), self._layout
+        mission = self._live()
+        layout = mission.layout  # the running mission's model readings (A-180)
         model: FireSearch = layout.model_of(i)
         return model.reward(mission.beliefs[i], mission.locations[i], int(layout.local[i]), layout.n_local(i))
 
     def _observe(self, i: int) -> np.ndarray:
         mission = self._live()
-        return self._layout.model_of(i).input_vector(
+        return mission.layout.model_of(i).input_vector(
             mission.locations[i], mission.beliefs[i], size=self._options.pse_rooms
         )
 

@@ -70,7 +70,7 @@ def _check_record(record: Any) -> MissionRecord:
 
 def _layout(record: MissionRecord) -> Layout:
     """The mission's sub-environments (Eq. (5)) and each agent's sub-environment (Eqs. (8)–(9))."""
-    return Layout.of(record.n_rooms, record.n_agents, record.options.pse_rooms)
+    return Layout.of_mission(record.n_rooms, record.n_agents, record.options)
 
 
 def agent_paths(record: MissionRecord) -> np.ndarray:

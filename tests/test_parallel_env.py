@@ -16,6 +16,7 @@ from refimpl.distribution import agent_counts
 from refimpl.firesearch import END, FireSearch
 from refimpl.mission import run_mission
 from refimpl.parallel_env import FireSearchParallelEnv
+from refimpl.readings import READINGS as SOURCE_READINGS
 
 pytestmark = pytest.mark.optional("pettingzoo")
 
@@ -220,3 +221,32 @@ def test_state_errors():
         env.action_space("agent_3")
     with pytest.raises(TypeError, match=r"agent=0: must be an agent name \(a str\)"):
         env.observation_space(0)
+
+
+MODEL_READINGS = [(r.name, v) for r in SOURCE_READINGS if r.scope == "model" for v in r.values]
+
+
+@pytest.mark.parametrize(("name", "value"), MODEL_READINGS)
+def test_rewards_are_the_mission_models_under_every_model_reading(name, value):
+    """The env rewards with the model the mission runs (its layout's), whatever the model readings."""
+    options = {name: value, "pse_rooms": 20}
+    env = FireSearchParallelEnv(20, 6, **options)
+    _, before = env.reset(seed=3)
+    actions = {agent: 1 + k for k, agent in enumerate(env.possible_agents)}
+    _, rewards, _, _, _ = env.step(actions)
+    model = FireSearch(20, **{name: value})
+    for i, agent in enumerate(env.possible_agents):
+        expected = model.reward(before[agent]["belief"], model.home, i, 6)[actions[agent]]
+        assert rewards[agent] == expected
+
+
+def test_rewards_change_with_model_20():
+    """Agent 0's rewards from home in a 20-room building: the companion's 20-room model is not the
+    general one (A-186)."""
+    row = {}
+    for value in ("general", "companion"):
+        env = FireSearchParallelEnv(20, 6, pse_rooms=20, model_20=value)
+        env.reset(seed=0)
+        row[value] = [env._reward_vector(0)[a] for a in range(6)]
+    assert row["general"] == [-500.0, 80.0, 50.0, 40.0, 30.0, 10.0]
+    assert row["companion"] == [-10.0, 60.0, 30.0, 20.0, 10.0, -10.0]

@@ -135,7 +135,7 @@ def batched_scenario(n_rooms: Any, n_agents: Any, team: Any, options: dict[str, 
     for name, value in chosen.changed_readings().items():
         if name != "reading" and value not in TWIN_READINGS.get(name, ()):
             fail(name, value, "is a reading the vectorised twin does not run: use refimpl.mission")
-    layout = Layout.of(n_rooms, n_agents, chosen.pse_rooms, chosen.model_readings)
+    layout = Layout.of_mission(n_rooms, n_agents, chosen)
     rules = assign_team(team, chosen.pse_rooms, layout.local.tolist())
     fixed = fixed_outcome(layout.initial_counts, chosen.l, reading=chosen.reading, single=chosen.single)
     if fixed is not None and not chosen.allow_fixed_outcome:
