@@ -8,7 +8,8 @@ import pytest
 
 from refimpl.consensus import average_consensus, novelty_biased_consensus
 from refimpl.fast import belief_update_batched, novelty_biased_consensus_batched
-from refimpl.firesearch import DETECTION, END, END_OBSERVATION, NO_FIRE, U_SPREAD, U_STAY, FireSearch
+from refimpl.firesearch import END, FireSearch
+from refimpl.firesearch_values import DETECTION, END_OBSERVATION, NO_FIRE, U_SPREAD, U_STAY
 
 STATES = (10, 100, 1_000)
 SCOUT, OBSERVATION = 1, 2  # scout room 0, see nothing

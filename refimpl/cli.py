@@ -7,14 +7,12 @@ Every command has ``--help`` with an example; errors print one line (``refimpl: 
 from __future__ import annotations
 
 import argparse
-import contextlib
 import json
 import sys
 import textwrap
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from types import SimpleNamespace
 from typing import Any, NoReturn
 
 from . import __version__
@@ -49,6 +47,7 @@ from .policy_store import (
     scenario_label,
 )
 from .portability import register as register_portability
+from .progress import progress_bar
 from .readings import (
     PROFILES,
     TRAINED_CONSENSUS_READINGS,
@@ -242,39 +241,6 @@ def _team(policy: str, rooms: int, agents: int, weights: Path) -> tuple[list[obj
     pse_rooms = PSE[0] if policy == "extended" else rooms
     rules: list[object] = [QPolicy(network, pse_rooms) for network in stored[label].networks]
     return rules, pse_rooms, [stored[label].config]
-
-
-def progress_bar(total: int, description: str, unit: str = "row") -> Any:
-    """A progress bar on stderr: tqdm's when stderr is a terminal and the ``progress`` extra is installed;
-    plain lines (no carriage returns) when stderr is not a terminal (a log); else a silent stand-in."""
-    if not sys.stderr.isatty():
-        return contextlib.nullcontext(_PlainProgress(total, description, unit))
-    try:
-        from tqdm import tqdm
-    except ImportError:
-        return contextlib.nullcontext(SimpleNamespace(n=0, update=lambda n=1: None))
-    return tqdm(total=total, desc=description, unit=unit, file=sys.stderr, leave=False)
-
-
-class _PlainProgress:
-    """Progress as plain lines on stderr, one each time another tenth of the work is done, for logs:
-    ``Table I: 2 of 11 rows done (18 %)``."""
-
-    def __init__(self, total: int, description: str, unit: str) -> None:
-        self.total, self.description, self.unit = total, description, unit
-        self.n, self._tenths = 0, 0
-
-    def update(self, n: int = 1) -> None:
-        self.n += n
-        tenths = 10 * min(self.n, self.total) // max(self.total, 1)
-        if tenths > self._tenths:
-            self._tenths = tenths
-            done = min(self.n, self.total)
-            share = 100 * done // max(self.total, 1)
-            print(
-                f"{self.description}: {done:,} of {self.total:,} {self.unit} done ({share} %)",
-                file=sys.stderr,
-            )
 
 
 def _labelled(result: Evaluation) -> dict[str, Any]:

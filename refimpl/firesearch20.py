@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from ._validation import check_int, fail
-from .firesearch import TOUR_SCORES, RewardCase
+from .firesearch_values import TOUR_SCORES, RewardCase
 
 __all__ = ["CASES_20", "HOME_TOURS_20", "tour_row_20"]
 

@@ -8,10 +8,11 @@ import re
 import pytest
 
 from refimpl import __version__
-from refimpl.cli import CONSENSUS_HELP, READING_HELP, _PlainProgress, main
+from refimpl.cli import CONSENSUS_HELP, READING_HELP, main
 from refimpl.completion import READINGS
 from refimpl.experiments import PAPER_TABLE_I
 from refimpl.options import CHOICES, CONSENSUS_RULES
+from refimpl.progress import _PlainProgress
 from refimpl.readings import READINGS as READINGS_CATALOGUE
 
 

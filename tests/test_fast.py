@@ -23,7 +23,8 @@ from refimpl.fast import (
 )
 from refimpl.fast.kernels import forward_rows
 from refimpl.fast.mission import TWIN_READINGS
-from refimpl.firesearch import END, UNKNOWN, FireSearch
+from refimpl.firesearch import END, FireSearch
+from refimpl.firesearch_values import UNKNOWN
 from refimpl.mission import run_mission
 from refimpl.options import CONSENSUS_RULES
 from refimpl.policies import PolicyError, QPolicy

@@ -21,7 +21,8 @@ from refimpl.fast import (
 )
 from refimpl.fast.kernels import belief_update_rows, greedy_rows, reward_rows
 from refimpl.fast.mission import TWIN_READINGS
-from refimpl.firesearch import END, UNKNOWN, FireSearch
+from refimpl.firesearch import END, FireSearch
+from refimpl.firesearch_values import UNKNOWN
 from refimpl.mission import run_mission
 from refimpl.options import MissionOptions
 from refimpl.policies import QPolicy

@@ -7,9 +7,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from refimpl.firesearch import (
+from refimpl.firesearch import END, FireSearch
+from refimpl.firesearch_values import (
     DETECTION,
-    END,
     END_OBSERVATION,
     LOW_CONFIDENCE,
     NEARLY_SURE,
@@ -18,7 +18,6 @@ from refimpl.firesearch import (
     SURE,
     U_LEADS,
     UNKNOWN,
-    FireSearch,
 )
 from refimpl.pomdp import belief_update, is_absolute
 

@@ -23,7 +23,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..firesearch import (
+from ..firesearch import FireSearch
+from ..firesearch20 import CASES_20, HOME_TOURS_20, N_ROOMS_20, tour_row_20
+from ..firesearch_values import (
     COMPANION_HOME_STARTS,
     DETECTION,
     END,
@@ -44,11 +46,9 @@ from ..firesearch import (
     U_SPREAD,
     U_STAY,
     U_TO_ROOM,
-    FireSearch,
     K,
     RewardCase,
 )
-from ..firesearch20 import CASES_20, HOME_TOURS_20, N_ROOMS_20, tour_row_20
 from ..qnet import QNetwork
 
 __all__ = [

@@ -13,7 +13,8 @@ from typing import Any
 import numpy as np
 
 from .._validation import check_int, check_real_array, fail
-from ..firesearch import UNKNOWN, FireSearch
+from ..firesearch import FireSearch
+from ..firesearch_values import UNKNOWN
 from ..policies import check_model
 from .checks import check_agents, check_beliefs, check_indices
 from .kernels import (

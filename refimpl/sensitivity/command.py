@@ -11,6 +11,7 @@ from typing import Any
 
 from ..files import printable
 from ..policy_store import SHIPPED, load_policies
+from ..progress import progress_bar
 from ..readings import READINGS
 from .report import format_study, study_json, write_heatmap
 from .study import MISSIONS, SEEDS, dask_executor, sensitivity, variants
@@ -100,7 +101,6 @@ def register(subparsers: Any) -> None:
 
 
 def _cmd_sensitivity(args: argparse.Namespace) -> int:
-    from ..cli import progress_bar  # the command line's optional tqdm bar
     from ..cli_safety import check_figure_targets
 
     check_figure_targets(args.out, [HEATMAP])  # before any work: only refimpl's own figure is replaced

@@ -6,7 +6,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from refimpl import fast, pomdp
-from refimpl.firesearch import END, NONE, THERMAL, UNKNOWN, VIDEO, FireSearch
+from refimpl.firesearch import END, FireSearch
+from refimpl.firesearch_values import NONE, THERMAL, UNKNOWN, VIDEO
 from refimpl.mission import run_mission
 
 # --- 2. beliefs never become NaN ------------------------------------------------------------------------

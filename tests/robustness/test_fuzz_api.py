@@ -969,6 +969,11 @@ EXEMPT = {
     "variants": "reads the CPU's flags (or the ones given): tests/test_portability.py",
     "cpu_flags": "parses /proc/cpuinfo text: tests/test_portability.py",
     "one_blas_thread": "takes no argument",
+    "progress_bar": "the command line's progress on stderr: test_cli_output.py",
+    **dict.fromkeys(
+        ["BMTies", "Drift", "EndTour", "HomeTours", "Model20", "RankTies"],
+        "a typing Literal of a model reading's values, not callable code",
+    ),
 }
 
 NEEDS_PLOT = "draws with matplotlib, the plot extra, absent here: fuzzed where it is installed"

@@ -1,0 +1,103 @@
+"""Dependencies point one way: measured on the package's own import statements.
+
+Every ``import`` of a module counts, at its top and inside functions alike (a function-level import is an
+edge all the same, only a later one). The graph has one node per module of ``refimpl/``; the closure of a
+module adds the packages its imports pass through (``refimpl.fast`` for ``refimpl.fast.kernels``), but not
+the root ``refimpl``, the public face, which imports the public API of every part by design.
+"""
+
+import ast
+from functools import cache
+from pathlib import Path
+
+PACKAGE = Path(__file__).resolve().parent.parent / "refimpl"
+
+
+def _module_name(path: Path) -> str:
+    parts = path.relative_to(PACKAGE.parent).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+@cache
+def graph() -> dict[str, set[str]]:
+    """Module name → the refimpl modules its import statements name (anywhere in the file)."""
+    modules = {_module_name(path): path for path in PACKAGE.rglob("*.py")}
+    edges: dict[str, set[str]] = {}
+    for name, path in modules.items():
+        package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+        targets = set()
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.Import):
+                targets.update(alias.name for alias in node.names)
+            elif isinstance(node, ast.ImportFrom):
+                base = node.module or ""
+                if node.level:
+                    anchor = package.split(".")[: len(package.split(".")) - node.level + 1]
+                    base = ".".join(anchor + ([base] if base else []))
+                targets.add(base)
+                targets.update(f"{base}.{alias.name}" for alias in node.names)
+        edges[name] = {t for t in targets if t in modules and t != name}
+    return edges
+
+
+def closure(start: str) -> set[str]:
+    """Every module that importing ``start`` loads, apart from the root package (see the docstring)."""
+    edges, seen, todo = graph(), set(), [start]
+    while todo:
+        module = todo.pop()
+        if module in seen:
+            continue
+        seen.add(module)
+        parents = [module.rsplit(".", k)[0] for k in range(1, module.count("."))]
+        todo.extend([*edges.get(module, ()), *(p for p in parents if p != "refimpl")])
+    return seen - {start}
+
+
+def _cycles() -> list[list[str]]:
+    """The import circles: strongly connected components of more than one module (Tarjan)."""
+    edges, index, low, stack, on_stack, found = graph(), {}, {}, [], set(), []
+
+    def visit(module: str) -> None:
+        index[module] = low[module] = len(index)
+        stack.append(module)
+        on_stack.add(module)
+        for target in sorted(edges[module]):
+            if target not in index:
+                visit(target)
+                low[module] = min(low[module], low[target])
+            elif target in on_stack:
+                low[module] = min(low[module], index[target])
+        if low[module] == index[module]:
+            component = []
+            while True:
+                member = stack.pop()
+                on_stack.discard(member)
+                component.append(member)
+                if member == module:
+                    break
+            if len(component) > 1:
+                found.append(sorted(component))
+
+    for module in sorted(edges):
+        if module not in index:
+            visit(module)
+    return found
+
+
+def test_the_graph_sees_function_level_imports():
+    """The measure itself: a function-level import is an edge (refimpl.plotting imports matplotlib only
+    inside functions, and refimpl.records imports the layout only for its types)."""
+    assert "refimpl.layout" in graph()["refimpl.records"]
+    assert "refimpl.mission" in graph()["refimpl.evaluation"]
+
+
+OWNED_ELSEWHERE = "refimpl.conformance."  # the conformance harness is changed under its own issue
+
+
+def test_no_import_cycle():
+    assert [c for c in _cycles() if not all(m.startswith(OWNED_ELSEWHERE) for m in c)] == []
+
+
+def test_the_command_line_is_imported_by_nothing():
+    importers = {m for m, targets in graph().items() if "refimpl.cli" in targets}
+    assert importers == {"refimpl.__main__"}
