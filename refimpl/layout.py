@@ -9,12 +9,13 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
+from functools import cached_property
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ._validation import check_int
-from .distribution import counts_from_matrix, distribution_matrix
+from .distribution import agent_counts, distribution_matrix
 from .firesearch import FireSearch
 from .subenvironments import partition_states
 
@@ -34,12 +35,15 @@ class Layout:
     """The sub-environments of a building of ``n_rooms`` rooms cut into PSEs of ``pse_rooms`` rooms, and
     the ``n_agents`` agents distributed over them.
 
-    - ``blocks[w]``: the building's rooms of sub-environment w (Eq. (5), §III-A), ``models[w]`` its model;
-    - ``D``: the initial distribution matrix (Eq. (9), §III-B), agent i in sub-environment i mod η;
+    - ``blocks[w]``: the building's rooms of sub-environment w (Eq. (5), §III-A), ``models[w]`` its model
+      (one model object per sub-environment size: at most two);
     - ``initial_counts``: N_w(0) (Eq. (8), equal to Eq. (10) of D);
-    - ``subenv[i]`` = i mod η and ``local[i]`` = i // η, agent i's index within its sub-environment.
+    - ``subenv[i]`` = i mod η, agent i's sub-environment (its row of D, Eq. (9), §III-B), and
+      ``local[i]`` = i // η, its index within it;
+    - :meth:`distribution_matrix`: D itself, r × η, built only for the loop that records on it.
 
-    The arrays are read-only. Build it with :meth:`of`, which checks the sizes (r >= η, A-004).
+    The arrays are read-only and O(r + η): a layout never holds D. Build it with :meth:`of`, which checks
+    the sizes (r >= η, A-004).
     """
 
     n_rooms: int
@@ -47,7 +51,6 @@ class Layout:
     pse_rooms: int
     blocks: tuple[range, ...]
     models: tuple[FireSearch, ...]
-    D: np.ndarray
     initial_counts: np.ndarray
     subenv: np.ndarray
     local: np.ndarray
@@ -67,18 +70,24 @@ class Layout:
         pse_rooms = check_int("pse_rooms", pse_rooms, minimum=1)
         blocks = tuple(partition_states(n_rooms, pse_rooms))  # Eq. (5)
         eta = len(blocks)
-        D = distribution_matrix(n_agents, eta)  # Eqs. (8)-(9)
+        initial_counts = agent_counts(n_agents, eta)  # Eq. (8); checks r >= η (A-004)
+        by_size = {size: FireSearch(size, **(model_readings or {})) for size in {len(b) for b in blocks}}
+        agents = np.arange(n_agents)
         return cls(
             n_rooms=n_rooms,
             n_agents=n_agents,
             pse_rooms=pse_rooms,
             blocks=blocks,
-            models=tuple(FireSearch(len(block), **(model_readings or {})) for block in blocks),
-            D=_frozen(D),
-            initial_counts=_frozen(counts_from_matrix(D)),
-            subenv=_frozen(np.argmax(D, axis=1)),  # i mod eta
-            local=_frozen(np.arange(n_agents) // eta),
+            models=tuple(by_size[len(block)] for block in blocks),
+            initial_counts=_frozen(initial_counts),
+            subenv=_frozen(agents % eta),  # the column of agent i's 1 in D (Eq. (9))
+            local=_frozen(agents // eta),
         )
+
+    def distribution_matrix(self) -> np.ndarray:
+        """D of Eq. (9), §III-B: the r × η 0/1 matrix with agent i's 1 in column i mod η (a new, writable
+        array; Eq. (10) of it is :attr:`initial_counts`)."""
+        return distribution_matrix(self.n_agents, self.eta)
 
     @classmethod
     def of_mission(cls, n_rooms: int, n_agents: int, options: MissionOptions) -> Layout:
@@ -92,15 +101,15 @@ class Layout:
         """η, the number of sub-environments (Eq. (5))."""
         return len(self.blocks)
 
-    @property
+    @cached_property
     def starts(self) -> np.ndarray:
-        """The first building room of every sub-environment."""
-        return np.array([block.start for block in self.blocks])
+        """The first building room of every sub-environment (read-only)."""
+        return _frozen(np.array([block.start for block in self.blocks]))
 
-    @property
+    @cached_property
     def sizes(self) -> np.ndarray:
-        """The number of rooms of every sub-environment."""
-        return np.array([len(block) for block in self.blocks])
+        """The number of rooms of every sub-environment (read-only)."""
+        return _frozen(np.array([len(block) for block in self.blocks]))
 
     def model_of(self, agent: int) -> FireSearch:
         """The model of agent ``agent``'s sub-environment."""

@@ -72,7 +72,7 @@ class Mission:
         n_rooms, n_agents = Layout.check_sizes(n_rooms, n_agents)
         self.options = MissionOptions.of(options, **keywords)
         self.layout = Layout.of_mission(n_rooms, n_agents, self.options)
-        self.D = self.layout.D.copy()  # Eqs. (5), (8)-(9)
+        self.D = self.layout.distribution_matrix()  # Eqs. (5), (8)-(9)
         self.coordinated = coordination_applies(self.layout.eta, self.options.single)
         self.rules: tuple[DecisionRule, ...] | None = (
             None if team is None else assign_team(team, self.options.pse_rooms, self.layout.local.tolist())

@@ -17,9 +17,11 @@ def test_layout_is_eqs_5_8_9(n_rooms, pse_rooms, extra):
     layout = Layout.of(n_rooms, n_agents, pse_rooms)
     assert layout.eta == eta
     assert list(layout.blocks) == partition_states(n_rooms, pse_rooms)  # eq. (5)
-    assert np.array_equal(layout.D, distribution_matrix(n_agents, eta))  # eq. (9)
+    D = layout.distribution_matrix()
+    assert np.array_equal(D, distribution_matrix(n_agents, eta))  # eq. (9)
     assert np.array_equal(layout.initial_counts, agent_counts(n_agents, eta))  # eq. (8)
-    assert np.array_equal(layout.initial_counts, counts_from_matrix(layout.D))  # eq. (10) of D
+    assert np.array_equal(layout.initial_counts, counts_from_matrix(D))  # eq. (10) of D
+    assert np.array_equal(layout.subenv, np.argmax(D, axis=1))  # agent i's column of D
     agents = np.arange(n_agents)
     assert np.array_equal(layout.subenv, agents % eta) and np.array_equal(layout.local, agents // eta)
     assert [m.n_rooms for m in layout.models] == [len(b) for b in layout.blocks] == layout.sizes.tolist()
@@ -37,8 +39,18 @@ def test_true_states_put_the_fire_in_one_subenvironment():
 
 def test_arrays_are_read_only():
     layout = Layout.of(10, 3, 10)
-    with pytest.raises(ValueError, match="read-only"):
-        layout.D[0, 0] = 0
+    for array in (layout.initial_counts, layout.subenv, layout.local):
+        with pytest.raises(ValueError, match="read-only"):
+            array[0] = 0
+
+
+def test_a_layout_grows_with_the_agents_and_rooms_only():
+    """No r × η matrix and one model per sub-environment size: 10^6 rooms, 3 · 10^5 agents, η = 10^5."""
+    layout = Layout.of(1_000_001, 300_003, 10)
+    arrays = (layout.initial_counts, layout.subenv, layout.local)
+    assert layout.eta == 100_001 and all(a.ndim == 1 for a in arrays)
+    assert sum(a.nbytes for a in arrays) == 8 * (2 * 300_003 + 100_001)
+    assert len({id(model) for model in layout.models}) == 2  # Δ_S = 10 and the one-room remainder
 
 
 @pytest.mark.parametrize(
