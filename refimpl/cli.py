@@ -48,18 +48,16 @@ from .policy_store import (
 )
 from .portability import register as register_portability
 from .progress import progress_bar
-from .readings import (
-    PROFILES,
-    TRAINED_CONSENSUS_READINGS,
-    TRAINED_MODEL_READINGS,
-    TRAINING_READINGS,
-    profile,
-    training_profile,
-    untrained_readings,
-)
+from .readings import CATALOGUE, PROFILES, TRAINING_READINGS, profile
 from .readings import READINGS as SOURCE_READINGS
 from .sensitivity.command import register as register_sensitivity
 from .show.command import register as register_show
+from .training_profiles import (
+    TRAINED_CONSENSUS_READINGS,
+    TRAINED_MODEL_READINGS,
+    training_profile,
+    untrained_readings,
+)
 from .training_seeds import register as register_training_seeds
 
 __all__ = ["main"]
@@ -98,39 +96,16 @@ def _formatter(prog: str) -> argparse.HelpFormatter:
     return _HelpFormatter(prog, max_help_position=32)
 
 
-READING_HELP = {  # Eq. (12), §III-C, A-005
-    "equation": "as printed: everyone ends once some sub-environment w has N_w < l agents left",
-    "example": "as the worked example: once l agents of one sub-environment have ended",
-    "half": "as the authors' code: once a sub-environment keeps fewer than half its agents",
-}
-CONSENSUS_HELP = {  # §II-C, A-063
-    "nb": "novelty-biased: the agents that scouted a sub-environment agree on one belief each step",
-    "average": "average consensus among those agents (Eq. (3) iterated)",
-    "none": "no exchange: every agent keeps its own belief",
-}
-
-
-def _choices(choices: dict[str, str]) -> str:
-    return "; ".join(f"{name} = {meaning}" for name, meaning in choices.items())
-
-
-_READINGS_HELP = {  # option of CHOICES: (what it selects, the meaning of each value, register)
-    "reading": ("the reading of Eq. (12) that ends the mission", READING_HELP, "register A-005"),
-    "consensus": ("how agents share beliefs", CONSENSUS_HELP, "A-063"),
-}
-
-
-_SOURCE_READINGS = {reading.name: reading for reading in SOURCE_READINGS}
+_CATALOGUE = {reading.name: reading for reading in CATALOGUE}
 
 
 def _reading_help(name: str) -> str:
-    """A reading flag's help: what it selects, its values (with their meanings where they need words), its
-    register id and the profiles' values (A-180), from the catalogue of readings."""
-    if name in _READINGS_HELP:
-        text, meanings, register = _READINGS_HELP[name]
-        default = getattr(MissionOptions(), name)
-        return f"{text}: {_choices(meanings)} ({register}) (default: {default})"
-    reading = _SOURCE_READINGS[name]
+    """A reading flag's help, from its row of the catalogue: what it selects, its values (with their
+    meanings where they need words), its register id and the profiles' values (A-180)."""
+    reading = _CATALOGUE[name]
+    if reading.meanings:
+        values = "; ".join(f"{v} = {m}" for v, m in zip(reading.values, reading.meanings, strict=True))
+        return f"{reading.summary}: {values} ({reading.register}) (default: {reading.default})"
     values = " | ".join(reading.values)
     return f"{reading.summary}: {values} ({reading.register}; companion: {reading.companion})"
 

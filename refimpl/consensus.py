@@ -5,7 +5,7 @@ Beliefs of N agents are the rows of an (N, S) array; every row is a probability 
 
 from __future__ import annotations
 
-from typing import Any, NamedTuple
+from typing import Any, Literal, NamedTuple
 
 import numpy as np
 
@@ -15,6 +15,8 @@ from refimpl.products import weighted_sums
 
 __all__ = [
     "ALL_ON_ONE",
+    "CONSENSUS_RULES",
+    "Consensus",
     "ConsensusResult",
     "average_consensus",
     "consensus_step",
@@ -166,6 +168,11 @@ def _check_drop(drop_probability: Any, rng: Any) -> float:
 
 
 ALL_ON_ONE = ("mean", "scaled")  # readings of a component every agent stands on (A-029, A-189)
+
+Consensus = Literal["nb", "average", "none"]
+CONSENSUS_RULES: tuple[Consensus, ...] = ("nb", "average", "none")
+"""The rules the agents of a sub-environment share beliefs by (A-063): novelty-biased, the average
+consensus of Eq. (3) iterated, or no exchange."""
 
 
 def novelty_biased_consensus(

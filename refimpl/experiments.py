@@ -113,7 +113,7 @@ def train_scenarios(
     ``executor`` may be any :class:`concurrent.futures.Executor` instead.
 
     ``per_scenario`` maps a scenario (rooms, agents) to config keywords of its own, on top of ``config``
-    (a training profile per scenario, :func:`refimpl.readings.training_profile`, A-281).
+    (a training profile per scenario, :func:`refimpl.training_profiles.training_profile`, A-281).
 
     ``progress`` is called with the work done so far, summed over the scenarios, in the budget's unit
     (at most ``budget × len(scenarios)``): after every episode batch of every scenario with the default

@@ -5,35 +5,31 @@ Every entry point of a mission — :class:`refimpl.mission.Mission`, :func:`refi
 command line — takes these options as keywords (or as one ``options=`` object) and builds a
 :class:`MissionOptions`, which checks them once.
 
-A *reading* is an option whose allowed values are the readings of an open passage of the paper; they
-are listed in :data:`CHOICES`, so a study can enumerate them. Adding one is one field below plus its
-entry in :data:`CHOICES`. The readings of the sources (A-180) — their companion values, register ids and
-the ``paper`` / ``companion`` profiles — are tabled in :mod:`refimpl.readings`.
+A *reading* is an option whose allowed values are the readings of an open passage of the paper. They
+are rows of the catalogue :data:`refimpl.readings.CATALOGUE` (values, default, companion value, register
+id, …); :data:`CHOICES` is derived from it, and a test holds each field below and its default to its row.
+Adding one is one row there plus one field here.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field, fields, replace
-from typing import Any, Literal
+from typing import Any
 
 import numpy as np
 
 from ._validation import check_int, fail
-from .completion import READINGS, Reading
+from .completion import Reading
+from .consensus import CONSENSUS_RULES, Consensus
+from .readings import CATALOGUE
 from .readings import READINGS as SOURCE_READINGS
 
 __all__ = ["CHOICES", "CONSENSUS_RULES", "Consensus", "MissionOptions"]
 
-Consensus = Literal["nb", "average", "none"]
-CONSENSUS_RULES: tuple[Consensus, ...] = ("nb", "average", "none")
-
-CHOICES: Mapping[str, tuple[str, ...]] = {
-    "reading": READINGS,  # Eq. (12), §III-C (A-005)
-    "consensus": CONSENSUS_RULES,  # §II-C inside a sub-environment (A-063)
-    **{r.name: r.values for r in SOURCE_READINGS if r.name != "reading"},  # A-180 …
-}
-"""The readings among the options: option name → its allowed values, the default first."""
+CHOICES: Mapping[str, tuple[str, ...]] = {r.name: r.values for r in CATALOGUE if r.scope != "training"}
+"""The readings among the options (the catalogue's rows a mission takes): option name → its allowed
+values, the default first."""
 
 _NOT_IN_VECTORS = {"in_vectors": False}  # the vectors' missions run without it (see vector_fields)
 

@@ -8,11 +8,12 @@ import re
 import pytest
 
 from refimpl import __version__
-from refimpl.cli import CONSENSUS_HELP, READING_HELP, main
+from refimpl.cli import main
 from refimpl.completion import READINGS
 from refimpl.experiments import PAPER_TABLE_I
 from refimpl.options import CHOICES, CONSENSUS_RULES
 from refimpl.progress import _PlainProgress
+from refimpl.readings import CATALOGUE
 from refimpl.readings import READINGS as READINGS_CATALOGUE
 
 
@@ -29,9 +30,12 @@ def test_evaluate_help_shows_every_default_and_spells_out_the_choices(capsys, mo
     for default in ("(default: bm)", "(default: 100)", "(default: 0)", "(default: 2)", "(default: equation)"):
         assert default in text
     assert "(default: nb)" in text and "(default: 30)" in text
-    assert set(READING_HELP) == set(READINGS) and set(CONSENSUS_HELP) == set(CONSENSUS_RULES)
-    for name, meaning in (READING_HELP | CONSENSUS_HELP).items():
-        assert f"{name} = {meaning}" in text
+    worded = {r.name: r.values for r in CATALOGUE if r.meanings}
+    assert worded == {"reading": READINGS, "consensus": CONSENSUS_RULES}
+    for row in CATALOGUE:  # the readings whose values need words: every value has its meaning
+        if row.meanings:
+            for name, meaning in zip(row.values, row.meanings, strict=True):
+                assert f"{name} = {meaning}" in text
     assert "bm = the greedy baseline BM" in text and "extended = the 10Lx3A policy extended by §III" in text
 
 

@@ -10,6 +10,8 @@ import ast
 from functools import cache
 from pathlib import Path
 
+import pytest
+
 PACKAGE = Path(__file__).resolve().parent.parent / "refimpl"
 
 
@@ -101,3 +103,16 @@ def test_no_import_cycle():
 def test_the_command_line_is_imported_by_nothing():
     importers = {m for m, targets in graph().items() if "refimpl.cli" in targets}
     assert importers == {"refimpl.__main__"}
+
+
+LOOP = ["refimpl.mission", "refimpl.options", "refimpl.readings", "refimpl.parallel_env"]
+TRAINER = {"refimpl.learning", "refimpl.fast.learning", "refimpl.qnet", "refimpl.network_file"}
+
+
+@pytest.mark.parametrize(
+    "module", ["refimpl.mission", "refimpl.options", "refimpl.readings", "refimpl.layout"]
+)
+def test_the_mission_loop_does_not_load_the_trainer(module):
+    """The reference loop and what it is built from reach neither the trainer nor its network file."""
+    assert closure(module).isdisjoint(TRAINER | {"refimpl.cli"})
+    assert "refimpl.options" in closure("refimpl.mission")  # the measure reaches the loop's options

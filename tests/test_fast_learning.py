@@ -137,7 +137,7 @@ def test_twin_equals_reference_under_the_consensus_readings(readings):
 
 def test_twin_equals_reference_under_the_companion_training_profile():
     """Every companion training reading at once, at a reduced replay (A-160, A-161, A-240, A-241)."""
-    from refimpl.readings import training_profile
+    from refimpl.training_profiles import training_profile
 
     chosen = training_profile("companion") | {"batch_size": 32, "updates_per_replay": 4}
     assert (chosen["alignment"], chosen["all_on_one"]) == ("shifted", "scaled")  # A-280
@@ -149,7 +149,7 @@ def test_twin_equals_reference_under_the_companion_training_profile():
 
 def test_twin_equals_reference_under_the_companion_20_room_training():
     """A-281: the 20-room companion settings, the replay reduced, train bitwise equal in both learners."""
-    from refimpl.readings import training_profile
+    from refimpl.training_profiles import training_profile
 
     reduced = {"batch_size": 24, "updates_per_replay": 3, "replay_every": 4}
     chosen = training_profile("companion", None, (20, 6)) | reduced

@@ -128,16 +128,10 @@ def test_records_carry_the_changed_readings_and_replay():
     assert replay_mission(record, [Greedy()]) == record
 
 
-def test_the_twin_refuses_a_reading_it_does_not_run(monkeypatch):
-    """The refusal mechanism, on a table without one entry (every evaluation reading is in the real one:
-    tests/test_twin_coverage.py), and on message loss, which the twin never runs."""
+def test_the_twin_refuses_message_loss():
+    """Message loss runs in the reference loop alone; every reading runs in the twin too
+    (tests/test_twin_coverage.py)."""
     assert twin_runs(MissionOptions(alignment="shifted"))
-    monkeypatch.delitem(TWIN_READINGS, "alignment")
-    assert twin_runs(MissionOptions()) and not twin_runs(MissionOptions(alignment="shifted"))
-    with pytest.raises(
-        ValueError, match=r"^alignment='shifted': is a reading the vectorised twin does not run"
-    ):
-        run_mission_batched(10, 3, [Greedy()], mission_generators(0, 2), alignment="shifted")
     assert not twin_runs(MissionOptions(message_loss=0.2))
     with pytest.raises(ValueError, match=r"message_loss=0.2: must be 0 in the twin"):
         run_mission_batched(10, 3, [Greedy()], mission_generators(0, 2), message_loss=0.2)

@@ -5,11 +5,9 @@ import pytest
 from refimpl.cli import main
 from refimpl.firesearch import FireSearch
 from refimpl.learning import END_TARGETS, MODEL_READINGS, NEXT_STATES, REPLAYS, TrainingConfig
-from refimpl.readings import (
-    READINGS,
+from refimpl.readings import READINGS, TRAINING_READINGS, profile
+from refimpl.training_profiles import (
     TRAINED_MODEL_READINGS,
-    TRAINING_READINGS,
-    profile,
     trained_under,
     training_profile,
     untrained_readings,
@@ -123,7 +121,7 @@ def test_cli_train_under_the_companion_profile_records_its_readings(tmp_path):
 def test_the_learners_consensus_readings_are_the_missions():
     """A-280: training takes the mission's NB consensus readings, with their values and companion values."""
     from refimpl.learning import CONSENSUS_READINGS
-    from refimpl.readings import TRAINED_CONSENSUS_READINGS
+    from refimpl.training_profiles import TRAINED_CONSENSUS_READINGS
 
     assert {r.name: r.values for r in TRAINED_CONSENSUS_READINGS} == CONSENSUS_READINGS
     assert set(CONSENSUS_READINGS) == {"alignment", "all_on_one"}
@@ -138,7 +136,7 @@ def test_the_learners_consensus_readings_are_the_missions():
 
 def test_the_companion_20_room_training_is_its_scripts():
     """A-281: FireModel_ver2_POMDP20x6.py's settings apply to 20Lx6A under the companion profile only."""
-    from refimpl.readings import COMPANION_20_TRAINING
+    from refimpl.training_profiles import COMPANION_20_TRAINING
 
     twenty = TrainingConfig(n_rooms=20, n_agents=6, **training_profile("companion", None, (20, 6)))
     assert (twenty.gamma, twenty.epsilon_start, twenty.replay_every) == (0.05, 0.3, 30)

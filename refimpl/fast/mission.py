@@ -4,7 +4,7 @@
 (A-090): the twin keeps the loop's order of operations and draws each mission's randomness from its own
 generator as the loop does. Which decision rules it can evaluate in a batch is said once, in
 :data:`BATCHED`; every other rule is asked agent by agent, as the loop asks it. Which readings of the
-sources (A-180) it runs is said once, in :data:`TWIN_READINGS`; it refuses any other by name.
+sources (A-180) it runs: every value of every row of the catalogue (:data:`TWIN_READINGS`).
 """
 
 from __future__ import annotations
@@ -25,6 +25,7 @@ from ..layout import Layout
 from ..options import MissionOptions
 from ..policies import DecisionRule, PolicyError, QPolicy, assign_team, decide
 from ..qnet import QNetwork
+from ..readings import READINGS
 from ..records import NOT_ACTING, MissionRecord, StepRecord
 from ..success import claim
 from .kernels import (
@@ -132,9 +133,6 @@ def batched_scenario(n_rooms: Any, n_agents: Any, team: Any, options: dict[str, 
     if chosen.message_loss != 0.0:
         rule = "must be 0 in the twin: message loss runs in the reference loop (refimpl.mission.run_mission)"
         fail("message_loss", chosen.message_loss, rule)
-    for name, value in chosen.changed_readings().items():
-        if name != "reading" and value not in TWIN_READINGS.get(name, ()):
-            fail(name, value, "is a reading the vectorised twin does not run: use refimpl.mission")
     layout = Layout.of_mission(n_rooms, n_agents, chosen)
     rules = assign_team(team, chosen.pse_rooms, layout.local.tolist())
     fixed = fixed_outcome(layout.initial_counts, chosen.l, reading=chosen.reading, single=chosen.single)
@@ -143,32 +141,15 @@ def batched_scenario(n_rooms: Any, n_agents: Any, team: Any, options: dict[str, 
     return _Scenario(chosen, layout, rules)
 
 
-TWIN_READINGS: dict[str, tuple[str, ...]] = {
-    "timing": ("same-step",),  # A-190
-    "single": ("uncoordinated",),  # A-191
-    "alignment": ("shifted",),  # A-188
-    "all_on_one": ("scaled",),  # A-189
-    "success_rule": ("unanimous", "unanimous-u", "scaled", "by-script"),  # A-187
-    "step_cap": ("count-out",),  # A-193
-    "fire": ("subenvironment",),  # A-065
-    "spread": ("population",),  # A-194 (the records carry it to summarise)
-    "drift": ("per-room",),  # A-183; the model's readings run in refimpl.fast.kernels
-    "rank_ties": ("chained",),  # A-184
-    "home_tours": ("companion",),  # A-181
-    "end_tour": ("added",),  # A-182
-    "bm_ties": ("last",),  # A-185
-    "model_20": ("companion",),  # A-186
-}
-"""The readings of the sources (A-180) the twin runs beyond the paper profile's values, by name (A-236)."""
+TWIN_READINGS: dict[str, tuple[str, ...]] = {r.name: r.values[1:] for r in READINGS if r.name != "reading"}
+"""The readings of the sources the twin runs beyond the paper profile's values: every value of every row of
+the catalogue (A-180, A-236; ``tests/test_twin_coverage.py`` runs each one bitwise against the loop)."""
 
 
 def twin_runs(options: MissionOptions) -> bool:
-    """Whether the twin runs these options: their readings (A-180) and no message loss; otherwise it
-    refuses, naming the reading or the option."""
-    return options.message_loss == 0.0 and all(
-        name == "reading" or value in TWIN_READINGS.get(name, ())
-        for name, value in options.changed_readings().items()
-    )
+    """Whether the twin runs these options: every reading (A-180) and no message loss, which runs in the
+    reference loop alone (A-067)."""
+    return options.message_loss == 0.0
 
 
 def _groups(scenario: _Scenario) -> list[_Group]:

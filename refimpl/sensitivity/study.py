@@ -37,9 +37,10 @@ from ..interrupts import blocked, signals_deferred
 from ..mission import run_mission
 from ..options import MissionOptions
 from ..policy_store import StoredPolicy, scenario_label
-from ..readings import PROFILES, READINGS, Reading, profile, untrained_readings
+from ..readings import PROFILES, READINGS, Reading, profile
 from ..subenvironments import partition_states
 from ..sweeps import sweep
+from ..training_profiles import untrained_readings
 
 __all__ = [
     "MISSIONS",

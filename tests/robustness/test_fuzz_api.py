@@ -47,6 +47,7 @@ from refimpl import (
     subenvironments,
     success,
     sweeps,
+    training_profiles,
 )
 from refimpl.baselines import Greedy
 from refimpl.firesearch import END, FireSearch
@@ -450,10 +451,14 @@ CASES["fixed_outcome"] = Case(
     lambda: {"initial_counts": [3, 2], "l": 2, "reading": "half", "single": "coordinated"},
 )
 CASES["profile"] = Case(readings.profile, lambda: {"name": "companion", "overrides": {}})
-CASES["training_profile"] = Case(readings.training_profile, lambda: {"name": "companion", "overrides": {}})
-CASES["trained_under"] = Case(readings.trained_under, lambda: {"configs": [TrainingConfig()]})
+CASES["check_reading"] = Case(readings.check_reading, lambda: {"name": "drift", "value": "per-room"})
+CASES["checked_overrides"] = Case(readings.checked_overrides, lambda: {"overrides": {"drift": "per-room"}})
+CASES["training_profile"] = Case(
+    training_profiles.training_profile, lambda: {"name": "companion", "overrides": {}}
+)
+CASES["trained_under"] = Case(training_profiles.trained_under, lambda: {"configs": [TrainingConfig()]})
 CASES["untrained_readings"] = Case(
-    readings.untrained_readings,
+    training_profiles.untrained_readings,
     lambda: {"configs": [TrainingConfig()], "chosen": readings.profile("companion")},
 )
 CASES["twin_trains"] = Case(fast.twin_trains, lambda: {"config": TrainingConfig(end_tour="added")})
