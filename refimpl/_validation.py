@@ -97,8 +97,9 @@ def check_real_array(name: str, value: Any, *, ndim: int | None = None, finite: 
     return array
 
 
-def check_probability_vector(name: str, value: Any, *, atol: float = 1e-9) -> np.ndarray:
-    """Return ``value`` as a 1-D float64 probability vector: finite, >= 0, summing to 1 within ``atol``."""
+def check_probability_vector(name: str, value: Any, *, atol: float) -> np.ndarray:
+    """Return ``value`` as a 1-D float64 probability vector: finite, >= 0, summing to 1 within ``atol``
+    (the callers pass :data:`refimpl.pomdp.PROBABILITY_ATOL`, the one tolerance, A-024)."""
     array = check_real_array(name, value, ndim=1)
     if array.size == 0:
         fail(name, value, "must not be empty")

@@ -9,15 +9,24 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-import textwrap
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import Any
 
 from . import __version__
 from .baselines import Greedy
 from .blas_threads import one_blas_thread
+from .cli_options import (
+    CliError,
+    Parser,
+    chosen_options,
+    chosen_readings,
+    formatter,
+    mission_options,
+    profile_options,
+    settings,
+)
 from .cli_safety import check_figure_targets, check_sizes, guarded, write_marked_figures
 from .conformance.commands import register as register_conformance
 from .evaluation import Evaluation, evaluate
@@ -35,7 +44,7 @@ from .fast import evaluate_batched, twin_runs
 from .files import printable
 from .layout import Layout
 from .learning import TrainingConfig
-from .options import CHOICES, MissionOptions
+from .options import MissionOptions
 from .plotting import FIG2_CURVES, write_figures
 from .policies import QPolicy
 from .policy_store import (
@@ -48,16 +57,9 @@ from .policy_store import (
 )
 from .portability import register as register_portability
 from .progress import progress_bar
-from .readings import CATALOGUE, PROFILES, TRAINING_READINGS, profile
-from .readings import READINGS as SOURCE_READINGS
 from .sensitivity.command import register as register_sensitivity
 from .show.command import register as register_show
-from .training_profiles import (
-    TRAINED_CONSENSUS_READINGS,
-    TRAINED_MODEL_READINGS,
-    training_profile,
-    untrained_readings,
-)
+from .training_profiles import training_profile, untrained_readings
 from .training_seeds import register as register_training_seeds
 
 __all__ = ["main"]
@@ -65,141 +67,11 @@ __all__ = ["main"]
 Handler = Callable[[argparse.Namespace], int]
 
 
-class CliError(ValueError):
-    """A user error: printed as one line, exit status 2."""
-
-
-class _Parser(argparse.ArgumentParser):
-    """An argument parser whose usage errors are one line (the usage stays behind ``--help``)."""
-
-    def error(self, message: str) -> NoReturn:
-        self.exit(2, f"refimpl: error: {message} (see {self.prog} --help)\n")
-
-
-class _HelpFormatter(argparse.RawDescriptionHelpFormatter):
-    """Descriptions and epilogs as written; every option that has a default says it; no line breaks
-    inside a hyphenated value (``same-step``)."""
-
-    def _split_lines(self, text: str, width: int) -> list[str]:
-        return textwrap.wrap(" ".join(text.split()), width, break_on_hyphens=False)
-
-    def _get_help_string(self, action: argparse.Action) -> str:
-        text = action.help or ""
-        hidden = action.default is None or action.default is False or action.default == argparse.SUPPRESS
-        shown = not hidden and "default" not in text
-        if shown and action.option_strings and action.nargs != 0:
-            text += " (default: %(default)s)"
-        return text
-
-
-def _formatter(prog: str) -> argparse.HelpFormatter:
-    return _HelpFormatter(prog, max_help_position=32)
-
-
-_CATALOGUE = {reading.name: reading for reading in CATALOGUE}
-
-
-def _reading_help(name: str) -> str:
-    """A reading flag's help, from its row of the catalogue: what it selects, its values (with their
-    meanings where they need words), its register id and the profiles' values (A-180)."""
-    reading = _CATALOGUE[name]
-    if reading.meanings:
-        values = "; ".join(f"{v} = {m}" for v, m in zip(reading.values, reading.meanings, strict=True))
-        return f"{reading.summary}: {values} ({reading.register}) (default: {reading.default})"
-    values = " | ".join(reading.values)
-    return f"{reading.summary}: {values} ({reading.register}; companion: {reading.companion})"
-
-
-def _mission_options(parser: argparse.ArgumentParser) -> None:
-    defaults = MissionOptions()
-    parser.add_argument(
-        "--l",
-        type=int,
-        default=defaults.l,
-        help="Eq. (12): a sub-environment with fewer agents left ends the mission",
-    )
-    readings = parser.add_argument_group(
-        "readings of the open passages",
-        "Each flag selects one reading (docs/ambiguities.md, by register id). The first value\n"
-        "is the paper profile's and the default; the companion profile's is named.",
-    )
-    for name, allowed in CHOICES.items():
-        flag = f"--{name.replace('_', '-')}"
-        readings.add_argument(flag, choices=allowed, metavar="VALUE", help=_reading_help(name))
-    parser.add_argument(
-        "--max-steps",
-        type=int,
-        default=defaults.max_steps,
-        help="an agent retires after this many of its steps (A-064)",
-    )
-    parser.add_argument(
-        "--allow-fixed-outcome",
-        action="store_true",
-        help="run missions whose Eq. (12) holds before the first step (refused otherwise, A-192)",
-    )
-    _profile_options(parser)
-
-
-def _profile_options(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument(
-        "--profile",
-        choices=tuple(PROFILES),
-        default="paper",
-        help="the readings' profile: paper, or companion (the authors' code); it sets the defaults of the "
-        "reading flags (A-180)",
-    )
-    parser.add_argument(
-        "--set",
-        dest="readings",
-        action="append",
-        default=[],
-        metavar="NAME=VALUE",
-        help="one reading on top of the profile (repeatable): "
-        + ", ".join(r.name for r in (*SOURCE_READINGS, *TRAINING_READINGS))
-        + "; training takes the training readings and "
-        + ", ".join(r.name for r in (*TRAINED_MODEL_READINGS, *TRAINED_CONSENSUS_READINGS)),
-    )
-
-
-_TRAINING_ONLY = {reading.name for reading in TRAINING_READINGS}
-_TRAINED = _TRAINING_ONLY | {r.name for r in (*TRAINED_MODEL_READINGS, *TRAINED_CONSENSUS_READINGS)}
-
-
-def _settings(args: argparse.Namespace, training: bool) -> dict[str, str]:
-    """The --set NAME=VALUE pairs for training (``training``; ``train`` gets all, ``reproduce --train`` the
-    training and trained model readings, A-241) or for evaluation (all but the training readings, which
-    are refused without training: never ignored)."""
-    pairs = {}
-    for item in args.readings:
-        name, sep, value = item.partition("=")
-        if not sep:
-            raise CliError(f"--set={item!r}: must be NAME=VALUE")
-        if not training and name.strip() in _TRAINING_ONLY and not getattr(args, "train", False):
-            raise CliError(f"--set={item}: a training reading: give it to train or reproduce --train")
-        pairs[name.strip()] = value.strip()
-    if training:
-        return {n: v for n, v in pairs.items() if n in _TRAINED or args.command != "reproduce"}
-    return {n: v for n, v in pairs.items() if n not in _TRAINING_ONLY}
-
-
 def _note_weights(configs: Sequence[Any], args: argparse.Namespace) -> None:
     """Say on stderr when the learned policies were trained under other reward readings (A-222, A-241)."""
-    note = untrained_readings(configs, _profile(args))
+    note = untrained_readings(configs, chosen_readings(args))
     if note is not None:
         print(f"note: {note}", file=sys.stderr)
-
-
-def _profile(args: argparse.Namespace) -> dict[str, Any]:
-    """The profile's readings, then each --set, then each reading flag given, all checked (A-180)."""
-    overrides = _settings(args, training=False)
-    flags = {name: getattr(args, name) for name in CHOICES if getattr(args, name, None) is not None}
-    consensus = {"consensus": flags.pop("consensus")} if "consensus" in flags else {}
-    return profile(args.profile, overrides | flags) | consensus
-
-
-def _chosen_options(args: argparse.Namespace) -> dict[str, Any]:
-    chosen = {"l": args.l, "max_steps": args.max_steps, "allow_fixed_outcome": args.allow_fixed_outcome}
-    return chosen | _profile(args)
 
 
 POLICIES = ("bm", "extended", "dedicated")
@@ -231,14 +103,16 @@ def _paper_row(paper: tuple[float, float, float]) -> dict[str, float]:
 
 def _readings_json(args: argparse.Namespace) -> dict[str, Any]:
     """The profile and the readings changed from the paper's (Eq. (12)'s ``reading`` apart), as JSON."""
-    changed = {k: v for k, v in MissionOptions(**_profile(args)).changed_readings().items() if k != "reading"}
+    changed = {
+        k: v for k, v in MissionOptions(**chosen_readings(args)).changed_readings().items() if k != "reading"
+    }
     return {"profile": args.profile} | ({"readings": changed} if changed else {})
 
 
 def _print_evaluation(title: str, result: Evaluation, args: argparse.Namespace, engine: str) -> None:
     if args.json:
         settings = {name: getattr(args, name) for name in ("rooms", "agents", "policy", "seed", "l")}
-        chosen = MissionOptions(**_profile(args))
+        chosen = MissionOptions(**chosen_readings(args))
         options = {"reading": chosen.reading, "consensus": chosen.consensus, "max_steps": args.max_steps}
         run = {"version": __version__, "engine": engine}
         print(json.dumps(run | settings | options | _readings_json(args) | _labelled(result)))
@@ -257,7 +131,7 @@ def _mission_setup(args: argparse.Namespace) -> tuple[list[object], dict[str, An
         raise CliError(f"--policy={args.policy!r}: must be one of {', '.join(POLICIES)}")
     team, pse_rooms, configs = _team(args.policy, args.rooms, args.agents, args.weights)
     _note_weights(configs, args)
-    options = {"pse_rooms": pse_rooms, **_chosen_options(args)}
+    options = {"pse_rooms": pse_rooms, **chosen_options(args)}
     Layout.check_sizes(args.rooms, args.agents)  # first, as the mission checks them
     return team, options
 
@@ -278,8 +152,8 @@ def _train(args: argparse.Namespace, folder: Path, shown: Path) -> None:
         budget, unit, options = args.budget, "agent transitions", {}
     else:
         budget, unit, options = args.episodes, "episodes", {"episodes": args.episodes}
-    settings = _settings(args, training=True)  # A-160 … A-241, A-280; a scenario's own settings, A-281
-    readings = {scenario: training_profile(args.profile, settings, scenario) for scenario in SCENARIOS}
+    chosen = settings(args, training=True)  # A-160 … A-241, A-280; a scenario's own settings, A-281
+    readings = {scenario: training_profile(args.profile, chosen, scenario) for scenario in SCENARIOS}
     for rooms, agents in SCENARIOS:  # every config checked before the banner: one line for a bad one
         TrainingConfig(n_rooms=rooms, n_agents=agents, transitions=None if options else budget,
                        **options, **readings[rooms, agents])  # fmt: skip
@@ -314,7 +188,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     weights = args.out / "weights" if args.train else args.weights
     check_figure_targets(args.out, FIGURES)
     if args.train:
-        _profile(args)  # the evaluation's readings checked before the training
+        chosen_readings(args)  # the evaluation's readings checked before the training
         with locked_target(weights, force=args.force) as folder:
             _train(args, folder, weights)
     policies = load_policies(weights)
@@ -327,7 +201,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         def advance(label: str) -> None:
             bar.update(1)
 
-        readings = _profile(args)
+        readings = chosen_readings(args)
         fast = not args.reference and twin_runs(MissionOptions(**readings))  # else the twin would refuse
         rows = table_one(
             policies,
@@ -372,10 +246,10 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(
+    parser = Parser(
         prog="refimpl",
         description="Reference implementation of the Extended Co-RL-POMDP.",
-        formatter_class=_formatter,
+        formatter_class=formatter,
     )
     parser.add_argument("--version", action="version", version=f"refimpl {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
@@ -388,7 +262,7 @@ def build_parser() -> argparse.ArgumentParser:
         "95 % Wilson interval and the iterations, mean ± std (one row of Table I, §IV-A).",
         epilog="examples:\n  refimpl evaluate --rooms 25 --agents 8 --policy bm --missions 100 --seed 0\n"
         "  refimpl evaluate --rooms 25 --agents 8 --policy extended --json",
-        formatter_class=_formatter,
+        formatter_class=formatter,
     )
     _building_options(evaluate_parser)
     evaluate_parser.add_argument("--missions", type=int, default=100, help="number of missions")
@@ -403,7 +277,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Evaluate all 11 rows of Table I (100 missions each, l = 2) beside the paper's numbers "
         "and write Fig. 2 and Fig. 3 as PNG files. With --train, retrain every policy first.",
         epilog="examples:\n  refimpl reproduce\n  refimpl reproduce --train --out out/",
-        formatter_class=_formatter,
+        formatter_class=formatter,
     )
     reproduce_parser.add_argument(
         "--train", action="store_true", help="retrain the PSE and dedicated policies"
@@ -441,7 +315,7 @@ def build_parser() -> argparse.ArgumentParser:
         "settings: γ 0.05, ε from 0.3, a replay every 30 episodes of 512 samples and 4,024 steps, 51-step "
         "episodes (A-281; hours of CPU at the default budget).",
         epilog="example (regenerates the shipped weights):\n  refimpl train --out refimpl/weights",
-        formatter_class=_formatter,
+        formatter_class=formatter,
     )
     train_parser.add_argument("--out", type=Path, required=True, help="folder for the policy set")
     _training_options(train_parser)
@@ -468,7 +342,7 @@ def _building_options(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--weights", type=Path, default=SHIPPED, help="policy set (default: the shipped one)")
     parser.add_argument("--seed", type=int, default=0, help="evaluation seed")
-    _mission_options(parser)
+    mission_options(parser)
 
 
 def _training_options(parser: argparse.ArgumentParser) -> None:
@@ -477,7 +351,7 @@ def _training_options(parser: argparse.ArgumentParser) -> None:
     budget.add_argument("--episodes", type=int, help="budget in episodes instead of agent transitions")
     parser.add_argument("--seed", type=int, default=TRAINING_SEED, help="training seed (default 0)")
     parser.add_argument("--force", action="store_true", help="replace an existing policy set")
-    _profile_options(parser)  # one --profile / --set for training and (reproduce) evaluation
+    profile_options(parser)  # one --profile / --set for training and (reproduce) evaluation
 
 
 def main(argv: Sequence[str] | None = None) -> int:

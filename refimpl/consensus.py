@@ -16,6 +16,7 @@ from refimpl.products import weighted_sums
 __all__ = [
     "ALL_ON_ONE",
     "CONSENSUS_RULES",
+    "FOCUS_WEIGHT",
     "Consensus",
     "ConsensusResult",
     "average_consensus",
@@ -169,6 +170,9 @@ def _check_drop(drop_probability: Any, rng: Any) -> float:
 
 ALL_ON_ONE = ("mean", "scaled")  # readings of a component every agent stands on (A-029, A-189)
 
+FOCUS_WEIGHT = 0.8
+"""The NB rule's weight on the agents that stand on a component (A-029): the one value of every engine."""
+
 Consensus = Literal["nb", "average", "none"]
 CONSENSUS_RULES: tuple[Consensus, ...] = ("nb", "average", "none")
 """The rules the agents of a sub-environment share beliefs by (A-063): novelty-biased, the average
@@ -176,7 +180,7 @@ consensus of Eq. (3) iterated, or no exchange."""
 
 
 def novelty_biased_consensus(
-    beliefs: Any, components: Any, *, focus_weight: float = 0.8, all_on_one: str = "mean"
+    beliefs: Any, components: Any, *, focus_weight: float = FOCUS_WEIGHT, all_on_one: str = "mean"
 ) -> np.ndarray:
     """Common belief by the novelty-biased (NB) rule as the companion code of [1] runs it; §II-C, A-029.
 

@@ -153,19 +153,33 @@ class Mission:
 
         By default each agent's decision rule chooses; ``actions`` (agent index → action, one entry for
         every active agent) lets a caller choose instead, e.g. an RL environment. Either way Eq. (12)
-        overrides the choice when the mission is complete.
+        overrides the choice when the mission is complete. The sub-steps are the module docstring's 3–6.
         """
         if self.done:
             raise RuntimeError("the mission is over: every agent has retired")
-        options, layout = self.options, self.layout
         active = np.flatnonzero(self.active)
         if actions is not None:
             self._check_given(actions, active)
         elif self.rules is None:
             fail("actions", actions, "are required: this mission has no team to choose them")
+        executed = self._decide(active, actions)  # 3. Eq. (12), else each agent's decision rule
+        observations = self._observe_and_update(active, executed)  # 4. move, observe, Bayes filter
+        self._record_ends(executed)  # 4. the ends in D, Eq. (11)
+        received = self._delivered()
+        self._agree(observations != NOT_ACTING, received)  # 5. consensus per sub-environment
+        self._cap(active)  # 6. the step cap
+        return self._record(executed, observations, received)
+
+    def _decide(self, active: np.ndarray, actions: Mapping[int, int] | None) -> np.ndarray:
+        """Sub-step 3: every active agent's action — ``end`` when Eq. (12) holds on the D communicated at
+        the end of the previous step (A-061), else its rule's (or the caller's). Under ``timing="same-step"``
+        the agents act in (sub-environment, local index) order, each on the D the agents before it left,
+        their ``end`` — and under ``step_cap="count-out"`` their last capped step — counted at once (A-190,
+        A-193)."""
+        options, layout = self.options, self.layout
         same_step = options.timing == "same-step"  # A-190
         count_out = options.step_cap == "count-out"  # A-193
-        complete = self._complete()  # Eq. (12), on the D communicated at the end of the previous step (A-061)
+        complete = self._complete()
         executed = np.full(layout.n_agents, NOT_ACTING, dtype=np.int64)
         order = sorted(active, key=lambda i: (layout.subenv[i], layout.local[i])) if same_step else active
         for i in (int(k) for k in order):
@@ -174,26 +188,37 @@ class Mission:
             if complete:
                 executed[i] = END
             else:
-                executed[i] = self._decide(i) if actions is None else actions[i]
+                executed[i] = self._ask(i) if actions is None else actions[i]
             capped_now = count_out and self.steps_taken[i] + 1 >= options.max_steps
             if same_step and (executed[i] == END or capped_now):
                 self.D = record_end(self.D, int(i))  # counted out of D at once (A-190, A-193)
+        return executed
 
-        observations = np.full(layout.n_agents, NOT_ACTING, dtype=np.int64)
+    def _observe_and_update(self, active: np.ndarray, executed: np.ndarray) -> np.ndarray:
+        """Sub-step 4: each scouting agent moves to the room it scouts, observes it and updates its own
+        belief (the Bayes filter of its sub-environment's model); the observations, -1 where none."""
+        observations = np.full(self.layout.n_agents, NOT_ACTING, dtype=np.int64)
         for i in active[executed[active] != END]:
             observations[i] = self._observe(i, int(executed[i]))
-            model = layout.model_of(i)
+            model = self.layout.model_of(i)
             self.locations[i] = int(executed[i]) - 1
             self.beliefs[i] = model.belief_update(self.beliefs[i], int(executed[i]), int(observations[i]))
-        self.D = record_end(self.D, executed == END)  # Eq. (11)
-        received = self._delivered()
-        self._agree(observations != NOT_ACTING, received)
+        return observations
 
+    def _record_ends(self, executed: np.ndarray) -> None:
+        """Sub-step 4: the agents that executed ``end`` leave D (Eq. (11))."""
+        self.D = record_end(self.D, executed == END)
+
+    def _cap(self, active: np.ndarray) -> None:
+        """Sub-step 6: an agent that has taken ``max_steps`` steps retires like ``end`` (A-064)."""
         self.steps_taken[active] += 1
-        capped = self.active & (self.steps_taken >= options.max_steps)
-        self.D = record_end(self.D, capped)  # the step cap retires an agent like `end` (A-064)
+        self.D = record_end(self.D, self.active & (self.steps_taken >= self.options.max_steps))
         self.t += 1
-        beliefs = tuple(tuple(b.tolist()) for b in self.beliefs) if options.keep_beliefs else None
+
+    def _record(
+        self, executed: np.ndarray, observations: np.ndarray, received: np.ndarray | None
+    ) -> StepRecord:
+        beliefs = tuple(tuple(b.tolist()) for b in self.beliefs) if self.options.keep_beliefs else None
         links = None if received is None else tuple(tuple(row) for row in received.tolist())
         record = StepRecord(tuple(executed.tolist()), tuple(observations.tolist()), beliefs, links)
         self.trace.append(record)
@@ -217,7 +242,8 @@ class Mission:
             if not 0 <= action < self.e(i):
                 fail(f"actions[{i}]", action, f"must lie in 0..{self.e(i) - 1} (e of its sub-environment)")
 
-    def _decide(self, i: int) -> int:
+    def _ask(self, i: int) -> int:
+        """Agent i's decision rule on its own state (Eq. (2), with ASRP, Eq. (7))."""
         layout = self.layout
         assert self.rules is not None  # step() asks for actions when the mission has no team
         return decide(

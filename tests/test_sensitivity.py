@@ -22,7 +22,7 @@ from refimpl.sensitivity import (
     write_heatmap,
 )
 from refimpl.sensitivity.report import signed, variant_meaning
-from refimpl.sensitivity.study import paired_interval
+from refimpl.sensitivity.results import paired_interval
 
 BUILDING = ((18, 5),)  # three rows: dedicated, extended, BM
 SMALL = {"seeds": (0, 1), "missions": 6, "scenarios": BUILDING}

@@ -7,7 +7,8 @@ the reference's bit for bit (A-090); the reference never imports this package.
 
 - :mod:`refimpl.fast.model` — the fire-search model of §IV, row by row;
 - :mod:`refimpl.fast.consensus` — the novelty-biased rule of §II-C, row by row;
-- :mod:`refimpl.fast.mission` — the mission loop (§III over §IV), many missions at once;
+- :mod:`refimpl.fast.mission` — the mission loop (§III over §IV), many missions at once, and
+  :mod:`refimpl.fast.rules` the decision rules it batches;
 - :mod:`refimpl.fast.learning` — training (§II-B), the episodes between two replays at once;
 - :mod:`refimpl.fast.kernels` — the unchecked kernels they share, and the layouts that keep numpy on the
   reference's floating-point kernels.

@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 
 from .._validation import check_real_array, fail
-from ..consensus import ALL_ON_ONE
+from ..consensus import ALL_ON_ONE, FOCUS_WEIGHT
 from .checks import check_beliefs
 from .kernels import novelty_biased_rows
 
@@ -15,7 +15,12 @@ __all__ = ["novelty_biased_consensus_batched"]
 
 
 def novelty_biased_consensus_batched(
-    beliefs: Any, components: Any, members: Any, *, focus_weight: float = 0.8, all_on_one: str = "mean"
+    beliefs: Any,
+    components: Any,
+    members: Any,
+    *,
+    focus_weight: float = FOCUS_WEIGHT,
+    all_on_one: str = "mean",
 ) -> np.ndarray:
     """:func:`refimpl.consensus.novelty_biased_consensus` of each row's member agents, shape (B, S).
 

@@ -3,98 +3,38 @@
 :func:`run_mission_batched` returns, mission by mission, the records of :func:`refimpl.mission.run_mission`
 (A-090): the twin keeps the loop's order of operations and draws each mission's randomness from its own
 generator as the loop does. Which decision rules it can evaluate in a batch is said once, in
-:data:`BATCHED`; every other rule is asked agent by agent, as the loop asks it. Which readings of the
-sources (A-180) it runs: every value of every row of the catalogue (:data:`TWIN_READINGS`).
+:data:`refimpl.fast.rules.BATCHED`; every other rule is asked agent by agent, as the loop asks it. It
+runs every value of every reading of the catalogue (A-180, :data:`TWIN_READINGS`).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, cast
+from typing import Any
 
 import numpy as np
 
 from .._validation import fail
-from ..baselines import Greedy
 from ..completion import coordination_applies, fixed_outcome
-from ..consensus import average_consensus
+from ..consensus import FOCUS_WEIGHT, average_consensus
 from ..evaluation import Evaluation, mission_generators, summarise
 from ..firesearch import END, FireSearch
 from ..layout import Layout
 from ..options import MissionOptions
-from ..policies import DecisionRule, PolicyError, QPolicy, assign_team, decide
-from ..qnet import QNetwork
+from ..policies import DecisionRule, PolicyError, assign_team, decide
 from ..readings import READINGS
 from ..records import NOT_ACTING, MissionRecord, StepRecord
 from ..success import claim
 from .kernels import (
     belief_update_rows,
     confidence_rows,
-    forward_rows,
-    greedy_rows,
-    input_vector_rows,
     novelty_biased_rows,
-    reward_rows,
     sample_observation_rows,
 )
+from .rules import BATCHED
 
-__all__ = ["BATCHED", "TWIN_READINGS", "evaluate_batched", "run_mission_batched", "twin_runs"]
-
-FOCUS_WEIGHT = 0.8  # the default of novelty_biased_consensus, which the reference loop uses
-
-Rows = tuple[np.ndarray, np.ndarray]  # the chosen actions, and the rows to ask the rule itself
-BatchedRule = Callable[[Any, FireSearch, np.ndarray, np.ndarray, np.ndarray, np.ndarray], Rows | None]
-
-
-# --- the decision rules the twin batches ----------------------------------------------------------------
-
-
-def _greedy_rows(
-    rule: Greedy,
-    model: FireSearch,
-    beliefs: np.ndarray,
-    locations: np.ndarray,
-    local: np.ndarray,
-    n_local: np.ndarray,
-) -> Rows:
-    """BM (§IV-A) per row: the argmax of the reward under the model's readings, ties by ``bm_ties``
-    (A-041, A-185)."""
-    rewards = reward_rows(model, beliefs, locations, local, n_local)
-    return greedy_rows(model, rewards), np.zeros(0, dtype=np.int64)
-
-
-def _qpolicy_rows(
-    rule: QPolicy,
-    model: FireSearch,
-    beliefs: np.ndarray,
-    locations: np.ndarray,
-    local: np.ndarray,
-    n_local: np.ndarray,
-) -> Rows | None:
-    """A QNetwork-backed QPolicy per row: the PSE input (A-008), the Q forward and ASRP (Eq. (7)). Rows
-    with a non-finite action value are left to the policy, which reports them; None when the policy's
-    q_function is not a plain QNetwork forward."""
-    network = _network(rule)
-    if network is None:
-        return None
-    q = forward_rows(network, input_vector_rows(model.n_rooms, locations, beliefs, rule.pse_rooms))
-    return np.argmax(q[:, : model.n_actions], axis=1), np.flatnonzero(~np.all(np.isfinite(q), axis=1))
-
-
-def _network(rule: QPolicy) -> QNetwork | None:
-    """The QNetwork behind a QPolicy, when the batch can evaluate it exactly as the policy would."""
-    q = rule.q_function  # the network itself or its bound forward; subclasses may compute otherwise
-    network = q if type(q) is QNetwork else getattr(q, "__self__", None)
-    if type(network) is not QNetwork or (q is not network and cast(Any, q).__func__ is not QNetwork.forward):
-        return None
-    size = rule.pse_rooms + 1
-    return network if network.layer_sizes[0] == 2 * size and network.n_outputs == size else None
-
-
-BATCHED: dict[type, BatchedRule] = {Greedy: _greedy_rows, QPolicy: _qpolicy_rows}
-"""The decision rules the twin evaluates in a batch, by exact type: a subclass may act otherwise, so it is
-asked agent by agent like any other rule."""
+__all__ = ["TWIN_READINGS", "evaluate_batched", "run_mission_batched", "twin_runs"]
 
 
 # --- the scenario -------------------------------------------------------------------------------------
@@ -203,30 +143,51 @@ class BatchedMissions:
 
     # -- one step ------------------------------------------------------------------------------------------
     def step(self, given: np.ndarray | None = None) -> None:
-        """One global step of every running mission. ``given`` (M, r), the twin of
-        ``Mission.step(actions)``, holds caller-chosen actions that take the rules' place; Eq. (12)
-        overrides them as it does the rules'."""
-        running = self.active.any(axis=1)
+        """One global step of every running mission, in the reference's sub-steps and names
+        (:meth:`refimpl.mission.Mission.step`). ``given`` (M, r), the twin of ``Mission.step(actions)``,
+        holds caller-chosen actions that take the rules' place; Eq. (12) overrides them as it does the
+        rules'."""
+        running = np.flatnonzero(self.active.any(axis=1))  # the missions still running
+        acted = self.active.copy()
+        actions = self._decide(given)  # 3. Eq. (12), else each agent's decision rule
+        observations = self._observe_and_update(actions)  # 4. move, observe, Bayes filter
+        scouting = self.active & (actions != END)
+        self._record_ends(actions)  # 4. the ends, Eq. (11)
+        self._agree(scouting)  # 5. consensus per sub-environment
+        self._cap(acted, running)  # 6. the step cap
+        self._record(running, actions, observations)
+
+    def _decide(self, given: np.ndarray | None) -> np.ndarray:
+        """Sub-step 3 for every mission: ``end`` where Eq. (12) holds, else the rules' (or the given)
+        actions; in turn under ``timing="same-step"`` (A-190)."""
         actions = np.where(self.active, END, NOT_ACTING)
         if self.scenario.options.timing == "same-step":
             self._decide_in_turn(actions, given)
+            return actions
+        deciding = self.active & ~self._complete(self._counts())[:, None]
+        if given is None:
+            self._ask(deciding, actions)
         else:
-            deciding = self.active & ~self._complete(self._counts())[:, None]
-            if given is None:
-                self._decide(deciding, actions)
-            else:
-                actions[deciding] = given[deciding]
+            actions[deciding] = given[deciding]
+        return actions
+
+    def _observe_and_update(self, actions: np.ndarray) -> np.ndarray:
+        """Sub-step 4: the scouting agents move, observe and update their beliefs, group by group."""
         observations = np.full(actions.shape, NOT_ACTING, dtype=np.int64)
         scouting = self.active & (actions != END)
         for g, group in enumerate(self.groups):
-            self._observe_and_update(g, group, scouting, actions, observations)
-        acted = self.active.copy()
-        self.active &= actions != END  # Eq. (11)
-        self._agree(scouting)
+            self._observe_group(g, group, scouting, actions, observations)
+        return observations
+
+    def _record_ends(self, actions: np.ndarray) -> None:
+        """Sub-step 4: the agents that executed ``end`` leave (Eq. (11); D as active flags, A-094)."""
+        self.active &= actions != END
+
+    def _cap(self, acted: np.ndarray, running: np.ndarray) -> None:
+        """Sub-step 6: an agent that has taken ``max_steps`` steps retires like ``end`` (A-064)."""
         self.steps_taken[acted] += 1
-        self.active &= self.steps_taken < self.scenario.options.max_steps  # the step cap (A-064)
+        self.active &= self.steps_taken < self.scenario.options.max_steps
         self.t[running] += 1
-        self._record(np.flatnonzero(running), actions, observations)
 
     def _counts(self) -> np.ndarray:
         """N_w of Eq. (10) per mission, (M, η): the active agents of each sub-environment (A-094)."""
@@ -245,7 +206,7 @@ class BatchedMissions:
             return np.any(initial - counts >= options.l, axis=1)
         return np.any(2 * counts < initial, axis=1)
 
-    def _decide(self, deciding: np.ndarray, actions: np.ndarray) -> None:
+    def _ask(self, deciding: np.ndarray, actions: np.ndarray) -> None:
         """π_i of Eq. (2) for every deciding agent, batched per (group, team member); the earliest
         failing (mission, agent) raises as the reference loop would."""
         failures: list[tuple[int, int, PolicyError]] = []
@@ -330,7 +291,7 @@ class BatchedMissions:
                 failures.append((int(missions[row]), int(agents[row]), error))
         return chosen, failures
 
-    def _observe_and_update(
+    def _observe_group(
         self, g: int, group: _Group, scouting: np.ndarray, actions: np.ndarray, observations: np.ndarray
     ) -> None:
         missions, k = np.nonzero(scouting[:, group.agents])

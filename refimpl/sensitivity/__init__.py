@@ -2,12 +2,15 @@
 
 Table I is evaluated under the ``paper`` profile, under every other value of each reading of
 ``refimpl.readings.READINGS`` changed alone, and under the ``companion`` profile; each row's change is
-a paired difference per mission with a 95 % interval (``study``), reported as Markdown tables and a
+a paired difference per mission with a 95 % interval (``study``, its ``results``; run locally or on a
+Dask cluster, ``cluster``), reported as Markdown tables and a
 heat map (``report``). ``refimpl sensitivity`` runs it from the command line (``command``).
 """
 
+from .cluster import dask_executor
 from .report import Gap, format_study, iteration_gap, study_json, write_heatmap
-from .study import MISSIONS, SEEDS, Contrast, Effect, Study, Variant, dask_executor, sensitivity, variants
+from .results import Contrast, Effect, Study
+from .study import MISSIONS, SEEDS, Variant, sensitivity, variants
 
 __all__ = [
     "MISSIONS",

@@ -13,8 +13,9 @@ from ..files import printable
 from ..policy_store import SHIPPED, load_policies
 from ..progress import progress_bar
 from ..readings import READINGS
+from .cluster import dask_executor
 from .report import format_study, study_json, write_heatmap
-from .study import MISSIONS, SEEDS, dask_executor, sensitivity, variants
+from .study import MISSIONS, SEEDS, sensitivity, variants
 
 __all__ = ["register"]
 

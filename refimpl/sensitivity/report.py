@@ -14,7 +14,7 @@ from ..evaluation import Z_95
 from ..experiments import PAPER_TABLE_I
 from ..files import write_figure
 from ..readings import READINGS
-from .study import Effect, Study
+from .results import Effect, Study
 
 __all__ = [
     "PAPER_MISSIONS",

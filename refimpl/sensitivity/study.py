@@ -11,17 +11,9 @@ through :func:`refimpl.sweeps.sweep`, i.e. on local processes or on any executor
 
 from __future__ import annotations
 
-import contextlib
-import logging
-import math
-import multiprocessing
-import os
-import re
-import signal
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from concurrent.futures import Executor
-from contextlib import AbstractContextManager, contextmanager
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from typing import Any, cast
 
 import numpy as np
@@ -30,10 +22,9 @@ from .._validation import check_int, fail
 from ..completion import Reading as Eq12Reading
 from ..completion import Single, fixed_outcome
 from ..distribution import agent_counts
-from ..evaluation import Z_95, mission_generators
+from ..evaluation import mission_generators
 from ..experiments import PSE, SCENARIOS, table_rows_for
 from ..fast import run_mission_batched, twin_runs
-from ..interrupts import blocked, signals_deferred
 from ..mission import run_mission
 from ..options import MissionOptions
 from ..policy_store import StoredPolicy, scenario_label
@@ -41,18 +32,9 @@ from ..readings import PROFILES, READINGS, Reading, profile
 from ..subenvironments import partition_states
 from ..sweeps import sweep
 from ..training_profiles import untrained_readings
+from .results import Contrast, Effect, Study, paired_interval
 
-__all__ = [
-    "MISSIONS",
-    "SEEDS",
-    "Contrast",
-    "Effect",
-    "Study",
-    "Variant",
-    "dask_executor",
-    "sensitivity",
-    "variants",
-]
+__all__ = ["MISSIONS", "SEEDS", "Variant", "sensitivity", "variants"]
 
 SEEDS = (0, 1, 2, 3)  # evaluation seeds of the default study: 4 × 250 = 1,000 missions per row (A-226)
 MISSIONS = 250  # missions per seed
@@ -179,117 +161,6 @@ def _run_task(task: _Task) -> tuple[np.ndarray, np.ndarray]:
         records = [run_mission(task.rooms, task.agents, list(task.team), rng=rng, **options) for rng in rngs]
     success = np.array([record.success for record in records], dtype=bool)
     return success, np.array([record.iterations for record in records], dtype=np.int64)
-
-
-def paired_interval(differences: np.ndarray) -> tuple[float, float, float]:
-    """Mean of paired differences and its 95 % normal interval, mean ± z·s/√n (A-221)."""
-    mean = float(differences.mean())
-    if differences.size < 2:
-        return mean, mean, mean
-    half = Z_95 * float(differences.std(ddof=1)) / math.sqrt(differences.size)
-    return mean, mean - half, mean + half
-
-
-@dataclass(frozen=True)
-class Effect:
-    """One row of Table I under one variant, and its paired change from the paper profile.
-
-    ``status`` is ``"run"``, ``"needs retrained weights"`` (a reward reading on a learned row, A-222) or
-    ``"fixed outcome"`` (Eq. (12) holds before the first step, A-192; ``note`` says why). ``engine`` is
-    ``"fast"`` (the twin), ``"reference"`` (the plain loop, where the twin does not run the readings) or
-    ``"summary"`` (a reading of how the figures are computed: the paper profile's missions, A-223).
-    Success figures are rates; ``d_success`` and ``d_iterations`` are (mean, low, high) of the paired
-    difference, success in rate units.
-    """
-
-    rooms: int
-    agents: int
-    policy: str
-    variant: str
-    status: str
-    engine: str = ""
-    note: str = ""
-    missions: int = 0
-    success_rate: float = math.nan
-    iterations_mean: float = math.nan
-    iterations_std: float = math.nan
-    d_success: tuple[float, float, float] = (math.nan, math.nan, math.nan)
-    d_iterations: tuple[float, float, float] = (math.nan, math.nan, math.nan)
-
-    @property
-    def row(self) -> str:
-        return f"{self.rooms}L x {self.agents}A, {self.policy}"
-
-    @property
-    def success_significant(self) -> bool:
-        """The success interval excludes zero."""
-        return self.status == "run" and (self.d_success[1] > 0 or self.d_success[2] < 0)
-
-    @property
-    def iterations_significant(self) -> bool:
-        """The iterations interval excludes zero."""
-        return self.status == "run" and (self.d_iterations[1] > 0 or self.d_iterations[2] < 0)
-
-    def to_dict(self) -> dict[str, Any]:
-        out = {name: getattr(self, name) for name in self.__dataclass_fields__}
-        out["d_success"], out["d_iterations"] = list(self.d_success), list(self.d_iterations)
-        out["success_significant"] = self.success_significant
-        out["iterations_significant"] = self.iterations_significant
-        return {k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in out.items()}
-
-
-@dataclass(frozen=True)
-class Contrast:
-    """Extended minus dedicated policy in one building under one variant, paired per mission (§IV-A,
-    A-220): both success rates, and (mean, low, high) of the differences in success and iterations."""
-
-    rooms: int
-    agents: int
-    variant: str
-    extended: float
-    dedicated: float
-    d_success: tuple[float, float, float]
-    d_iterations: tuple[float, float, float]
-
-    def to_dict(self) -> dict[str, Any]:
-        out = {name: getattr(self, name) for name in self.__dataclass_fields__}
-        return out | {"d_success": list(self.d_success), "d_iterations": list(self.d_iterations)}
-
-
-@dataclass(frozen=True)
-class Study:
-    """A sensitivity study: its design and one :class:`Effect` per (variant, row), variants outermost."""
-
-    seeds: tuple[int, ...]
-    missions: int
-    l: int
-    variants: tuple[str, ...]
-    effects: tuple[Effect, ...]
-    contrasts: tuple[Contrast, ...] = ()
-    trained: tuple[str, ...] = field(default=())
-
-    def effect(self, variant: str, row: str) -> Effect:
-        """The effect of ``variant`` on ``row`` (e.g. ``"18L x 5A, BM"``)."""
-        for effect in self.effects:
-            if effect.variant == variant and effect.row == row:
-                return effect
-        fail("row", (variant, row), "is not a (variant, row) of this study")
-
-    @property
-    def rows(self) -> tuple[str, ...]:
-        return tuple(dict.fromkeys(effect.row for effect in self.effects))
-
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "seeds": list(self.seeds),
-            "missions_per_seed": self.missions,
-            "missions_per_row": self.missions * len(self.seeds),
-            "l": self.l,
-            "variants": list(self.variants),
-            "trained": list(self.trained),
-            "effects": [effect.to_dict() for effect in self.effects],
-            "contrasts": [contrast.to_dict() for contrast in self.contrasts],
-        }
 
 
 def _fixed(rooms: int, agents: int, pse_rooms: int, l: int, readings: Mapping[str, str]) -> str | None:
@@ -464,106 +335,3 @@ def _study_rows(
         for rooms, agents in scenarios
         for name, team, pse_rooms in table_rows_for(rooms, agents, dict(policies))
     ]
-
-
-ADDRESS = r"([A-Za-z][A-Za-z0-9+.-]*://)?(\[[0-9A-Fa-f:.]+\]|[^\s/:\[\]]+):[0-9]{1,5}"  # host:port
-
-
-def dask_executor(
-    scheduler: str | None, workers: int | None = None
-) -> AbstractContextManager[Executor | None]:
-    """The executor for a study's sweep (A-226): None (local processes) when ``scheduler`` is None, else
-    a Dask ``Client``'s executor — on a new ``LocalCluster`` of ``workers`` processes for ``"local"``
-    (default: one per core), or on the scheduler at the address ``scheme://host:port`` or ``host:port``
-    given (``dask`` extra). The arguments are checked here, before any cluster is started or reached."""
-    if scheduler is not None and not isinstance(scheduler, str):
-        fail("scheduler", scheduler, "must be None, 'local' or a scheduler address (str)", TypeError)
-    if scheduler not in (None, "local") and not re.fullmatch(ADDRESS, scheduler):
-        fail("scheduler", scheduler, "must be 'local' or an address scheme://host:port or host:port")
-    if workers is not None:
-        workers = check_int("workers", workers, minimum=1)
-        if scheduler != "local":
-            fail("workers", workers, f"sets the processes of scheduler='local' only, not of {scheduler!r}")
-    return _dask_executor(scheduler, workers)
-
-
-@contextmanager
-def _dask_executor(scheduler: str | None, workers: int | None) -> Iterator[Executor | None]:
-    if scheduler is None:
-        yield None
-        return
-    try:
-        from distributed import Client, LocalCluster
-    except ImportError as exc:
-        raise ImportError("a Dask scheduler needs dask.distributed: pip install 'refimpl[dask]'") from exc
-    if scheduler != "local":
-        with Client(scheduler) as client, _worker_deaths():
-            yield client.get_executor()
-        return
-    cluster = client = None
-    try:
-        # A cluster half started cannot be stopped: Ctrl-C and SIGTERM wait for its start. Its processes
-        # and threads start with Ctrl-C blocked, for good: a terminal's Ctrl-C stops them through the parent.
-        with signals_deferred(), blocked(signal.SIGINT), _quiet_resource_tracker():
-            cluster = LocalCluster(
-                n_workers=workers, threads_per_worker=1, dashboard_address=None, silence_logs=logging.ERROR
-            )
-            client = Client(cluster)
-        with _worker_deaths():
-            yield client.get_executor()
-    except BaseException:
-        _abandon(cluster, client)
-        raise
-    client.close()
-    cluster.close()
-
-
-@contextmanager
-def _quiet_resource_tracker() -> Iterator[None]:
-    """Start processes (the cluster's workers and multiprocessing's resource tracker) whose warnings about
-    the semaphores of killed workers are silenced: after an abandoned cluster (A-262) the tracker would
-    print them to the terminal once the command has exited."""
-    quiet = "ignore::UserWarning:multiprocessing.resource_tracker"
-    before = os.environ.get("PYTHONWARNINGS")
-    os.environ["PYTHONWARNINGS"] = quiet if not before else f"{before},{quiet}"
-    try:
-        yield
-    finally:
-        if before is None:
-            del os.environ["PYTHONWARNINGS"]
-        else:
-            os.environ["PYTHONWARNINGS"] = before
-
-
-@contextmanager
-def _worker_deaths() -> Iterator[None]:
-    """A task whose workers kept dying (Dask's ``KilledWorker``) as ``ChildProcessError`` (exit 2)."""
-    from distributed import KilledWorker
-
-    try:
-        yield
-    except KilledWorker as exc:
-        raise ChildProcessError(
-            f"Dask workers died running a task of the study (out of memory, or killed): {exc}"
-        ) from None
-
-
-def _abandon(cluster: Any, client: Any) -> None:
-    """Stop a LocalCluster at once after Ctrl-C, SIGTERM or an error (A-262): Dask's logs silenced, its
-    worker processes killed and joined, then the client and cluster closed within seconds, whatever
-    they say, and the cluster marked closed."""
-    with signals_deferred():
-        logging.getLogger("distributed").setLevel(logging.CRITICAL + 1)
-        workers = multiprocessing.active_children()
-        for process in workers:
-            process.kill()
-        for process in workers:
-            process.join(5.0)
-        for closing in (client, cluster):
-            if closing is not None:
-                with contextlib.suppress(Exception):
-                    closing.close(timeout=2)
-        if cluster is not None:  # closed as far as it goes: Dask's exit hook would wait 10 s more for it
-            from distributed.core import Status
-
-            cluster.status = Status.closed

@@ -56,7 +56,9 @@ from refimpl.mission import Mission, replay_mission, run_mission
 from refimpl.options import MissionOptions
 from refimpl.policies import PolicyError, QPolicy, as_decision_rule
 from refimpl.qnet import Adam, QNetwork, train_step
+from refimpl.sensitivity import cluster as study_cluster
 from refimpl.sensitivity import report as study_report
+from refimpl.sensitivity import results as study_results
 from refimpl.sensitivity import study as study_design
 
 # --- 1. fuzzing -----------------------------------------------------------------------------------------
@@ -440,7 +442,7 @@ CASES["check_real_array"] = Case(
     lambda value: _validation.check_real_array("x", value, ndim=1), lambda: {"value": [0.5]}
 )
 CASES["check_probability_vector"] = Case(
-    lambda value: _validation.check_probability_vector("p", value), lambda: {"value": [0.5, 0.5]}
+    lambda value: _validation.check_probability_vector("p", value, atol=1e-9), lambda: {"value": [0.5, 0.5]}
 )
 CASES["Greedy"] = Case(Greedy, dict)
 CASES["coordination_applies"] = Case(
@@ -534,7 +536,7 @@ def tiny_study():
 
 
 def entered_executor(scheduler, workers):
-    with study_design.dask_executor(scheduler, workers) as executor:
+    with study_cluster.dask_executor(scheduler, workers) as executor:
         return executor
 
 
@@ -889,7 +891,7 @@ def test_sensitivity_checks_its_arguments_before_any_mission(arg, value, error, 
 def test_dask_executor_checks_before_reaching_a_cluster(scheduler, workers, pattern):
     """A scheduler 'end' waited for a connection timeout; --workers without --scheduler local was ignored."""
     with pytest.raises(ValueError, match=pattern):
-        study_design.dask_executor(scheduler, workers)  # at the call, before the with statement
+        study_cluster.dask_executor(scheduler, workers)  # at the call, before the with statement
 
 
 @pytest.mark.parametrize(
@@ -898,7 +900,7 @@ def test_dask_executor_checks_before_reaching_a_cluster(scheduler, workers, patt
 def test_the_reports_need_a_study_paired_with_the_paper_profile(report):
     with pytest.raises(TypeError, match=r"study=None: must be a refimpl.sensitivity.Study"):
         report(None)
-    unpaired = study_design.Study((0,), 1, 2, ("reading=half",), ())
+    unpaired = study_results.Study((0,), 1, 2, ("reading=half",), ())
     with pytest.raises(ValueError, match=r"study=.*: must have the 'paper' variant first"):
         report(unpaired)
 
@@ -979,6 +981,15 @@ EXEMPT = {
         ["BMTies", "Drift", "EndTour", "HomeTours", "Model20", "RankTies"],
         "a typing Literal of a model reading's values, not callable code",
     ),
+    "CliError": "an exception class",
+    "Parser": "the command line's parser class: one-line usage errors in test_cli_one_line.py",
+    "formatter": "the help formatter of every command's parser: test_cli_output.py",
+    "mission_options": "adds the reading flags to a parser: test_cli_output.py, test_catalogue.py",
+    "profile_options": "adds --profile and --set to a parser: test_readings_cli.py",
+    "settings": "reads parsed --set pairs: driven with hostile input by test_cli_one_line.py",
+    "chosen_readings": "reads parsed flags, checked by refimpl.readings.profile (fuzzed)",
+    "chosen_options": "reads parsed flags into MissionOptions keywords; MissionOptions is fuzzed",
+    "RewardOf1": "the reward half of FireSearch, which inherits it: fuzzed through FireSearch's methods",
 }
 
 NEEDS_PLOT = "draws with matplotlib, the plot extra, absent here: fuzzed where it is installed"
