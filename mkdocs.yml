@@ -27,6 +27,7 @@ nav:
   - Performance: performance.md
   - The same digits on every machine: determinism.md
   - Security: security.md
+  - Architecture: architecture.md
   - API reference:
       - api/index.md
       - §II-A The POMDP: api/pomdp.md
