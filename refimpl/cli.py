@@ -29,18 +29,19 @@ from .cli_options import (
 )
 from .cli_safety import check_figure_targets, check_sizes, guarded, write_marked_figures
 from .conformance.commands import register as register_conformance
-from .evaluation import Evaluation, evaluate
+from .evaluation import Evaluation
 from .experiments import (
     BUDGET,
     EVALUATION_SEED,
+    EVALUATORS,
     PSE,
     SCENARIOS,
     TRAINING_SEED,
+    engine_for,
     format_table,
     table_one,
     train_scenarios,
 )
-from .fast import evaluate_batched, twin_runs
 from .files import printable
 from .layout import Layout
 from .learning import TrainingConfig
@@ -138,10 +139,9 @@ def _mission_setup(args: argparse.Namespace) -> tuple[list[object], dict[str, An
 
 def _cmd_evaluate(args: argparse.Namespace) -> int:
     team, options = _mission_setup(args)
-    fast = twin_runs(MissionOptions(**options))
-    run = evaluate_batched if fast else evaluate  # one result
+    engine = engine_for(MissionOptions(**options))  # either gives one result
+    run = EVALUATORS[engine]
     result = run(args.rooms, args.agents, team, missions=args.missions, seed=args.seed, **options)
-    engine = "fast" if fast else "reference"
     _print_evaluation(f"{args.rooms}L x {args.agents}A, {args.policy}", result, args, engine)
     return 0
 
@@ -202,12 +202,12 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
             bar.update(1)
 
         readings = chosen_readings(args)
-        fast = not args.reference and twin_runs(MissionOptions(**readings))  # else the twin would refuse
+        engine = engine_for(MissionOptions(**readings), reference=args.reference)
         rows = table_one(
             policies,
             missions=args.missions,
             seed=args.eval_seed,
-            engine="fast" if fast else "reference",
+            engine=engine,
             progress=advance,
             **readings,
         )
@@ -219,7 +219,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
             | _labelled(r.result)
             for r in rows
         ]
-        run = {"version": __version__, "engine": "fast" if fast else "reference", "seeds": seeds}
+        run = {"version": __version__, "engine": engine, "seeds": seeds}
         setting = {"missions": args.missions, "l": MissionOptions().l}  # no run time: the same bytes each run
         print(json.dumps(run | setting | _readings_json(args) | {"rows": table}))
         print(f"(evaluated in {seconds:.1f} s)", file=sys.stderr)

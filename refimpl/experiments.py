@@ -18,23 +18,31 @@ from typing import Any, Literal
 from ._validation import fail
 from .baselines import Greedy
 from .evaluation import Evaluation, evaluate
-from .fast import evaluate_batched, train_batched, twin_trains
+from .fast import evaluate_batched, train_batched, twin_runs, twin_trains
 from .learning import TrainingConfig, TrainingResult, train
+from .options import MissionOptions
 from .policies import QPolicy
 from .policy_store import StoredPolicy, scenario_label
 from .sweeps import note, pool_map, sweep
 
 __all__ = [
     "BUDGET",
+    "EVALUATORS",
     "PAPER_TABLE_I",
     "PSE",
     "SCENARIOS",
     "TRAINING_SEED",
+    "Engine",
     "TableRow",
+    "engine_for",
     "format_table",
     "table_one",
     "train_scenarios",
 ]
+
+Engine = Literal["fast", "reference"]
+EVALUATORS: dict[str, Callable[..., Evaluation]] = {"fast": evaluate_batched, "reference": evaluate}
+"""The engines of an evaluation: the vectorised twin and the plain loop, which agree bitwise."""
 
 PSE = (10, 3)
 SCENARIOS: tuple[tuple[int, int], ...] = (PSE, (18, 5), (20, 6), (25, 8))
@@ -219,13 +227,23 @@ def table_rows_for(
     ]
 
 
+def engine_for(options: MissionOptions, *, reference: bool = False) -> Engine:
+    """The one engine choice: the twin where it runs ``options`` (A-236), else the reference loop; the
+    loop too when ``reference`` asks for it."""
+    if not isinstance(options, MissionOptions):
+        fail("options", options, "must be a refimpl.options.MissionOptions", TypeError)
+    if not isinstance(reference, bool):
+        fail("reference", reference, "must be True or False", TypeError)
+    return "reference" if reference or not twin_runs(options) else "fast"
+
+
 def table_one(
     policies: dict[str, StoredPolicy],
     *,
     missions: int = 100,
     seed: int = EVALUATION_SEED,
     scenarios: Sequence[tuple[int, int]] = SCENARIOS,
-    engine: Literal["fast", "reference"] = "fast",
+    engine: Engine = "fast",
     progress: Callable[[str], None] | None = None,
     **options: Any,
 ) -> list[TableRow]:
@@ -235,10 +253,9 @@ def table_one(
     both give the same rows. ``options`` are mission options (:class:`refimpl.options.MissionOptions`,
     Table I uses the defaults: l = 2).
     """
-    engines = {"fast": evaluate_batched, "reference": evaluate}
-    if engine not in engines:
-        fail("engine", engine, f"must be one of {tuple(engines)}")
-    run = engines[engine]
+    if engine not in EVALUATORS:
+        fail("engine", engine, f"must be one of {tuple(EVALUATORS)}")
+    run = EVALUATORS[engine]
     rows = []
     for rooms, agents in scenarios:
         for name, team, pse_rooms in table_rows_for(rooms, agents, policies):

@@ -313,7 +313,7 @@ def test_the_sensitivity_study_takes_the_twin_with_the_same_effects(monkeypatch)
     study = sensitivity(policies, readings=tuple(TWIN_READINGS), executor=serial, **small)
     engines = {e.variant: e.engine for e in study.effects if e.status == "run"}  # not "needs retrained …"
     assert set(engines.values()) == {"fast", "summary"} and engines["spread=population"] == "summary"
-    monkeypatch.setattr(study_module, "twin_runs", lambda options: False)  # every variant by the loop
+    monkeypatch.setattr(study_module, "engine_for", lambda options: "reference")  # every variant by the loop
     reference = sensitivity(policies, readings=tuple(TWIN_READINGS), executor=serial, **small)
     assert {e.engine for e in reference.effects if e.status == "run"} == {"reference", "summary"}
     fields = [{k: v for k, v in e.to_dict().items() if k != "engine"} for e in study.effects]

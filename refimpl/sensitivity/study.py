@@ -23,8 +23,8 @@ from ..completion import Reading as Eq12Reading
 from ..completion import Single, fixed_outcome
 from ..distribution import agent_counts
 from ..evaluation import mission_generators
-from ..experiments import PSE, SCENARIOS, table_rows_for
-from ..fast import run_mission_batched, twin_runs
+from ..experiments import PSE, SCENARIOS, engine_for, table_rows_for
+from ..fast import run_mission_batched
 from ..mission import run_mission
 from ..options import MissionOptions
 from ..policy_store import StoredPolicy, scenario_label
@@ -247,7 +247,7 @@ def sensitivity(
             for r in READINGS
             if r.scope != "summary" and variant.readings[r.name] != r.paper
         )
-        engine = "fast" if twin_runs(MissionOptions.of(**dict(mission))) else "reference"
+        engine = engine_for(MissionOptions.of(**dict(mission)))
         for k, (rooms, agents, name, team, pse_rooms) in enumerate(rows):
             learned = name != "BM"
             if extra is not None and learned:

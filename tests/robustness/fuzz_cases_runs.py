@@ -168,6 +168,7 @@ CASES["untrained_readings"] = Case(
     training_profiles.untrained_readings,
     lambda: {"configs": [TrainingConfig()], "chosen": readings.profile("companion")},
 )
+CASES["engine_for"] = Case(experiments.engine_for, lambda: {"options": MissionOptions(), "reference": True})
 CASES["twin_trains"] = Case(fast.twin_trains, lambda: {"config": TrainingConfig(end_tour="added")})
 CASES["MissionOptions"] = Case(
     MissionOptions,

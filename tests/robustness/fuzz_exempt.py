@@ -79,6 +79,7 @@ EXEMPT = {
         "a typing Literal of a model reading's values, not callable code",
     ),
     "CliError": "an exception class",
+    "Engine": "a typing Literal of the engine names, not callable code",
     "Parser": "the command line's parser class: one-line usage errors in test_cli_one_line.py",
     "formatter": "the help formatter of every command's parser: test_cli_output.py",
     "mission_options": "adds the reading flags to a parser: test_cli_output.py, test_catalogue.py",
