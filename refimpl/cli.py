@@ -48,12 +48,11 @@ from .learning import TrainingConfig
 from .options import MissionOptions
 from .plotting import FIG2_CURVES, write_figures
 from .policies import QPolicy
+from .policy_saving import locked_target, save_policies
 from .policy_store import (
     SHIPPED,
     load_policies,
-    locked_target,
     require_scenarios,
-    save_policies,
     scenario_label,
 )
 from .portability import register as register_portability

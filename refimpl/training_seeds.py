@@ -30,7 +30,8 @@ from .experiments import BUDGET, PAPER_TABLE_I, PSE, SCENARIOS, TRAINING_SEED, t
 from .fast import run_mission_batched
 from .files import printable
 from .learning import TrainingConfig
-from .policy_store import SHIPPED, StoredPolicy, load_policies, locked_target, save_policies
+from .policy_saving import locked_target, save_policies
+from .policy_store import SHIPPED, StoredPolicy, load_policies
 
 __all__ = [
     "EVALUATION_SEEDS",

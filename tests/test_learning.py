@@ -252,7 +252,8 @@ def test_the_twenty_room_model_is_inert_below_twenty_rooms():
 
 def test_every_reading_round_trips_through_a_manifest(tmp_path):
     """A-241: a policy set trained under non-default readings records them, and reads back equal."""
-    from refimpl.policy_store import load_policies, save_policies
+    from refimpl.policy_saving import save_policies
+    from refimpl.policy_store import load_policies
 
     readings = {"end_target": "reward", "end_tour": "added", "drift": "per-room", "rank_ties": "chained"}
     config = TrainingConfig(n_rooms=4, n_agents=2, transitions=None, episodes=10, hidden=(4,), **readings)

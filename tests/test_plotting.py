@@ -25,7 +25,8 @@ from refimpl.plotting import (
     smoothed,
     write_figures,
 )
-from refimpl.policy_store import SHIPPED, load_policies, save_policies, scenario_label
+from refimpl.policy_saving import save_policies
+from refimpl.policy_store import SHIPPED, load_policies, scenario_label
 
 
 class ScoutFirstRoom:

@@ -8,7 +8,8 @@ import pytest
 
 from refimpl.cli import main
 from refimpl.experiments import SCENARIOS
-from refimpl.policy_store import SHIPPED, load_policies, save_policies, scenario_label
+from refimpl.policy_saving import save_policies
+from refimpl.policy_store import SHIPPED, load_policies, scenario_label
 
 
 def _copy(folder, tmp_path):

@@ -3,7 +3,7 @@
 from concurrent.futures import ThreadPoolExecutor
 
 from refimpl.experiments import train_scenarios
-from refimpl.policy_store import save_policies
+from refimpl.policy_saving import save_policies
 
 TINY = {"hidden": (8,), "batch_size": 8, "memory_size": 100}
 

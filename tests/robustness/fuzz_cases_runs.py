@@ -22,6 +22,7 @@ from refimpl import (
     learning,
     network_file,
     plotting,
+    policy_saving,
     policy_store,
     readings,
     show,
@@ -70,7 +71,7 @@ def npy_bytes(array):
 
 NPY = npy_bytes(np.ones(3))
 ONE_NET = (QNetwork.init(6, 3, (3,), rng=np.random.default_rng(0)),)
-policy_store.save_policies(
+policy_saving.save_policies(
     [TrainingResult(TrainingConfig(**TINY_TRAINING), 0, ONE_NET, np.zeros(2), 5)], STORE
 )
 CASES["run_mission_batched"] = Case(
@@ -95,14 +96,14 @@ CASES["load_policies"] = Case(
     policy_store.load_policies, lambda: {"directory": STORE}, paths=frozenset({"directory"})
 )
 CASES["save_policies"] = Case(
-    lambda results, force: policy_store.save_policies(results, STORE, force=force),
+    lambda results, force: policy_saving.save_policies(results, STORE, force=force),
     lambda: {
         "results": [TrainingResult(TrainingConfig(**TINY_TRAINING), 0, ONE_NET, np.zeros(2), 5)],
         "force": True,
     },
 )
 CASES["check_target"] = Case(
-    policy_store.check_target, lambda: {"directory": STORE, "force": True}, paths=frozenset({"directory"})
+    policy_saving.check_target, lambda: {"directory": STORE, "force": True}, paths=frozenset({"directory"})
 )
 CASES["scenario_label"] = Case(policy_store.scenario_label, lambda: {"n_rooms": 10, "n_agents": 3})
 CASES["table_one"] = Case(

@@ -3,7 +3,7 @@ of its save, a full disk, and a second writer all leave the target loading as th
 whole new set, never a mix and never nothing.
 
 The child processes are real ``refimpl train --episodes 5`` runs. To hit the short save window on purpose,
-a child may replace the ``os`` module *of refimpl.policy_store only* by a proxy that counts the save's
+a child may replace the ``os`` module *of refimpl.policy_saving only* by a proxy that counts the save's
 system calls and, at call number K, announces it on stderr and sleeps until the test's signal arrives. The
 package itself has no test hook; unhooked children are killed at spread delays as well.
 """
@@ -21,13 +21,14 @@ from pathlib import Path
 
 import pytest
 
-from refimpl.policy_store import load_policies, save_policies
+from refimpl.policy_saving import save_policies
+from refimpl.policy_store import load_policies
 
 ROOT = Path(__file__).resolve().parents[2]
 CHILD = """
 import atexit, os, sys, time
 import refimpl.files as files
-import refimpl.policy_store as store
+import refimpl.policy_saving as store
 stop_at, calls = int(sys.argv[1]), []
 class Pausing:
     def __getattr__(self, name):
@@ -185,7 +186,7 @@ def test_a_second_writer_is_refused_while_the_first_saves(sets, tmp_path):
 
 
 class FullDisk:
-    """``os`` for refimpl.policy_store, whose ``write`` fails with ENOSPC from its n-th call on."""
+    """``os`` for refimpl.policy_saving, whose ``write`` fails with ENOSPC from its n-th call on."""
 
     def __init__(self, n):
         self.n, self.calls = n, 0
@@ -207,7 +208,7 @@ def test_a_full_disk_leaves_the_old_set_and_no_debris(tiny_set, tmp_path, monkey
     shutil.copytree(folder, target)
     before = fingerprint(target)
     import refimpl.files as files
-    import refimpl.policy_store as store
+    import refimpl.policy_saving as store
 
     full = FullDisk(n)
     monkeypatch.setattr(store, "os", full)
@@ -222,7 +223,7 @@ def test_a_full_disk_leaves_the_old_set_and_no_debris(tiny_set, tmp_path, monkey
 def test_a_full_disk_is_one_line_from_the_cli(tmp_path):
     code = (
         "import errno, os, sys\n"
-        "import refimpl.policy_store as store\n"
+        "import refimpl.policy_saving as store\n"
         "class Full:\n"
         "    def __getattr__(self, name): return getattr(os, name)\n"
         "    def write(self, fd, data): raise OSError(errno.ENOSPC, 'No space left on device')\n"

@@ -18,7 +18,8 @@ from refimpl.conformance.vector_schema import VectorFileError, read_document
 from refimpl.conformance.vectors import VECTORS_DIR
 from refimpl.files import open_regular, write_file
 from refimpl.learning import TrainingConfig, TrainingResult
-from refimpl.policy_store import load_policies, save_policies
+from refimpl.policy_saving import save_policies
+from refimpl.policy_store import load_policies
 from refimpl.qnet import QNetwork
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -22,7 +22,8 @@ from refimpl.conformance.vectors import VECTORS_DIR, load_file
 from refimpl.learning import TrainingConfig, TrainingResult
 from refimpl.mission import run_mission
 from refimpl.policies import PolicyError
-from refimpl.policy_store import load_policies, save_policies
+from refimpl.policy_saving import save_policies
+from refimpl.policy_store import load_policies
 from refimpl.qnet import QNetwork
 
 # --- 3. policy files ------------------------------------------------------------------------------------

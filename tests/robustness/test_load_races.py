@@ -9,7 +9,8 @@ import time
 import numpy as np
 
 from refimpl.learning import TrainingConfig, TrainingResult
-from refimpl.policy_store import load_policies, save_policies
+from refimpl.policy_saving import save_policies
+from refimpl.policy_store import load_policies
 from refimpl.qnet import QNetwork
 
 SECONDS = float(os.environ.get("REFIMPL_RACE_SECONDS", "3"))

@@ -18,7 +18,8 @@ from refimpl.conformance.vectors import VECTORS_DIR, load_file
 from refimpl.distribution import agent_counts
 from refimpl.learning import TrainingConfig, TrainingResult
 from refimpl.mission import run_mission
-from refimpl.policy_store import load_policies, save_policies
+from refimpl.policy_saving import save_policies
+from refimpl.policy_store import load_policies
 from refimpl.qnet import QNetwork
 from refimpl.subenvironments import asrp_action
 
@@ -265,7 +266,7 @@ def test_promise_loads_follow_a_replacing_save(tmp_path, monkeypatch):
 
 
 def test_promise_a_second_train_is_refused_before_it_trains(tmp_path):
-    from refimpl.policy_store import locked_target
+    from refimpl.policy_saving import locked_target
 
     with locked_target(tmp_path / "set"):  # as a running train holds it
         result = refimpl("train", "--out", tmp_path / "set", "--episodes", 5)
