@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from refimpl.consensus import average_consensus, novelty_biased_consensus
-from refimpl.fast import belief_update_batched, novelty_biased_consensus_batched
+from refimpl.consensus import FOCUS_WEIGHT, average_consensus, novelty_biased_consensus
+from refimpl.fast.kernels import belief_update_rows, novelty_biased_rows
 from refimpl.firesearch import END, FireSearch
 from refimpl.firesearch_values import DETECTION, END_OBSERVATION, NO_FIRE, U_SPREAD, U_STAY
 
@@ -30,12 +30,12 @@ def test_belief_update(benchmark, n_states):
     benchmark(model.belief_update, belief, SCOUT, OBSERVATION)
 
 
-def test_belief_update_batched_1024(benchmark):
+def test_belief_update_rows_1024(benchmark):
     model = FireSearch(999)
     beliefs = np.tile(_updated(model), (1024, 1))
     actions, observations = np.full(1024, SCOUT), np.full(1024, OBSERVATION)
     benchmark.extra_info.update(n_states=1000, rows=1024)
-    benchmark(belief_update_batched, model, beliefs, actions, observations)
+    benchmark(belief_update_rows, model, beliefs, actions, observations)
 
 
 def _pomdp_py_model(model: FireSearch):
@@ -117,7 +117,7 @@ def test_consensus_novelty_biased_batched_1024(benchmark):
     components = np.tile(np.arange(1, 4), (1024, 1))
     members = np.ones((1024, 3), dtype=bool)
     benchmark.extra_info.update(n_agents=3, n_states=11, rows=1024)
-    benchmark(novelty_biased_consensus_batched, beliefs, components, members)
+    benchmark(novelty_biased_rows, beliefs, components, members, FOCUS_WEIGHT, "mean")
 
 
 def test_consensus_average(benchmark):

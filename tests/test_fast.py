@@ -1,4 +1,5 @@
-"""Tests of refimpl.fast: every batched function is bitwise equal to its reference row by row."""
+"""Tests of refimpl.fast: every kernel is bitwise its reference row by row, and the mission twin's records
+are the reference loop's."""
 
 from __future__ import annotations
 
@@ -9,19 +10,18 @@ from hypothesis import strategies as st
 
 from refimpl.baselines import Greedy
 from refimpl.completion import READINGS
-from refimpl.consensus import ALL_ON_ONE, novelty_biased_consensus
+from refimpl.consensus import ALL_ON_ONE, FOCUS_WEIGHT, novelty_biased_consensus
 from refimpl.evaluation import evaluate, mission_generators
-from refimpl.fast import (
-    belief_update_batched,
-    evaluate_batched,
-    greedy_action_batched,
-    input_vector_batched,
-    novelty_biased_consensus_batched,
-    reward_batched,
-    run_mission_batched,
-    sample_observation_batched,
+from refimpl.fast import evaluate_batched, run_mission_batched
+from refimpl.fast.kernels import (
+    belief_update_rows,
+    forward_rows,
+    greedy_rows,
+    input_vector_rows,
+    novelty_biased_rows,
+    reward_rows,
+    sample_observation_rows,
 )
-from refimpl.fast.kernels import forward_rows
 from refimpl.fast.mission import TWIN_READINGS
 from refimpl.firesearch import END, FireSearch
 from refimpl.firesearch_values import UNKNOWN
@@ -60,7 +60,7 @@ def belief_rows(draw, model: FireSearch, max_rows: int = 6) -> np.ndarray:
 models = st.integers(1, 14).map(FireSearch)
 
 
-# --- belief update ---------------------------------------------------------------------------------------
+# --- the kernels, row by row: the reference's arithmetic (A-090), unchecked (their callers check) -----
 
 
 @FAST
@@ -74,46 +74,11 @@ def test_belief_update_is_bitwise_the_reference(data):
     observations = np.array(
         [UNKNOWN if a == END else data.draw(st.integers(0, UNKNOWN)) for a in actions], dtype=np.int64
     )
-    batched = belief_update_batched(model, beliefs, actions, observations)
+    batched, totals = belief_update_rows(model, beliefs, actions, observations)
+    assert np.all(totals > 0.0)  # every scout observation has positive probability
     for i in range(len(beliefs)):
         expected = model.belief_update(beliefs[i], int(actions[i]), int(observations[i]))
         assert batched[i].tobytes() == expected.tobytes()
-
-
-def test_belief_update_names_the_impossible_row():
-    model = FireSearch(3)
-    beliefs = np.tile(model.initial_belief(), (3, 1))
-    with pytest.raises(ValueError, match=r"observations\[2\]=0: has probability 0 after actions\[2\]=0"):
-        belief_update_batched(model, beliefs, np.array([1, 2, 0]), np.array([0, 1, 0]))
-
-
-@pytest.mark.parametrize(
-    ("beliefs", "actions", "observations", "error", "pattern"),
-    [
-        ([[0.5, 0.5]], [1], [0], ValueError, r"beliefs=.*rows must have length n_rooms \+ 1 = 4"),
-        ([0.25, 0.25, 0.25, 0.25], [1], [0], ValueError, r"beliefs=.*must be 2-dimensional"),
-        ([[0.5, 0.5, 0.5, -0.5]], [1], [0], ValueError, r"beliefs\[0\]=.*entries must be >= 0"),
-        ([[0.25] * 4, [0.3] * 4], [1, 1], [0, 0], ValueError, r"beliefs\[1\]=.*must sum to 1"),
-        ([[0.25] * 4], [1.0], [0], TypeError, r"actions=.*must be an array of integers"),
-        ([[0.25] * 4], [True], [0], TypeError, r"actions=.*must be an array of integers"),
-        ([[0.25] * 4], [1, 2], [0], ValueError, r"actions=.*must have shape \(1,\)"),
-        ([[0.25] * 4], [4], [0], ValueError, r"actions\[0\]=4: must lie in 0 … 3"),
-        ([[0.25] * 4], [1], [4], ValueError, r"observations\[0\]=4: must lie in 0 … 3"),
-        ([[0.25] * 4], [-1], [0], ValueError, r"actions\[0\]=-1: must lie in 0 … 3"),
-        ([["a"] * 4], [1], [0], TypeError, r"beliefs=.*must be an array of real numbers"),
-    ],
-)
-def test_belief_update_rejects(beliefs, actions, observations, error, pattern):
-    with pytest.raises(error, match=pattern):
-        belief_update_batched(FireSearch(3), beliefs, np.array(actions), np.array(observations))
-
-
-def test_model_must_be_firesearch():
-    with pytest.raises(TypeError, match=r"model=3: must be a refimpl.firesearch.FireSearch"):
-        belief_update_batched(3, [[0.5, 0.5]], np.array([1]), np.array([0]))
-
-
-# --- observations and inputs ------------------------------------------------------------------------------
 
 
 @FAST
@@ -125,26 +90,11 @@ def test_sample_observations_match_the_reference(data):
     actions = np.array(data.draw(st.lists(st.integers(0, model.n_rooms), min_size=n, max_size=n)))
     edges = st.sampled_from([0.0, 0.045, 0.09, 0.45, 0.9, 0.99, np.nextafter(1.0, 0.0)])
     u = np.array(data.draw(st.lists(st.floats(0.0, 1.0, exclude_max=True) | edges, min_size=n, max_size=n)))
-    drawn = sample_observation_batched(model, states, actions, u)
+    drawn = sample_observation_rows(states, actions, u)
     expected = [
         model.sample_observation(int(s), int(a), float(x)) for s, a, x in zip(states, actions, u, strict=True)
     ]
     assert drawn.tolist() == expected
-
-
-@pytest.mark.parametrize(
-    ("states", "actions", "uniforms", "pattern"),
-    [
-        ([0], [0], [1.0], r"uniforms\[0\]=1.0: must lie in \[0, 1\)"),
-        ([0, 0], [0, 0], [0.5, -0.1], r"uniforms\[1\]=-0.1: must lie in \[0, 1\)"),
-        ([5], [0], [0.5], r"true_states\[0\]=5: must lie in 0 … 3"),
-        ([0], [0, 1], [0.5], r"actions=.*must have shape \(1,\)"),
-        ([0], [0], [[0.5]], r"uniforms=.*must be 1-dimensional"),
-    ],
-)
-def test_sample_observations_reject(states, actions, uniforms, pattern):
-    with pytest.raises(ValueError, match=pattern):
-        sample_observation_batched(FireSearch(3), np.array(states), np.array(actions), uniforms)
 
 
 @FAST
@@ -156,20 +106,9 @@ def test_input_vectors_match_the_reference(data):
         data.draw(st.lists(st.integers(0, model.home), min_size=len(beliefs), max_size=len(beliefs)))
     )
     size = model.n_rooms + data.draw(st.integers(0, 3))
-    vectors = input_vector_batched(model, locations, beliefs, size)
+    vectors = input_vector_rows(model.n_rooms, locations, beliefs, size)
     for i in range(len(beliefs)):
         assert vectors[i].tobytes() == model.input_vector(int(locations[i]), beliefs[i], size).tobytes()
-
-
-def test_input_vectors_reject_a_small_size():
-    model = FireSearch(3)
-    with pytest.raises(ValueError, match=r"size=2: must be >= 3"):
-        input_vector_batched(model, np.array([3]), [model.initial_belief()], 2)
-    with pytest.raises(ValueError, match=r"locations\[0\]=4: must lie in 0 … 3"):
-        input_vector_batched(model, np.array([4]), [model.initial_belief()], 3)
-
-
-# --- reward and BM ----------------------------------------------------------------------------------------
 
 
 @FAST
@@ -181,38 +120,12 @@ def test_reward_and_greedy_are_bitwise_the_reference(data):
     locations = np.array(data.draw(st.lists(st.integers(0, model.home), min_size=n, max_size=n)))
     team = np.array(data.draw(st.lists(st.integers(1, 7), min_size=n, max_size=n)))
     agents = np.array([data.draw(st.integers(0, t - 1)) for t in team])
-    rewards = reward_batched(model, beliefs, locations, agents, team)
-    greedy = greedy_action_batched(model, beliefs, locations, agents, team)
+    rewards = reward_rows(model, beliefs, locations, agents, team)
+    greedy = greedy_rows(model, rewards)
     for i in range(n):
         args = (beliefs[i], int(locations[i]), int(agents[i]), int(team[i]))
         assert rewards[i].tobytes() == model.reward(*args).tobytes()
         assert greedy[i] == model.greedy_action(*args)
-
-
-def test_reward_takes_scalar_team_arguments():
-    model = FireSearch(5)
-    beliefs = np.tile(model.initial_belief(), (2, 1))
-    rewards = reward_batched(model, beliefs, np.array([5, 2]), 1, 3)
-    assert rewards[1].tobytes() == model.reward(beliefs[1], 2, 1, 3).tobytes()
-
-
-@pytest.mark.parametrize(
-    ("agent", "n_agents", "error", "pattern"),
-    [
-        (3, 3, ValueError, r"agent=3: must lie in 0 … n_agents - 1 \(n_agents=3\)"),
-        (-1, 3, ValueError, r"agent=-1: must lie in 0 … n_agents - 1"),
-        (0, 0, ValueError, r"n_agents=0: must be >= 1"),
-        (0, 2.0, TypeError, r"n_agents=2.0: must be an integer"),
-        (np.array([0, 0]), 2, ValueError, r"agent=.*must have shape \(1,\)"),
-    ],
-)
-def test_reward_rejects_team_arguments(agent, n_agents, error, pattern):
-    model = FireSearch(3)
-    with pytest.raises(error, match=pattern):
-        reward_batched(model, [model.initial_belief()], np.array([3]), agent, n_agents)
-
-
-# --- novelty-biased consensus ------------------------------------------------------------------------------
 
 
 @FAST
@@ -243,9 +156,7 @@ def test_novelty_biased_is_bitwise_the_reference_on_members(data):
     components[on_one] = components[on_one, :1]
     weight = data.draw(st.sampled_from([0.8, 0.5, 0.3]))
     all_on_one = data.draw(st.sampled_from(ALL_ON_ONE))
-    common = novelty_biased_consensus_batched(
-        beliefs, components, members, focus_weight=weight, all_on_one=all_on_one
-    )
+    common = novelty_biased_rows(beliefs, components, members, weight, all_on_one)
     for r in range(rows):
         chosen = np.flatnonzero(members[r])
         if chosen.size == 0:
@@ -266,54 +177,10 @@ def test_novelty_biased_many_members(all_on_one):
     components = rng.integers(-1, 6, size=(3, 16))
     components[2] = 4
     members = np.ones((3, 16), dtype=bool)
-    common = novelty_biased_consensus_batched(beliefs, components, members, all_on_one=all_on_one)
+    common = novelty_biased_rows(beliefs, components, members, FOCUS_WEIGHT, all_on_one)
     for r in range(3):
         expected = novelty_biased_consensus(beliefs[r], components[r], all_on_one=all_on_one)
         assert common[r].tobytes() == expected.tobytes()
-
-
-def test_novelty_biased_scaled_changes_the_all_on_one_component():
-    beliefs = np.array([[[0.5, 0.3, 0.2], [0.2, 0.6, 0.2]]])
-    components, members = np.array([[1, 1]]), np.ones((1, 2), dtype=bool)
-    mean = novelty_biased_consensus_batched(beliefs, components, members)
-    scaled = novelty_biased_consensus_batched(beliefs, components, members, all_on_one="scaled")
-    assert scaled[0, 1] < mean[0, 1]
-    with pytest.raises(ValueError, match=r"all_on_one='sum': must be one of \('mean', 'scaled'\)"):
-        novelty_biased_consensus_batched(beliefs, components, members, all_on_one="sum")
-
-
-@pytest.mark.parametrize(
-    ("components", "members", "weight", "error", "pattern"),
-    [
-        ([[0, 1]], [[True, True]], 1.0, ValueError, r"focus_weight=1.0: must lie in \(0, 1\)"),
-        ([[0, 1]], [[1, 1]], 0.8, TypeError, r"members=.*must be a bool array"),
-        ([[0, 1]], [[True]], 0.8, ValueError, r"members=.*must have shape \(B, N\)=\(1, 2\)"),
-        ([[0.0, 1.0]], [[True, True]], 0.8, TypeError, r"components=.*must be an array of integers"),
-        ([[0, 1, 2]], [[True, True]], 0.8, ValueError, r"components=.*must have shape \(B, N\)=\(1, 2\)"),
-        (
-            [[0, 3]],
-            [[True, True]],
-            0.8,
-            ValueError,
-            r"components=.*entries must lie in \[-1, S - 1\] with S=3",
-        ),
-    ],
-)
-def test_novelty_biased_rejects(components, members, weight, error, pattern):
-    beliefs = np.full((1, 2, 3), 1 / 3)
-    with pytest.raises(error, match=pattern):
-        novelty_biased_consensus_batched(
-            beliefs, np.array(components), np.array(members), focus_weight=weight
-        )
-
-
-def test_novelty_biased_rejects_bad_beliefs():
-    with pytest.raises(ValueError, match=r"beliefs\[0, 1\]=.*must sum to 1"):
-        novelty_biased_consensus_batched(
-            np.array([[[0.5, 0.5], [0.5, 0.6]]]), np.array([[0, 1]]), np.ones((1, 2), bool)
-        )
-    with pytest.raises(ValueError, match=r"beliefs=.*must hold at least one agent per row"):
-        novelty_biased_consensus_batched(np.zeros((1, 0, 2)), np.zeros((1, 0), int), np.zeros((1, 0), bool))
 
 
 # --- the mission twin ---------------------------------------------------------------------------------------

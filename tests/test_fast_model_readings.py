@@ -1,5 +1,5 @@
-"""The model's readings (A-181 … A-186) in the fast twin: every kernel and every batched model function is
-bitwise the FireSearch method under each reading, and the mission twin's records equal the reference
+"""The model's readings (A-181 … A-186) in the fast twin: every kernel is bitwise the FireSearch method
+under each reading, and the mission twin's records equal the reference
 loop's under each (A-090). Each equality is paired with a check that the reading changes the reference's
 result on the same kind of input, so the equality could not hold with the default kernel."""
 
@@ -12,13 +12,7 @@ from hypothesis import strategies as st
 
 from refimpl.baselines import Greedy
 from refimpl.evaluation import mission_generators
-from refimpl.fast import (
-    belief_update_batched,
-    greedy_action_batched,
-    reward_batched,
-    run_mission_batched,
-    twin_runs,
-)
+from refimpl.fast import run_mission_batched, twin_runs
 from refimpl.fast.kernels import belief_update_rows, greedy_rows, reward_rows
 from refimpl.fast.mission import TWIN_READINGS
 from refimpl.firesearch import END, FireSearch
@@ -35,6 +29,13 @@ CHANGED = [(name, value) for name, values in MODEL_READINGS.items() for value in
 SIZES = st.sampled_from([10, 20]) | st.integers(1, 14) | st.sampled_from([15, 20, 21, 25])
 
 FAST = settings(max_examples=50, deadline=None)
+
+
+def _rewards(model, beliefs, locations, agent, team):
+    """The reward kernel of every row, an agent index and a team size per row or one for all."""
+    rows = (len(beliefs),)
+    agents, teams = (np.broadcast_to(np.asarray(v, dtype=np.int64), rows) for v in (agent, team))
+    return reward_rows(model, beliefs, np.asarray(locations, dtype=np.int64), agents, teams)
 
 
 @st.composite
@@ -101,9 +102,8 @@ def test_belief_update_is_bitwise_the_reference_under_each_reading(name, value, 
     model = data.draw(reading_models(None if name is None else (name, value)))
     beliefs = data.draw(reading_beliefs(model))
     actions, observations = _scout_arguments(data, model, len(beliefs))
-    batched = belief_update_batched(model, beliefs, actions, observations)
-    kernel, totals = belief_update_rows(model, beliefs.copy(), actions, observations)
-    assert kernel.tobytes() == batched.tobytes() and np.all(totals > 0.0)
+    batched, totals = belief_update_rows(model, beliefs.copy(), actions, observations)
+    assert np.all(totals > 0.0)
     for i in range(len(beliefs)):
         expected = model.belief_update(beliefs[i], int(actions[i]), int(observations[i]))
         assert batched[i].tobytes() == expected.tobytes()
@@ -115,11 +115,8 @@ def test_belief_update_is_bitwise_the_reference_under_each_reading(name, value, 
 def test_reward_and_greedy_are_bitwise_the_reference_under_each_reading(name, value, data):
     model = data.draw(reading_models(None if name is None else (name, value)))
     beliefs, locations, agents, team = data.draw(reward_arguments(model))
-    rewards = reward_batched(model, beliefs, locations, agents, team)
-    greedy = greedy_action_batched(model, beliefs, locations, agents, team)
-    kernel = reward_rows(model, beliefs, locations, agents, team)
-    assert kernel.tobytes() == rewards.tobytes()
-    assert greedy_rows(model, kernel).tolist() == greedy.tolist()
+    rewards = _rewards(model, beliefs, locations, agents, team)
+    greedy = greedy_rows(model, rewards)
     for i in range(len(beliefs)):
         args = (beliefs[i], int(locations[i]), int(agents[i]), int(team[i]))
         assert rewards[i].tobytes() == model.reward(*args).tobytes()
@@ -139,7 +136,7 @@ def test_the_20_room_model_at_20_rooms_with_every_agent_and_location():
             [(b, location, agent) for b in range(8) for location in range(21) for agent in range(8)]
         )
         b, locations, agents = beliefs[rows[:, 0]], rows[:, 1], rows[:, 2]
-        rewards = reward_batched(model, b, locations, agents, 8)
+        rewards = _rewards(model, b, locations, agents, 8)
         for i in range(len(rows)):
             assert rewards[i].tobytes() == model.reward(b[i], int(locations[i]), int(agents[i]), 8).tobytes()
 
@@ -186,18 +183,18 @@ def test_each_reading_changes_the_reference_and_the_twin_follows(name, value):
                 for b, a, o in zip(beliefs, actions, observations, strict=True)
             ]
         )
-        twin = belief_update_batched(changed, beliefs, actions, observations)
+        twin = belief_update_rows(changed, beliefs, actions, observations)[0]
     elif name == "bm_ties":
         tied = np.zeros((3, n_rooms + 1))
         tied[:, 1 + np.arange(3)], tied[:, 4:] = [[0.3, 0.3, 0.1], [0.2, 0.25, 0.25], [0.4, 0.1, 0.4]], 0.0
         tied /= tied.sum(axis=1, keepdims=True)  # two rooms tie at rank 1 in the search case
         expected = np.array([changed.greedy_action(b, n_rooms, 0, 3) for b in tied])
         other = np.array([default.greedy_action(b, n_rooms, 0, 3) for b in tied])
-        twin = greedy_action_batched(changed, tied, np.full(3, n_rooms), 0, 3)
+        twin = greedy_rows(changed, _rewards(changed, tied, np.full(3, n_rooms), 0, 3))
     else:
         expected = _reference_rewards(changed, beliefs, locations, agents, team)
         other = _reference_rewards(default, beliefs, locations, agents, team)
-        twin = reward_batched(changed, beliefs, locations, agents, team)
+        twin = _rewards(changed, beliefs, locations, agents, team)
     assert not np.array_equal(expected, other)
     assert twin.tobytes() == expected.tobytes()
 
@@ -210,14 +207,14 @@ def test_the_readings_are_no_ops_where_the_reference_ignores_them():
         beliefs[:, 0] = 5.0
         beliefs /= beliefs.sum(axis=1, keepdims=True)
         args = (beliefs, np.full(12, n_rooms), np.arange(12) % 3, np.full(12, 3))
-        assert reward_batched(FireSearch(n_rooms, **readings), *args).tobytes() == (
-            reward_batched(FireSearch(n_rooms), *args).tobytes()
+        assert _rewards(FireSearch(n_rooms, **readings), *args).tobytes() == (
+            _rewards(FireSearch(n_rooms), *args).tobytes()
         )
     model = FireSearch(20, model_20="companion")
     beliefs = np.tile(model.initial_belief(), (3, 1))
     args = (beliefs, np.array([20, 20, 4]), np.arange(3), 3)
     added = FireSearch(20, model_20="companion", end_tour="added")
-    assert reward_batched(added, *args).tobytes() == reward_batched(model, *args).tobytes()
+    assert _rewards(added, *args).tobytes() == _rewards(model, *args).tobytes()
 
 
 # --- the mission twin -------------------------------------------------------------------------------------

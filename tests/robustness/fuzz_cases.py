@@ -13,7 +13,6 @@ from refimpl import (
     consensus,
     distribution,
     evaluation,
-    fast,
     pomdp,
     subenvironments,
 )
@@ -250,47 +249,5 @@ CASES = {
         {"n_rooms", "n_agents", "missions", "max_steps"},
         escapes=WITH_POLICY,
         max_size=4,
-    ),
-    "belief_update_batched": Case(
-        fast.belief_update_batched,
-        lambda: {"model": MODEL, "beliefs": np.stack([B3, B3]), "actions": [0, 2], "observations": [3, 1]},
-    ),
-    "sample_observation_batched": Case(
-        fast.sample_observation_batched,
-        lambda: {"model": MODEL, "true_states": [0, 2], "actions": [1, 2], "uniforms": [0.1, 0.95]},
-    ),
-    "input_vector_batched": Case(
-        fast.input_vector_batched,
-        lambda: {"model": MODEL, "locations": [0, 3], "beliefs": np.stack([B3, B3]), "size": 5},
-        {"size"},
-    ),
-    "reward_batched": Case(
-        fast.reward_batched,
-        lambda: {
-            "model": MODEL,
-            "beliefs": np.stack([B3, B3]),
-            "locations": [0, 3],
-            "agent": [0, 1],
-            "n_agents": 2,
-        },
-    ),
-    "greedy_action_batched": Case(
-        fast.greedy_action_batched,
-        lambda: {
-            "model": MODEL,
-            "beliefs": np.stack([B3, B3]),
-            "locations": [0, 3],
-            "agent": 0,
-            "n_agents": 1,
-        },
-    ),
-    "novelty_biased_consensus_batched": Case(
-        fast.novelty_biased_consensus_batched,
-        lambda: {
-            "beliefs": np.stack([beliefs2(), beliefs2()]),
-            "components": [[0, 1], [-1, 1]],
-            "members": [[True, True], [True, False]],
-            "focus_weight": 0.8,
-        },
     ),
 }

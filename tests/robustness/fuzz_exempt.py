@@ -98,7 +98,6 @@ if not HAS_MATPLOTLIB:
 EXEMPT_PACKAGES = {
     "refimpl.conformance": HARNESS,
     "refimpl.fast.kernels": "unchecked kernels, package-internal (issue 13 §2): callers check first",
-    "refimpl.fast.checks": "the fast twin's input checks, fuzzed through every fast function that uses them",
     "refimpl.paper": "the paper's index as data and its lookups, held against the docs by its own test",
     "refimpl.products": "unchecked arithmetic (A-263): its callers check first; tests/test_products.py",
 }

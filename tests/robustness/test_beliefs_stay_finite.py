@@ -5,7 +5,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from refimpl import fast, pomdp
+from refimpl import pomdp
+from refimpl.fast.kernels import belief_update_rows, sample_observation_rows
 from refimpl.firesearch import END, FireSearch
 from refimpl.firesearch_values import NONE, THERMAL, UNKNOWN, VIDEO
 from refimpl.mission import run_mission
@@ -14,34 +15,36 @@ from refimpl.mission import run_mission
 
 
 def test_the_batched_filter_is_the_reference_filter():
-    """The 10^6-update tests run the batched twin; it is bitwise the reference update (A-090)."""
+    """The 10^6-update tests run the twin's filter kernel; it is bitwise the reference update (A-090)."""
     rng = np.random.default_rng(0)
     for n_rooms in (1, 2):
         model = FireSearch(n_rooms)
         beliefs = rng.dirichlet(np.ones(n_rooms + 1), size=300)
         actions = rng.integers(0, n_rooms + 1, size=300)
         observations = np.where(actions == END, UNKNOWN, rng.integers(0, 4, size=300))
-        twin = fast.belief_update_batched(model, beliefs, actions, observations)
+        twin, _ = belief_update_rows(model, beliefs, actions, observations)
         reference = [model.belief_update(*row) for row in zip(beliefs, actions, observations, strict=True)]
         assert np.array_equal(twin, np.array(reference))
 
 
 def million_updates(n_rooms, choose):
     """10^6 Bayes updates: 1000 independent agents × 1000 steps; ``choose(t, rng)`` picks the actions and
-    observations. Each call re-validates every belief it receives (finite, >= 0, sum 1 within 1e-9)."""
+    observations. After every step every belief is checked: finite, >= 0, sum 1 within 1e-9."""
     model, rng = FireSearch(n_rooms), np.random.default_rng(n_rooms)
     beliefs = np.tile(model.initial_belief(), (1000, 1))
     fire = rng.integers(0, n_rooms + 1, size=1000)
     for t in range(1000):
         actions, observations = choose(t, rng, model, fire)
-        beliefs = fast.belief_update_batched(model, beliefs, actions, observations)
+        beliefs, totals = belief_update_rows(model, beliefs, actions, observations)
+        assert np.all(totals > 0.0) and np.all(np.isfinite(beliefs)) and np.all(beliefs >= 0.0)
+        assert np.all(np.abs(beliefs.sum(axis=1) - 1.0) <= pomdp.PROBABILITY_ATOL)
     return beliefs
 
 
 def sampled(t, rng, model, fire):
     """Random actions (``end`` included) and observations drawn from the sensor model."""
     actions = rng.integers(0, model.n_actions, size=fire.size)
-    return actions, fast.sample_observation_batched(model, fire, actions, rng.random(fire.size))
+    return actions, sample_observation_rows(fire, actions, rng.random(fire.size))
 
 
 def adversarial(t, rng, model, fire):

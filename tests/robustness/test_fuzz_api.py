@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from fuzz_cases import B3, CASES, MODEL, net
+from fuzz_cases import B3, CASES, net
 from fuzz_cases_runs import FIGURES, claim_args, pse_rows, shipped, tiny_study_args
 from fuzz_exempt import EXEMPT, EXEMPT_PACKAGES
 from hypothesis import HealthCheck, given, settings
@@ -27,7 +27,6 @@ from hypothesis.extra.numpy import array_shapes, arrays
 from refimpl import (
     distribution,
     evaluation,
-    fast,
     firesearch20,
     plotting,
     success,
@@ -212,12 +211,6 @@ def test_train_step_checks_network_and_optimizer(broken):
 def test_agent_counts_rejects_counts_beyond_int64():
     with pytest.raises(ValueError, match=r"r="):
         distribution.agent_counts(2**63, 1)
-
-
-@pytest.mark.parametrize("function", [fast.reward_batched, fast.greedy_action_batched])
-def test_batch_team_arguments_beyond_int64(function):
-    with pytest.raises(ValueError, match=r"agents?=\d+: must be <= 9223372036854775807"):
-        function(MODEL, np.stack([B3, B3]), [0, 3], 2**63, 2**64)
 
 
 @pytest.mark.parametrize(
