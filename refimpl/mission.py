@@ -39,7 +39,28 @@ from .policies import DecisionRule, assign_team, decide
 from .records import NOT_ACTING, MissionRecord, StepRecord
 from .success import claim
 
-__all__ = ["Mission", "replay_mission", "run_mission"]
+__all__ = ["Mission", "draw_mission", "replay_mission", "run_mission"]
+
+
+def draw_mission(
+    rng: np.random.Generator, layout: Layout, options: MissionOptions, name: str = "rng"
+) -> tuple[int, np.ndarray, np.ndarray | None]:
+    """A mission's randomness, all drawn up front from its generator in this order — the draw schedule
+    both engines share, and what makes a mission a pure function of its seed: the fire's room (uniform over
+    the building, or under ``fire="subenvironment"`` a uniform sub-environment, then a room of it, A-065),
+    one uniform per (step, agent), and with message loss p > 0 the deliveries of every (step, receiver,
+    sender), drawn last (A-067). Returns (fire room, uniforms, deliveries or None)."""
+    if not isinstance(rng, np.random.Generator):
+        fail(name, rng, "must be a numpy.random.Generator", TypeError)
+    if options.fire == "subenvironment":
+        block = layout.blocks[int(rng.integers(layout.eta))]
+        fire_room = block.start + int(rng.integers(len(block)))
+    else:
+        fire_room = int(rng.integers(layout.n_rooms))
+    uniforms = rng.random((options.max_steps, layout.n_agents))
+    links = (options.max_steps, layout.n_agents, layout.n_agents)
+    received = rng.random(links) >= options.message_loss if options.message_loss > 0.0 else None
+    return fire_room, uniforms, received
 
 
 class Mission:
@@ -102,15 +123,7 @@ class Mission:
         loss, n_rooms, n_agents = self.options.message_loss, self.layout.n_rooms, self.layout.n_agents
         links = (self.options.max_steps, n_agents, n_agents)
         if rng is not None:
-            if not isinstance(rng, np.random.Generator):
-                fail("rng", rng, "must be a numpy.random.Generator", TypeError)
-            if self.options.fire == "subenvironment":  # a uniform sub-environment, then a room (A-065)
-                block = self.layout.blocks[int(rng.integers(self.layout.eta))]
-                fire_room = block.start + int(rng.integers(len(block)))
-            else:
-                fire_room = int(rng.integers(n_rooms))  # uniform over the building's rooms (A-065)
-            uniforms = rng.random((self.options.max_steps, n_agents))
-            received = rng.random(links) >= loss if loss > 0.0 else None  # drawn last (A-067)
+            fire_room, uniforms, received = draw_mission(rng, self.layout, self.options)
             return fire_room, uniforms, None, received
         if not isinstance(replay, tuple) or len(replay) != (3 if loss > 0.0 else 2):
             rule = "(fire_room, observation_table" + (", received_table)" if loss > 0.0 else ")")

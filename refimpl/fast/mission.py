@@ -21,6 +21,7 @@ from ..consensus import FOCUS_WEIGHT, average_consensus
 from ..evaluation import Evaluation, mission_generators, summarise
 from ..firesearch import END, FireSearch
 from ..layout import Layout
+from ..mission import draw_mission
 from ..options import MissionOptions
 from ..policies import DecisionRule, PolicyError, assign_team, decide
 from ..readings import READINGS
@@ -386,20 +387,13 @@ class BatchedMissions:
 
 
 def _draw(scenario: _Scenario, rngs: Sequence[np.random.Generator]) -> tuple[np.ndarray, np.ndarray]:
-    """Per mission, exactly the reference's draws: the fire's room — uniform over the building, or under
-    ``fire="subenvironment"`` a uniform sub-environment, then a room of it (A-065) — then the
-    (max_steps, r) uniforms."""
+    """Per mission, exactly the reference's draws (:func:`refimpl.mission.draw_mission`): the fire's room
+    and the (max_steps, r) uniforms (the twin runs no message loss)."""
     fires, uniforms = [], []
-    layout = scenario.layout
     for k, rng in enumerate(rngs):
-        if not isinstance(rng, np.random.Generator):
-            fail(f"rngs[{k}]", rng, "must be a numpy.random.Generator", TypeError)
-        if scenario.options.fire == "subenvironment":
-            block = layout.blocks[int(rng.integers(layout.eta))]
-            fires.append(block.start + int(rng.integers(len(block))))
-        else:
-            fires.append(int(rng.integers(layout.n_rooms)))
-        uniforms.append(rng.random((scenario.options.max_steps, scenario.layout.n_agents)))
+        fire, drawn, _ = draw_mission(rng, scenario.layout, scenario.options, f"rngs[{k}]")
+        fires.append(fire)
+        uniforms.append(drawn)
     empty = np.zeros((0, scenario.options.max_steps, scenario.layout.n_agents))
     return np.array(fires, dtype=np.int64), np.array(uniforms) if uniforms else empty
 

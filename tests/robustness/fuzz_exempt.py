@@ -80,6 +80,7 @@ EXEMPT = {
     ),
     "CliError": "an exception class",
     "Engine": "a typing Literal of the engine names, not callable code",
+    "draw_mission": "the draw schedule both engines share: fuzzed through run_mission and Mission (rng)",
     "Parser": "the command line's parser class: one-line usage errors in test_cli_one_line.py",
     "formatter": "the help formatter of every command's parser: test_cli_output.py",
     "mission_options": "adds the reading flags to a parser: test_cli_output.py, test_catalogue.py",
