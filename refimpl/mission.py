@@ -293,8 +293,9 @@ class Mission:
         with message loss each agent combines its own belief with the ones it received (A-067)."""
         if self.options.consensus == "none":
             return
-        for w in range(self.layout.eta):
-            members = np.flatnonzero(observed & (self.layout.subenv == w))
+        observers = np.flatnonzero(observed)
+        for w in np.unique(self.layout.subenv[observers]):  # the sub-environments observed this step
+            members = observers[self.layout.subenv[observers] == w]
             if members.size < 2:
                 continue
             stacked = np.stack([self.beliefs[i] for i in members])
