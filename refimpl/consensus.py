@@ -21,6 +21,7 @@ __all__ = [
     "ConsensusResult",
     "average_consensus",
     "consensus_step",
+    "member_gain",
     "novelty_biased_consensus",
 ]
 
@@ -103,6 +104,14 @@ def consensus_step(beliefs: Any, alpha: Any, adjacency: Any) -> np.ndarray:
     b = _check_beliefs(beliefs)
     neighbours = _check_adjacency(adjacency, b.shape[0])
     return _step(b, _check_alpha(alpha, neighbours))
+
+
+def member_gain(n_members: int) -> float:
+    """The gain α of the average consensus among the ``n_members`` >= 2 agents of a sub-environment that
+    observed a step, every one hearing every other: min(0.05, 0.5 / (n − 1)), so that α × degree < 1 for
+    any team (A-063). Both engines of a mission take it from here."""
+    n = check_int("n_members", n_members, minimum=2)
+    return min(0.05, 0.5 / (n - 1))
 
 
 def average_consensus(

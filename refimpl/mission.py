@@ -30,7 +30,7 @@ import numpy as np
 
 from ._validation import check_int, fail
 from .completion import coordination_applies, fixed_outcome, mission_complete, record_end
-from .consensus import average_consensus, novelty_biased_consensus
+from .consensus import average_consensus, member_gain, novelty_biased_consensus
 from .distribution import counts_from_matrix
 from .firesearch import END
 from .layout import Layout
@@ -318,7 +318,7 @@ class Mission:
                     ]
             else:
                 adjacency = heard & ~np.eye(members.size, dtype=bool)
-                gain = min(0.05, 0.5 / (members.size - 1))  # gain x degree < 1 for any team
+                gain = member_gain(members.size)
                 agreed = list(average_consensus(stacked, adjacency, gain=gain).beliefs)
             for row, i in enumerate(members):
                 self.beliefs[i] = np.array(agreed[row])

@@ -252,6 +252,12 @@ def test_run_mission_batched_records_equal_the_reference_loop(scenario, seed, co
     )
 
 
+def test_average_consensus_of_many_observers_is_the_references():
+    """13 agents in one sub-environment: the gain falls below 0.05 (A-063), in both engines."""
+    expected = [run_mission(10, 13, [Greedy()], rng=g, consensus="average") for g in mission_generators(0, 2)]
+    assert run_mission_batched(10, 13, [Greedy()], mission_generators(0, 2), consensus="average") == expected
+
+
 def test_run_mission_batched_equal_on_table_one_scenarios():
     net = scouting_network(10, 3, (16, 16))
     for n_rooms, n_agents in [(10, 3), (18, 5), (20, 6), (25, 8)]:

@@ -17,7 +17,7 @@ import numpy as np
 
 from .._validation import fail
 from ..completion import coordination_applies, fixed_outcome
-from ..consensus import FOCUS_WEIGHT, average_consensus
+from ..consensus import FOCUS_WEIGHT, average_consensus, member_gain
 from ..evaluation import Evaluation, mission_generators, summarise
 from ..firesearch import END, FireSearch
 from ..layout import Layout
@@ -333,7 +333,8 @@ class BatchedMissions:
                     chosen = slots[p, taking_part[p]]
                     stacked = self.beliefs[g][missions[p], chosen]
                     adjacency = ~np.eye(len(chosen), dtype=bool)
-                    self.beliefs[g][missions[p], chosen] = average_consensus(stacked, adjacency).beliefs
+                    agreed = average_consensus(stacked, adjacency, gain=member_gain(len(chosen)))
+                    self.beliefs[g][missions[p], chosen] = agreed.beliefs
 
     def _record(self, missions: np.ndarray, actions: np.ndarray, observations: np.ndarray) -> None:
         beliefs = self._agent_beliefs(missions) if self.scenario.options.keep_beliefs else None

@@ -15,6 +15,7 @@ from fuzz_cases import CASES, RECORD, THREADS, WITH_POLICY, Case, net
 from refimpl import (
     _validation,
     completion,
+    consensus,
     evaluation,
     experiments,
     fast,
@@ -169,6 +170,7 @@ CASES["untrained_readings"] = Case(
     training_profiles.untrained_readings,
     lambda: {"configs": [TrainingConfig()], "chosen": readings.profile("companion")},
 )
+CASES["member_gain"] = Case(consensus.member_gain, lambda: {"n_members": 3}, {"n_members"})
 CASES["engine_for"] = Case(experiments.engine_for, lambda: {"options": MissionOptions(), "reference": True})
 CASES["twin_trains"] = Case(fast.twin_trains, lambda: {"config": TrainingConfig(end_tour="added")})
 CASES["MissionOptions"] = Case(
