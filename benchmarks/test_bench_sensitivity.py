@@ -9,7 +9,7 @@ variants the twin runs.
 
 from __future__ import annotations
 
-from refimpl.fast import twin_runs
+from refimpl.fast import twin_can_run
 from refimpl.options import MissionOptions
 from refimpl.policy_store import load_policies
 from refimpl.readings import READINGS
@@ -30,5 +30,7 @@ def test_full_default_study(benchmark, smoke):
 
 def test_twin_only_study(benchmark, smoke):
     """The variants the twin runs today: paper and every reading all of whose values it runs."""
-    twin = tuple(r.name for r in READINGS if all(twin_runs(MissionOptions(**{r.name: v})) for v in r.values))
+    twin = tuple(
+        r.name for r in READINGS if all(twin_can_run(MissionOptions(**{r.name: v})) for v in r.values)
+    )
     benchmark.pedantic(_run, args=(smoke, twin, False), rounds=1, iterations=1)

@@ -28,7 +28,7 @@ from ._validation import check_int, check_int_array, fail
 from .distribution import check_distribution_matrix
 
 __all__ = [
-    "READINGS",
+    "EQ12_READINGS",
     "SINGLE",
     "TIMINGS",
     "coordinated_action",
@@ -38,8 +38,8 @@ __all__ = [
     "record_end",
 ]
 
-Reading = Literal["equation", "example", "half"]
-READINGS: tuple[Reading, ...] = ("equation", "example", "half")
+Eq12Reading = Literal["equation", "example", "half"]
+EQ12_READINGS: tuple[Eq12Reading, ...] = ("equation", "example", "half")
 Timing = Literal["next-step", "same-step"]
 TIMINGS: tuple[Timing, ...] = ("next-step", "same-step")
 Single = Literal["coordinated", "uncoordinated"]
@@ -97,7 +97,7 @@ def mission_complete(
     counts: ArrayLike,
     l: int,
     *,
-    reading: Reading = "equation",
+    reading: Eq12Reading = "equation",
     initial_counts: ArrayLike | None = None,
 ) -> bool:
     """Whether the coordinated end of Eq. (12) fires.
@@ -114,8 +114,8 @@ def mission_complete(
     """
     counts = _check_counts(counts, "counts")
     l = check_int("l", l, minimum=1)
-    if reading not in READINGS:
-        fail("reading", reading, f"must be one of {READINGS}")
+    if reading not in EQ12_READINGS:
+        fail("reading", reading, f"must be one of {EQ12_READINGS}")
     if reading == "equation":
         return bool(np.any(counts < l))
     if initial_counts is None:
@@ -136,7 +136,7 @@ def coordinated_action(
     l: int,
     end_action: ActionT,
     *,
-    reading: Reading = "equation",
+    reading: Eq12Reading = "equation",
     initial_counts: ArrayLike | None = None,
 ) -> ActionT:
     """The action an agent executes under the coordinated end.
@@ -159,7 +159,11 @@ def coordination_applies(eta: int, single: Single | str = "coordinated") -> bool
 
 
 def fixed_outcome(
-    initial_counts: Any, l: int, *, reading: Reading | str = "equation", single: Single | str = "coordinated"
+    initial_counts: Any,
+    l: int,
+    *,
+    reading: Eq12Reading | str = "equation",
+    single: Single | str = "coordinated",
 ) -> str | None:
     """Why a mission's outcome is fixed before its first decision, or None when it is not (§III-C, A-192).
 
@@ -173,11 +177,11 @@ def fixed_outcome(
     l = check_int("l", l, minimum=1)
     if not coordination_applies(initial.size, single):
         return None
-    if not mission_complete(initial, l, reading=cast(Reading, reading), initial_counts=initial):
+    if not mission_complete(initial, l, reading=cast(Eq12Reading, reading), initial_counts=initial):
         return None
     w = int(np.argmin(initial))
     teams = f"at least {l * initial.size} agents" if l * initial.size > initial.sum() else "more agents"
-    alternatives = [f"reading {other!r}" for other in READINGS if other != reading]
+    alternatives = [f"reading {other!r}" for other in EQ12_READINGS if other != reading]
     if initial.size == 1:
         alternatives.append("single='uncoordinated'")
     return (

@@ -18,7 +18,7 @@ from typing import Any, Literal
 from ._validation import fail
 from .baselines import Greedy
 from .evaluation import Evaluation, evaluate
-from .fast import evaluate_batched, train_batched, twin_runs, twin_trains
+from .fast import evaluate_batched, train_batched, twin_can_run, twin_trains
 from .learning import TrainingConfig, TrainingResult, train
 from .options import MissionOptions
 from .policies import QPolicy
@@ -234,7 +234,7 @@ def engine_for(options: MissionOptions, *, reference: bool = False) -> Engine:
         fail("options", options, "must be a refimpl.options.MissionOptions", TypeError)
     if not isinstance(reference, bool):
         fail("reference", reference, "must be True or False", TypeError)
-    return "reference" if reference or not twin_runs(options) else "fast"
+    return "reference" if reference or not twin_can_run(options) else "fast"
 
 
 def table_one(

@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from ._validation import check_int, fail
-from .completion import Reading
+from .completion import Eq12Reading
 from .consensus import CONSENSUS_RULES, Consensus
 from .readings import CATALOGUE
 from .readings import READINGS as SOURCE_READINGS
@@ -46,7 +46,7 @@ class MissionOptions:
 
     pse_rooms: int = 10
     l: int = 2
-    reading: Reading = "equation"
+    reading: Eq12Reading = "equation"
     max_steps: int = 30
     consensus: Consensus = "nb"
     message_loss: float = 0.0

@@ -22,8 +22,7 @@ from collections.abc import Mapping
 from typing import Any, Literal, NamedTuple
 
 from ._validation import fail
-from .completion import READINGS as EQ12_READINGS
-from .completion import SINGLE, TIMINGS
+from .completion import EQ12_READINGS, SINGLE, TIMINGS
 from .consensus import ALL_ON_ONE, CONSENSUS_RULES
 from .firesearch import BM_TIES, DRIFTS, END_TOURS, HOME_TOURS, MODELS_20, RANK_TIES
 from .success import SUCCESS_RULES

@@ -9,7 +9,7 @@ import pytest
 
 from refimpl import __version__
 from refimpl.cli import main
-from refimpl.completion import READINGS
+from refimpl.completion import EQ12_READINGS
 from refimpl.experiments import PAPER_TABLE_I
 from refimpl.options import CHOICES, CONSENSUS_RULES
 from refimpl.progress import _PlainProgress
@@ -31,7 +31,7 @@ def test_evaluate_help_shows_every_default_and_spells_out_the_choices(capsys, mo
         assert default in text
     assert "(default: nb)" in text and "(default: 30)" in text
     worded = {r.name: r.values for r in CATALOGUE if r.meanings}
-    assert worded == {"reading": READINGS, "consensus": CONSENSUS_RULES}
+    assert worded == {"reading": EQ12_READINGS, "consensus": CONSENSUS_RULES}
     for row in CATALOGUE:  # the readings whose values need words: every value has its meaning
         if row.meanings:
             for name, meaning in zip(row.values, row.meanings, strict=True):

@@ -6,7 +6,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 from vector_rejections import assert_rejects, cases
 
-from refimpl.completion import READINGS, coordinated_action, mission_complete, record_end
+from refimpl.completion import EQ12_READINGS, coordinated_action, mission_complete, record_end
 from refimpl.distribution import agent_counts, counts_from_matrix, distribution_matrix
 
 
@@ -45,7 +45,7 @@ def end_sequences(draw):
     return initial, l, order
 
 
-@pytest.mark.parametrize("reading", READINGS)
+@pytest.mark.parametrize("reading", EQ12_READINGS)
 @given(case=end_sequences())
 def test_eq12_every_reading_is_monotone(reading, case):
     initial, l, order = case
@@ -68,7 +68,7 @@ def run_until_complete(initial, ends, reading, l=2):
     return None
 
 
-@pytest.mark.parametrize("reading", READINGS)
+@pytest.mark.parametrize("reading", EQ12_READINGS)
 def test_worked_example_of_section_3c(reading):
     # l = 2, two sub-environments with three agents each: complete when two agents of one end.
     assert run_until_complete([3, 3], [0, 1], reading) is None

@@ -9,7 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from refimpl.baselines import Greedy
-from refimpl.completion import READINGS
+from refimpl.completion import EQ12_READINGS
 from refimpl.consensus import ALL_ON_ONE, FOCUS_WEIGHT, novelty_biased_consensus
 from refimpl.evaluation import evaluate, mission_generators
 from refimpl.fast import evaluate_batched, run_mission_batched
@@ -223,7 +223,7 @@ def scenarios(draw):
     options = {
         "pse_rooms": pse_rooms,
         "l": draw(st.integers(1, 3)),
-        "reading": draw(st.sampled_from(READINGS)),
+        "reading": draw(st.sampled_from(EQ12_READINGS)),
         "max_steps": draw(st.integers(1, 30)),
         "consensus": draw(st.sampled_from(CONSENSUS_RULES)),
         "keep_beliefs": draw(st.booleans()),

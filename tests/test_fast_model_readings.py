@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 
 from refimpl.baselines import Greedy
 from refimpl.evaluation import mission_generators
-from refimpl.fast import run_mission_batched, twin_runs
+from refimpl.fast import run_mission_batched, twin_can_run
 from refimpl.fast.kernels import belief_update_rows, greedy_rows, reward_rows
 from refimpl.fast.mission import TWIN_READINGS
 from refimpl.firesearch import END, FireSearch
@@ -222,7 +222,7 @@ def test_the_readings_are_no_ops_where_the_reference_ignores_them():
 
 def test_the_twin_runs_every_model_reading():
     for name, value in CHANGED:
-        assert value in TWIN_READINGS[name] and twin_runs(MissionOptions(**{name: value}))
+        assert value in TWIN_READINGS[name] and twin_can_run(MissionOptions(**{name: value}))
 
 
 def _both(n_rooms, n_agents, team, seed, count, **options):

@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 from hypothesis.stateful import RuleBasedStateMachine, initialize, invariant, precondition, rule
 
 from refimpl.baselines import Greedy
-from refimpl.completion import READINGS
+from refimpl.completion import EQ12_READINGS
 from refimpl.fast.mission import BatchedMissions, batched_scenario
 from refimpl.firesearch import END
 from refimpl.mission import Mission, replay_mission, run_mission
@@ -43,7 +43,7 @@ class MissionMachine(RuleBasedStateMachine):
         extra_rooms=st.integers(0, 25),
         extra_agents=st.integers(0, 4),
         kind=st.sampled_from(["greedy", "q"]),
-        reading=st.sampled_from(READINGS),
+        reading=st.sampled_from(EQ12_READINGS),
         l=st.integers(1, 3),
         consensus=st.sampled_from(CONSENSUS_RULES),
         max_steps=st.integers(1, 12),

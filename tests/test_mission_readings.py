@@ -12,7 +12,7 @@ import refimpl.sensitivity.study as study_module
 from refimpl.baselines import Greedy
 from refimpl.evaluation import evaluate, mission_generators, summarise
 from refimpl.experiments import table_one
-from refimpl.fast import evaluate_batched, run_mission_batched, twin_runs
+from refimpl.fast import evaluate_batched, run_mission_batched, twin_can_run
 from refimpl.fast.mission import TWIN_READINGS
 from refimpl.mission import Mission, run_mission
 from refimpl.options import MissionOptions
@@ -131,8 +131,8 @@ def test_records_carry_the_changed_readings_and_replay():
 def test_the_twin_refuses_message_loss():
     """Message loss runs in the reference loop alone; every reading runs in the twin too
     (tests/test_twin_coverage.py)."""
-    assert twin_runs(MissionOptions(alignment="shifted"))
-    assert not twin_runs(MissionOptions(message_loss=0.2))
+    assert twin_can_run(MissionOptions(alignment="shifted"))
+    assert not twin_can_run(MissionOptions(message_loss=0.2))
     with pytest.raises(ValueError, match=r"message_loss=0.2: must be 0 in the twin"):
         run_mission_batched(10, 3, [Greedy()], mission_generators(0, 2), message_loss=0.2)
 
@@ -241,7 +241,7 @@ def test_the_twin_runs_the_companions_mission_readings_together(teams, rooms, ag
     chosen = {
         name: value
         for name, value in PROFILES["companion"].items()
-        if twin_runs(MissionOptions(**{name: value}))
+        if twin_can_run(MissionOptions(**{name: value}))
     }
     assert {"timing", "single", "alignment", "all_on_one", "success_rule", "step_cap", "fire"} <= set(chosen)
     _both_engines(rooms, agents, members, 12, pse_rooms=pse_rooms or rooms, **chosen)
@@ -300,7 +300,7 @@ def test_the_twin_reports_the_reference_failure_in_its_turn_order(timing, agent)
 
 def test_reproduce_takes_the_twin_for_the_mission_readings_with_the_same_table():
     chosen = {name: PROFILES["companion"][name] for name in TWIN_READINGS}
-    assert twin_runs(MissionOptions(**chosen))  # so refimpl reproduce picks engine="fast"
+    assert twin_can_run(MissionOptions(**chosen))  # so refimpl reproduce picks engine="fast"
     policies = load_policies()
     scenarios = ((10, 3), (25, 8))
     fast = table_one(policies, missions=10, seed=3, scenarios=scenarios, engine="fast", **chosen)

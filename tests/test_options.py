@@ -5,7 +5,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from refimpl.completion import READINGS
+from refimpl.completion import EQ12_READINGS
 from refimpl.options import CHOICES, CONSENSUS_RULES, MissionOptions
 from refimpl.readings import READINGS as SOURCE_READINGS
 
@@ -23,7 +23,7 @@ def test_defaults_are_the_papers_table_one_settings():
 
 def test_every_reading_is_a_field_with_its_default_first():
     names = MissionOptions.names()
-    assert {"reading": READINGS, "consensus": CONSENSUS_RULES}.items() <= CHOICES.items()
+    assert {"reading": EQ12_READINGS, "consensus": CONSENSUS_RULES}.items() <= CHOICES.items()
     assert set(CHOICES) == {"consensus", *(r.name for r in SOURCE_READINGS)}  # the readings
     for name, allowed in CHOICES.items():
         assert name in names

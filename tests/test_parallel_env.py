@@ -11,7 +11,7 @@ pytest.importorskip("pettingzoo")
 from pettingzoo.test import parallel_api_test, parallel_seed_test
 
 from refimpl.baselines import Greedy
-from refimpl.completion import READINGS
+from refimpl.completion import EQ12_READINGS
 from refimpl.distribution import agent_counts
 from refimpl.firesearch import END, FireSearch
 from refimpl.mission import run_mission
@@ -51,7 +51,7 @@ def greedy_actions(env, infos, n_rooms, n_agents, pse_rooms=10):
 @settings(max_examples=12, deadline=None)
 @given(
     layout=st.sampled_from(LAYOUTS[:4]),
-    reading=st.sampled_from(READINGS),
+    reading=st.sampled_from(EQ12_READINGS),
     seed=st.integers(0, 2**32 - 1),
 )
 def test_driving_the_env_with_bm_reproduces_run_mission(layout, reading, seed):

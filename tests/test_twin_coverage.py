@@ -4,7 +4,7 @@ reference loop. The test names every missing reading value."""
 
 from refimpl.baselines import Greedy
 from refimpl.evaluation import mission_generators
-from refimpl.fast import run_mission_batched, twin_runs
+from refimpl.fast import run_mission_batched, twin_can_run
 from refimpl.mission import run_mission
 from refimpl.options import MissionOptions
 from refimpl.readings import READINGS
@@ -15,7 +15,9 @@ EVALUATION = ("mission", "model", "summary")
 def test_every_evaluation_reading_is_in_the_twins_support():
     values = [(r.name, v) for r in READINGS if r.scope in EVALUATION or r.name == "reading" for v in r.values]
     assert {name for name, _ in values} >= {"reading", "timing", "drift", "spread"}
-    missing = [f"{name}={value}" for name, value in values if not twin_runs(MissionOptions(**{name: value}))]
+    missing = [
+        f"{name}={value}" for name, value in values if not twin_can_run(MissionOptions(**{name: value}))
+    ]
     assert missing == [], f"the twin does not run {', '.join(missing)}"
 
 
@@ -24,7 +26,7 @@ def test_every_evaluation_reading_runs_bitwise_in_the_twin():
         if reading.scope not in EVALUATION or reading.name == "reading":  # "reading": tests/test_fast.py
             continue
         for value in reading.values[1:]:
-            if not twin_runs(MissionOptions(**{reading.name: value})):
+            if not twin_can_run(MissionOptions(**{reading.name: value})):
                 continue  # named by the test above
             for pse_rooms in (10, 20):  # η = 2, and one sub-environment of 20 rooms (model_20, A-186)
                 options = {"pse_rooms": pse_rooms, reading.name: value}

@@ -23,7 +23,7 @@ import numpy as np
 from .. import completion, consensus, distribution, pomdp, subenvironments
 from .._validation import fail
 from ..baselines import Greedy
-from ..completion import Reading
+from ..completion import Eq12Reading
 from ..firesearch import FireSearch
 from ..mission import Mission
 from ..options import MissionOptions
@@ -257,7 +257,7 @@ class ReferenceAdapter:
         self, counts: Sequence[int], l: int, reading: str, initial_counts: Sequence[int] | None
     ) -> bool:
         return completion.mission_complete(  # the reading is passed on as given: refimpl checks it
-            counts, l, reading=cast(Reading, reading), initial_counts=initial_counts
+            counts, l, reading=cast(Eq12Reading, reading), initial_counts=initial_counts
         )
 
     def belief_update(self, belief: Vector, action: int, observation: int, T: Any, O: Any) -> list[float]:

@@ -14,6 +14,6 @@ this package.
 """
 
 from .learning import train_batched, twin_trains
-from .mission import evaluate_batched, run_mission_batched, twin_runs
+from .mission import evaluate_batched, run_mission_batched, twin_can_run
 
-__all__ = ["evaluate_batched", "run_mission_batched", "train_batched", "twin_runs", "twin_trains"]
+__all__ = ["evaluate_batched", "run_mission_batched", "train_batched", "twin_can_run", "twin_trains"]

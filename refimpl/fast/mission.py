@@ -35,14 +35,14 @@ from .kernels import (
 )
 from .rules import BATCHED
 
-__all__ = ["TWIN_READINGS", "evaluate_batched", "run_mission_batched", "twin_runs"]
+__all__ = ["TWIN_READINGS", "evaluate_batched", "run_mission_batched", "twin_can_run"]
 
 
 # --- the scenario -------------------------------------------------------------------------------------
 
 
 @dataclass(frozen=True)
-class _Group:
+class _SizeGroup:
     """The agents whose sub-environments have one size: their model and layouts (fixed per scenario).
 
     ``agents`` are global agent indices (ascending); ``slots[k]`` lists, in agent order, the positions
@@ -87,13 +87,13 @@ TWIN_READINGS: dict[str, tuple[str, ...]] = {r.name: r.values[1:] for r in READI
 the catalogue (A-180, A-236; ``tests/test_twin_coverage.py`` runs each one bitwise against the loop)."""
 
 
-def twin_runs(options: MissionOptions) -> bool:
+def twin_can_run(options: MissionOptions) -> bool:
     """Whether the twin runs these options: every reading (A-180) and no message loss, which runs in the
     reference loop alone (A-067)."""
     return options.message_loss == 0.0
 
 
-def _groups(scenario: _Scenario) -> list[_Group]:
+def _groups(scenario: _Scenario) -> list[_SizeGroup]:
     """One group per sub-environment size (at most two: Δ_S and the remainder of Eq. (5))."""
     layout, groups = scenario.layout, []
     sizes = layout.sizes
@@ -108,7 +108,7 @@ def _groups(scenario: _Scenario) -> list[_Group]:
         slots = np.zeros((len(subenvs), width), dtype=np.int64)
         filled = np.zeros((len(subenvs), width), dtype=bool)
         slots[of_agent[order], rank], filled[of_agent[order], rank] = order, True
-        groups.append(_Group(layout.models[subenvs[0]], agents, subenvs, slots, filled))
+        groups.append(_SizeGroup(layout.models[subenvs[0]], agents, subenvs, slots, filled))
     return groups
 
 
@@ -259,7 +259,7 @@ class BatchedMissions:
     def _act(
         self,
         rule: DecisionRule,
-        group: _Group,
+        group: _SizeGroup,
         g: int,
         missions: np.ndarray,
         positions: np.ndarray,
@@ -293,7 +293,7 @@ class BatchedMissions:
         return chosen, failures
 
     def _observe_group(
-        self, g: int, group: _Group, scouting: np.ndarray, actions: np.ndarray, observations: np.ndarray
+        self, g: int, group: _SizeGroup, scouting: np.ndarray, actions: np.ndarray, observations: np.ndarray
     ) -> None:
         missions, k = np.nonzero(scouting[:, group.agents])
         agents = group.agents[k]

@@ -19,8 +19,7 @@ from typing import Any, cast
 import numpy as np
 
 from .._validation import check_int, fail
-from ..completion import Reading as Eq12Reading
-from ..completion import Single, fixed_outcome
+from ..completion import Eq12Reading, Single, fixed_outcome
 from ..distribution import agent_counts
 from ..evaluation import mission_generators
 from ..experiments import PSE, SCENARIOS, engine_for, table_rows_for

@@ -60,7 +60,7 @@ EXEMPT = {
     "ReplayMemory": "part of a training run's state, built only by train(), fuzzed",
     "q_target": "a training kernel fed only by train() with checked arrays; train is fuzzed",
     "decide": "mission plumbing exported for the twin (issue 13 §2 stops exporting it)",
-    "twin_runs": "the twin's own decision which rules it batches (issue 13 §2), fuzzed through table_one",
+    "twin_can_run": "the twin's own decision which rules it batches (issue 13 §2), fuzzed through table_one",
     "Reading": "a record of one selectable reading (a NamedTuple of the readings table)",
     "Consensus": "a typing Literal of the consensus rule names, not callable code",
     "memory_capacity": "a one-line reading of a TrainingConfig, which is fuzzed",
