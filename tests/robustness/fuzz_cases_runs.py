@@ -30,6 +30,7 @@ from refimpl import (
     success,
     sweeps,
     training_profiles,
+    training_seeds,
 )
 from refimpl.baselines import Greedy
 from refimpl.firesearch import END, FireSearch
@@ -170,6 +171,11 @@ CASES["untrained_readings"] = Case(
     training_profiles.untrained_readings,
     lambda: {"configs": [TrainingConfig()], "chosen": readings.profile("companion")},
 )
+CASES["running_reward"] = Case(
+    plotting.running_reward, lambda: {"values": np.linspace(-5.0, 5.0, 7), "rate": 0.5}
+)
+CASES["t_quantile_975"] = Case(training_seeds.t_quantile_975, lambda: {"df": 3}, {"df"})
+CASES["training_interval"] = Case(training_seeds.training_interval, lambda: {"values": [1.0, 2.0, 4.0]})
 CASES["member_gain"] = Case(consensus.member_gain, lambda: {"n_members": 3}, {"n_members"})
 CASES["engine_for"] = Case(experiments.engine_for, lambda: {"options": MissionOptions(), "reference": True})
 CASES["twin_trains"] = Case(fast.twin_trains, lambda: {"config": TrainingConfig(end_tour="added")})
