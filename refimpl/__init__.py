@@ -20,7 +20,7 @@ from .consensus import average_consensus, consensus_step, novelty_biased_consens
 from .distribution import agent_counts, counts_from_matrix, distribution_matrix
 from .evaluation import Evaluation, evaluate, wilson_interval
 from .firesearch import FireSearch
-from .learning import TrainingConfig, train
+from .learning import train
 from .mission import Mission, replay_mission, run_mission
 from .options import MissionOptions
 from .policies import DecisionRule, PolicyError, QPolicy
@@ -28,6 +28,7 @@ from .pomdp import POMDP, absolute_transition_pomdp, belief_update, is_absolute,
 from .qnet import Adam, QNetwork
 from .records import MissionRecord
 from .subenvironments import asrp_action, num_subenvironments, partition_states
+from .training_config import TrainingConfig
 
 __version__ = "0.1.0"
 

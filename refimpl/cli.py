@@ -42,11 +42,11 @@ from .experiments import (
     table_one,
     train_scenarios,
 )
+from .figures import FIG2_CURVES, write_figures
 from .files import printable
 from .layout import Layout
 from .learning import TrainingConfig
 from .options import MissionOptions
-from .plotting import FIG2_CURVES, write_figures
 from .policies import QPolicy
 from .policy_saving import locked_target, save_policies
 from .policy_store import (

@@ -18,8 +18,8 @@ from typing import Any, Literal
 from ._validation import fail
 from .baselines import Greedy
 from .evaluation import Evaluation, evaluate
-from .fast import evaluate_batched, train_batched, twin_can_run, twin_trains
-from .learning import TrainingConfig, TrainingResult, train
+from .fast import evaluate_batched, train_batched, twin_can_run
+from .learning import TrainingConfig, TrainingResult
 from .options import MissionOptions
 from .policies import QPolicy
 from .policy_store import StoredPolicy, scenario_label
@@ -80,15 +80,12 @@ def _units(config: TrainingConfig) -> int:
 
 
 def _train_one(task: tuple[TrainingConfig, int, int]) -> TrainingResult:
-    """One scenario's training with the fastest exact trainer: the vectorised twin (byte-identical to
-    :func:`refimpl.learning.train`), or the reference where the twin does not run a model reading (A-241);
-    reports its progress after each episode batch (reference: each episode) when asked."""
+    """One scenario's training with the vectorised twin (byte-identical to :func:`refimpl.learning.train`
+    under every reading, A-241, A-280); reports its progress after each episode batch when asked."""
     config, seed, index = task
-    twin = twin_trains(config)
-    trainer = train_batched if twin else train
     if not _REPORTS:
-        return trainer(config, seed)
-    batches, episodes_per_tick = 0, config.replay_every if twin else 1
+        return train_batched(config, seed)
+    batches, episodes_per_tick = 0, config.replay_every
 
     def report(transitions: int) -> None:
         nonlocal batches
@@ -96,7 +93,7 @@ def _train_one(task: tuple[TrainingConfig, int, int]) -> TrainingResult:
         done = transitions if config.transitions is not None else batches * episodes_per_tick
         note((index, min(done, _units(config))))
 
-    return trainer(config, seed, progress=report)
+    return train_batched(config, seed, progress=report)
 
 
 def train_scenarios(

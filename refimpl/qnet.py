@@ -49,7 +49,7 @@ class QNetwork:
     def __init__(self, layers: Sequence[tuple[Any, Any]]) -> None:
         checked = _check_layers("layers", layers)
         self._single = (checked[0][0].shape[0],)  # the shape of one input
-        self._adopt(checked)
+        self._bind(checked)
 
     @classmethod
     def init(
@@ -114,9 +114,17 @@ class QNetwork:
 
     __call__ = forward
 
-    def _adopt(self, layers: Layers) -> None:
-        """Use ``layers`` (arrays of this network's shapes, already holding its values) as the live
-        parameters: the training twin stacks a team's parameters and rebinds each network to its rows."""
+    def adopt(self, layers: Sequence[tuple[np.ndarray, np.ndarray]]) -> None:
+        """Use ``layers`` — float64 arrays of this network's shapes, already holding its values — as the
+        live parameters, without copying: the training twin (:mod:`refimpl.fast.learning`) stacks a
+        team's parameters and rebinds each network to its rows. Another shape or dtype is a ValueError."""
+        shapes = [(W.shape, b.shape) for W, b in self._layers]
+        given = [(np.shape(W), np.shape(b)) for W, b in layers]
+        if given != shapes or any(np.asarray(a).dtype != np.float64 for pair in layers for a in pair):
+            fail("layers", given, f"must be float64 arrays of this network's shapes {shapes}")
+        self._bind(list(layers))
+
+    def _bind(self, layers: Layers) -> None:
         self._layers = list(layers)
         self._views = tuple((_read_only(W), _read_only(b)) for W, b in self._layers)
         self._changed()

@@ -43,13 +43,11 @@ def test_the_models_fields_are_the_model_rows():
     assert fields == {r.name: r.default for r in CATALOGUE if r.scope == "model"}
 
 
-def test_the_training_rows_are_the_trainers_values():
-    trainer = {
-        "replay": learning.REPLAYS,
-        "next_state": learning.NEXT_STATES,
-        "end_target": learning.END_TARGETS,
-    }
-    assert {r.name: r.values for r in TRAINING_READINGS} == trainer
+def test_the_trainers_reading_fields_are_catalogue_rows_with_their_defaults():
+    fields = {f.name: f.default for f in dataclasses.fields(learning.TrainingConfig)}
+    readings = [r.name for r in TRAINING_READINGS] + [*learning.MODEL_READINGS, *learning.CONSENSUS_READINGS]
+    rows = {r.name: r for r in CATALOGUE}
+    assert {name: fields[name] for name in readings} == {name: rows[name].default for name in readings}
     assert all(r.retrain for r in TRAINING_READINGS)
 
 

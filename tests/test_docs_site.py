@@ -110,7 +110,10 @@ def test_every_public_name_appears_in_the_api_reference():
         assert name in (exports(trees[module]) or []), (
             f"{module}.{name} is exported elsewhere, not by its module"
         )
-    assert ("refimpl.learning", "TrainingConfig") in public_names()  # refimpl.__all__ followed to its home
+    assert (
+        "refimpl.training_config",
+        "TrainingConfig",
+    ) in public_names()  # refimpl.__all__ followed to its home
 
 
 def load(name):

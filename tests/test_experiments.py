@@ -7,7 +7,7 @@ import numpy as np
 from tiny_policies import TINY
 
 from refimpl.experiments import PAPER_TABLE_I, SCENARIOS, format_table, table_one, train_scenarios
-from refimpl.plotting import smoothed
+from refimpl.figures import smoothed
 from refimpl.policy_store import SHIPPED, load_policies
 
 

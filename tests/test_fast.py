@@ -22,7 +22,6 @@ from refimpl.fast.kernels import (
     reward_rows,
     sample_observation_rows,
 )
-from refimpl.fast.mission import TWIN_READINGS
 from refimpl.firesearch import END, FireSearch
 from refimpl.firesearch_values import UNKNOWN
 from refimpl.mission import run_mission
@@ -31,6 +30,10 @@ from refimpl.policies import PolicyError, QPolicy
 from refimpl.policy_store import load_policies
 from refimpl.qnet import QNetwork
 from refimpl.readings import READINGS as SOURCE_READINGS
+
+CHANGED_VALUES = {
+    r.name: r.values[1:] for r in SOURCE_READINGS if r.name != "reading"
+}  # every reading value beyond the paper profile's
 
 FAST = settings(max_examples=60, deadline=None)
 
@@ -236,8 +239,10 @@ def scenarios(draw):
 
 def twin_values() -> dict[str, tuple[str, ...]]:
     """Per reading of the sources (``reading`` aside, drawn above), the values the twin runs: the paper
-    profile's and those of TWIN_READINGS, so the strategy grows with the table."""
-    return {r.name: (r.paper, *TWIN_READINGS.get(r.name, ())) for r in SOURCE_READINGS if r.name != "reading"}
+    profile's and those of CHANGED_VALUES, so the strategy grows with the table."""
+    return {
+        r.name: (r.paper, *CHANGED_VALUES.get(r.name, ())) for r in SOURCE_READINGS if r.name != "reading"
+    }
 
 
 @settings(max_examples=200, deadline=None)

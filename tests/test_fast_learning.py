@@ -1,11 +1,8 @@
 """The vectorised training twin gives byte-identical networks to the reference training."""
 
-from concurrent.futures import ThreadPoolExecutor
-
 import pytest
 
-from refimpl.fast.learning import train_batched, twin_trains
-from refimpl.fast.mission import TWIN_READINGS
+from refimpl.fast.learning import train_batched
 from refimpl.learning import MODEL_READINGS, TrainingConfig, train
 
 
@@ -109,9 +106,8 @@ _MODEL_CASES = [
 @pytest.mark.parametrize(("name", "value", "rooms", "agents"), _MODEL_CASES, ids=[c[0] for c in _MODEL_CASES])
 def test_twin_equals_reference_under_a_model_reading(name, value, rooms, agents):
     """A-241: the twin trains bitwise equal to the reference under each model reading the learners see."""
-    assert value in MODEL_READINGS[name][1:] and value in TWIN_READINGS[name]
+    assert value in MODEL_READINGS[name][1:]
     config = TrainingConfig(n_rooms=rooms, n_agents=agents, transitions=1_200, hidden=(8,), **{name: value})
-    assert twin_trains(config)
     reference, twin = train(config, 5), train_batched(config, 5)
     assert [n.to_bytes() for n in twin.networks] == [n.to_bytes() for n in reference.networks]
     assert twin.episode_rewards.tobytes() == reference.episode_rewards.tobytes()
@@ -157,20 +153,3 @@ def test_twin_equals_reference_under_the_companion_20_room_training():
     reference, twin = train(config, 4), train_batched(config, 4)
     assert [n.to_bytes() for n in twin.networks] == [n.to_bytes() for n in reference.networks]
     assert twin.episode_rewards.tobytes() == reference.episode_rewards.tobytes()
-
-
-def test_a_model_reading_the_kernels_do_not_run_is_refused_and_trained_by_the_reference(monkeypatch):
-    """A-241: were a model reading missing from the kernels' table, the twin refuses it by name (never
-    ignores it) and train_scenarios trains with the reference learner: the same bytes."""
-    from refimpl.experiments import train_scenarios
-
-    monkeypatch.setitem(TWIN_READINGS, "end_tour", ())
-    config = TrainingConfig(n_rooms=4, n_agents=2, transitions=300, hidden=(4,), end_tour="added")
-    assert not twin_trains(config)
-    with pytest.raises(ValueError, match=r"end_tour='added': is a model reading the training twin does not"):
-        train_batched(config, 0)
-    with ThreadPoolExecutor(1) as threads:  # in this process, so the patched table holds
-        (result,) = train_scenarios(
-            300, 0, scenarios=[(4, 2)], executor=threads, hidden=(4,), end_tour="added"
-        )
-    assert [n.to_bytes() for n in result.networks] == [n.to_bytes() for n in train(config, 0).networks]

@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from refimpl.firesearch import FireSearch
-from refimpl.learning import DEFAULT_TRANSITIONS, Learners, ReplayMemory, TrainingConfig, q_target, train
+from refimpl.learning import Learners, ReplayMemory, TrainingConfig, q_target, train
+from refimpl.training_config import DEFAULT_TRANSITIONS
 
 SMALL = TrainingConfig(n_rooms=4, n_agents=2, transitions=600, hidden=(8,), batch_size=16, memory_size=200)
 

@@ -13,14 +13,18 @@ from refimpl.baselines import Greedy
 from refimpl.evaluation import evaluate, mission_generators, summarise
 from refimpl.experiments import table_one
 from refimpl.fast import evaluate_batched, run_mission_batched, twin_can_run
-from refimpl.fast.mission import TWIN_READINGS
 from refimpl.mission import Mission, run_mission
 from refimpl.options import MissionOptions
 from refimpl.policies import PolicyError, QPolicy
 from refimpl.policy_store import load_policies
 from refimpl.readings import PROFILES, READINGS
+from refimpl.readings import READINGS as SOURCE_READINGS
 from refimpl.sensitivity import sensitivity
 from tests.test_fast import scouting_network
+
+CHANGED_VALUES = {
+    r.name: r.values[1:] for r in SOURCE_READINGS if r.name != "reading"
+}  # every reading value beyond the paper profile's
 
 SEEDS = range(12)
 
@@ -225,7 +229,7 @@ def test_the_twin_runs_the_population_spread():
     assert population.iterations_std < paper.iterations_std
 
 
-@pytest.mark.parametrize(("name", "value"), [(n, v) for n, values in TWIN_READINGS.items() for v in values])
+@pytest.mark.parametrize(("name", "value"), [(n, v) for n, values in CHANGED_VALUES.items() for v in values])
 @pytest.mark.parametrize("l", [2, 1])
 def test_the_twin_runs_every_reading_on_15_rooms_and_3_agents(teams, name, value, l):
     """N_w(0) = [2, 1]: with l = 2 the outcome is fixed before the first step (run only when asked, A-192)."""
@@ -299,7 +303,7 @@ def test_the_twin_reports_the_reference_failure_in_its_turn_order(timing, agent)
 
 
 def test_reproduce_takes_the_twin_for_the_mission_readings_with_the_same_table():
-    chosen = {name: PROFILES["companion"][name] for name in TWIN_READINGS}
+    chosen = {name: PROFILES["companion"][name] for name in CHANGED_VALUES}
     assert twin_can_run(MissionOptions(**chosen))  # so refimpl reproduce picks engine="fast"
     policies = load_policies()
     scenarios = ((10, 3), (25, 8))
@@ -310,11 +314,11 @@ def test_reproduce_takes_the_twin_for_the_mission_readings_with_the_same_table()
 def test_the_sensitivity_study_takes_the_twin_with_the_same_effects(monkeypatch):
     policies, serial = load_policies(), ThreadPoolExecutor(1)
     small = {"seeds": (0, 1), "missions": 6, "scenarios": ((18, 5),), "companion": False}
-    study = sensitivity(policies, readings=tuple(TWIN_READINGS), executor=serial, **small)
+    study = sensitivity(policies, readings=tuple(CHANGED_VALUES), executor=serial, **small)
     engines = {e.variant: e.engine for e in study.effects if e.status == "run"}  # not "needs retrained …"
     assert set(engines.values()) == {"fast", "summary"} and engines["spread=population"] == "summary"
     monkeypatch.setattr(study_module, "engine_for", lambda options: "reference")  # every variant by the loop
-    reference = sensitivity(policies, readings=tuple(TWIN_READINGS), executor=serial, **small)
+    reference = sensitivity(policies, readings=tuple(CHANGED_VALUES), executor=serial, **small)
     assert {e.engine for e in reference.effects if e.status == "run"} == {"reference", "summary"}
     fields = [{k: v for k, v in e.to_dict().items() if k != "engine"} for e in study.effects]
     assert fields == [{k: v for k, v in e.to_dict().items() if k != "engine"} for e in reference.effects]

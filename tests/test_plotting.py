@@ -8,23 +8,20 @@ import pytest
 from refimpl.baselines import Greedy
 from refimpl.cli import main
 from refimpl.experiments import PSE, SCENARIOS, table_one, train_scenarios
-from refimpl.firesearch import END, FireSearch
-from refimpl.mission import Mission, run_mission
-from refimpl.plotting import (
+from refimpl.figures import (
     CLIP_PERCENTILES,
-    HOME,
-    agent_paths,
     bar_kind,
-    belief_history,
     budget_text,
     episodes_text,
     mean_label,
-    plot_mission,
     reward_limits,
     running_reward,
     smoothed,
     write_figures,
 )
+from refimpl.firesearch import END, FireSearch
+from refimpl.mission import Mission, run_mission
+from refimpl.plotting import HOME, agent_paths, belief_history, plot_mission
 from refimpl.policy_saving import save_policies
 from refimpl.policy_store import SHIPPED, load_policies, scenario_label
 
@@ -176,9 +173,9 @@ def test_the_running_reward_is_the_companions_and_sums_the_agents():
 
 
 def test_fig2_draws_the_running_reward_when_asked(episode_set, figure_module):
-    from refimpl import plotting
+    from refimpl import figures
 
-    figure = plotting._fig2(figure_module, plotting._scenario_teams(episode_set), "running")
+    figure = figures._fig2(figure_module, figures._scenario_teams(episode_set), "running")
     for ax in figure.axes:
         legend = [t.get_text() for t in ax.get_legend().get_texts()]
         assert legend[1].startswith("running reward (0.05·R + 0.95·running)")
@@ -202,9 +199,9 @@ def test_fig3_draws_the_pse_in_its_own_building_as_one_bar():
 
 
 def test_fig2_at_a_tiny_budget_says_what_it_draws(episode_set, figure_module):
-    from refimpl import plotting
+    from refimpl import figures
 
-    figure = plotting._fig2(figure_module, plotting._scenario_teams(episode_set))
+    figure = figures._fig2(figure_module, figures._scenario_teams(episode_set))
     for ax in figure.axes:
         assert [t.get_text() for t in ax.get_legend().get_texts()] == [
             "one episode",

@@ -13,7 +13,7 @@ this package.
   held bitwise to its reference method by tests/test_fast.py.
 """
 
-from .learning import train_batched, twin_trains
+from .learning import train_batched
 from .mission import evaluate_batched, run_mission_batched, twin_can_run
 
-__all__ = ["evaluate_batched", "run_mission_batched", "train_batched", "twin_can_run", "twin_trains"]
+__all__ = ["evaluate_batched", "run_mission_batched", "train_batched", "twin_can_run"]

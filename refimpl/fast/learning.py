@@ -11,10 +11,9 @@ per element, in the same order (:mod:`refimpl.fast.kernels`, A-090): matrix prod
 :func:`refimpl.products.matmul`, whose entries depend only on their own row and column (A-263),
 elementwise operations are unchanged by stacking, reductions run along the same axes. So the trained
 networks are byte-identical to :func:`learning.train`'s under every training reading;
-``tests/test_fast_learning.py`` checks it. The learners' model readings (A-241) reach the kernels with the
-model; a model reading the kernels do not run yet (:data:`refimpl.fast.mission.TWIN_READINGS`) is refused
-by name, never ignored. The inputs are built here and valid by construction, so the unchecked kernels are
-called directly.
+``tests/test_fast_learning.py`` checks it. The learners' model and consensus readings (A-241, A-280) reach
+the kernels with the model and the config: the twin runs every reading of the catalogue. The inputs are
+built here and valid by construction, so the unchecked kernels are called directly.
 """
 
 from __future__ import annotations
@@ -23,9 +22,9 @@ from collections.abc import Callable
 
 import numpy as np
 
-from .._validation import fail
+from ..consensus import FOCUS_WEIGHT
 from ..firesearch import END
-from ..learning import MODEL_READINGS, Learners, TrainingConfig, TrainingResult, memory_capacity
+from ..learning import Learners, TrainingConfig, TrainingResult, memory_capacity
 from ..products import Factor, matmul, split_columns
 from ..qnet import Adam, QNetwork
 from .kernels import (
@@ -35,9 +34,8 @@ from .kernels import (
     reward_rows,
     sample_observation_rows,
 )
-from .mission import TWIN_READINGS
 
-__all__ = ["train_batched", "twin_trains"]
+__all__ = ["train_batched"]
 
 _ALIGN = 8  # float64 entries per 64 bytes: every stacked parameter array starts on a 64-byte boundary
 
@@ -53,7 +51,7 @@ class _Team:
     """The m networks of a team with their parameters, gradients and Adam moments stacked, one row of a
     (m, P) array per agent: ``W[l]`` is an (m, n_in, n_out) view, ``b[l]`` an (m, 1, n_out) view.
 
-    The networks are rebound to views of the rows (:meth:`QNetwork._adopt`), so they always hold the
+    The networks are rebound to views of the rows (:meth:`QNetwork.adopt`), so they always hold the
     current parameters. :meth:`step` is :func:`refimpl.qnet.train_step` of every agent of a slice at once:
     the same gradient and Adam arithmetic (A-052 – A-055), element by element.
     """
@@ -79,7 +77,7 @@ class _Team:
         for j, network in enumerate(networks):
             for l, (W, b) in enumerate(network.layers):
                 self.W[l][j], self.b[l][j, 0] = W, b
-            network._adopt([(W[j], b[j, 0]) for W, b in zip(self.W, self.b, strict=True)])
+            network.adopt([(W[j], b[j, 0]) for W, b in zip(self.W, self.b, strict=True)])
         self.lr, self.beta1, self.beta2, self.eps = (
             optimizer.lr,
             optimizer.beta1,
@@ -355,7 +353,9 @@ def _play_group(group: _Group, team: _Team, epsilon: float, config: TrainingConf
             chosen = members[several]
             shift = 0 if config.alignment == "shifted" else 1  # A-188, as learning.run_episode
             components = np.where(chosen, shift + group.locations.reshape(-1, m)[several], -1)
-            common = novelty_biased_rows(beliefs[several], components, chosen, 0.8, config.all_on_one)
+            common = novelty_biased_rows(
+                beliefs[several], components, chosen, FOCUS_WEIGHT, config.all_on_one
+            )
             which, j = np.nonzero(chosen)
             beliefs[several[which], j] = common[which]
         group.current[rows] = group.inputs(rows)
@@ -396,32 +396,14 @@ def _take(learners: Learners, group: _Group, memories: _Memories) -> bool:
     return due
 
 
-def _untwinned(config: TrainingConfig) -> dict[str, str]:
-    return {
-        name: getattr(config, name)
-        for name, allowed in MODEL_READINGS.items()
-        if getattr(config, name) != allowed[0] and getattr(config, name) not in TWIN_READINGS.get(name, ())
-    }
-
-
-def twin_trains(config: TrainingConfig) -> bool:
-    """Whether :func:`train_batched` runs ``config``'s model readings (A-241); otherwise it refuses."""
-    if not isinstance(config, TrainingConfig):
-        fail("config", config, "must be a TrainingConfig", TypeError)
-    return not _untwinned(config)
-
-
 def train_batched(
     config: TrainingConfig, seed: int, *, progress: Callable[[int], None] | None = None
 ) -> TrainingResult:
     """:func:`refimpl.learning.train`, vectorised over the episodes between two replays; same result.
 
     ``progress`` is called with the number of transitions done after each group of ``replay_every``
-    episodes (an episode batch). A model reading the kernels do not run raises ``ValueError`` naming it.
+    episodes (an episode batch).
     """
-    if isinstance(config, TrainingConfig) and not twin_trains(config):
-        name, value = next(iter(_untwinned(config).items()))
-        fail(name, value, "is a model reading the training twin does not run: use learning.train")
     learners = Learners.start(config, seed)
     team = _Team(learners.networks, learners.optimizers[0])
     memories = _Memories(config.n_agents, memory_capacity(config), learners.networks[0].n_inputs)

@@ -4,7 +4,7 @@
 (A-090): the twin keeps the loop's order of operations and draws each mission's randomness from its own
 generator as the loop does. Which decision rules it can evaluate in a batch is said once, in
 :data:`refimpl.fast.rules.BATCHED`; every other rule is asked agent by agent, as the loop asks it. It
-runs every value of every reading of the catalogue (A-180, :data:`TWIN_READINGS`).
+runs every value of every reading of the catalogue (A-180; tests/test_twin_coverage.py).
 """
 
 from __future__ import annotations
@@ -24,7 +24,6 @@ from ..layout import Layout
 from ..mission import draw_mission
 from ..options import MissionOptions
 from ..policies import DecisionRule, PolicyError, assign_team, decide
-from ..readings import READINGS
 from ..records import NOT_ACTING, MissionRecord, StepRecord
 from ..success import claim
 from .kernels import (
@@ -35,7 +34,7 @@ from .kernels import (
 )
 from .rules import BATCHED
 
-__all__ = ["TWIN_READINGS", "evaluate_batched", "run_mission_batched", "twin_can_run"]
+__all__ = ["evaluate_batched", "run_mission_batched", "twin_can_run"]
 
 
 # --- the scenario -------------------------------------------------------------------------------------
@@ -80,11 +79,6 @@ def batched_scenario(n_rooms: Any, n_agents: Any, team: Any, options: dict[str, 
     if fixed is not None and not chosen.allow_fixed_outcome:
         raise ValueError(fixed)  # as the reference loop (A-192)
     return _Scenario(chosen, layout, rules)
-
-
-TWIN_READINGS: dict[str, tuple[str, ...]] = {r.name: r.values[1:] for r in READINGS if r.name != "reading"}
-"""The readings of the sources the twin runs beyond the paper profile's values: every value of every row of
-the catalogue (A-180, A-236; ``tests/test_twin_coverage.py`` runs each one bitwise against the loop)."""
 
 
 def twin_can_run(options: MissionOptions) -> bool:

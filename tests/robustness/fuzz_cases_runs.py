@@ -19,6 +19,7 @@ from refimpl import (
     evaluation,
     experiments,
     fast,
+    figures,
     firesearch20,
     learning,
     network_file,
@@ -172,13 +173,12 @@ CASES["untrained_readings"] = Case(
     lambda: {"configs": [TrainingConfig()], "chosen": readings.profile("companion")},
 )
 CASES["running_reward"] = Case(
-    plotting.running_reward, lambda: {"values": np.linspace(-5.0, 5.0, 7), "rate": 0.5}
+    figures.running_reward, lambda: {"values": np.linspace(-5.0, 5.0, 7), "rate": 0.5}
 )
 CASES["t_quantile_975"] = Case(training_seeds.t_quantile_975, lambda: {"df": 3}, {"df"})
 CASES["training_interval"] = Case(training_seeds.training_interval, lambda: {"values": [1.0, 2.0, 4.0]})
 CASES["member_gain"] = Case(consensus.member_gain, lambda: {"n_members": 3}, {"n_members"})
 CASES["engine_for"] = Case(experiments.engine_for, lambda: {"options": MissionOptions(), "reference": True})
-CASES["twin_trains"] = Case(fast.twin_trains, lambda: {"config": TrainingConfig(end_tour="added")})
 CASES["MissionOptions"] = Case(
     MissionOptions,
     lambda: {
@@ -205,12 +205,12 @@ def pse_rows():
     return tuple(experiments.table_one(shipped(), missions=1, scenarios=[experiments.PSE]))
 
 
-CASES["smoothed"] = Case(plotting.smoothed, lambda: {"values": np.linspace(-5.0, 5.0, 7), "window": 3})
-CASES["reward_limits"] = Case(plotting.reward_limits, lambda: {"rewards": np.linspace(-5.0, 5.0, 7)})
-CASES["budget_text"] = Case(plotting.budget_text, lambda: {"policies": list(shipped().values())})
-CASES["bar_kind"] = Case(plotting.bar_kind, lambda: {"row": pse_rows()[0]})
-CASES["episodes_text"] = Case(plotting.episodes_text, lambda: {"n": 3})
-CASES["mean_label"] = Case(plotting.mean_label, lambda: {"n": 30, "window": 10})
+CASES["smoothed"] = Case(figures.smoothed, lambda: {"values": np.linspace(-5.0, 5.0, 7), "window": 3})
+CASES["reward_limits"] = Case(figures.reward_limits, lambda: {"rewards": np.linspace(-5.0, 5.0, 7)})
+CASES["budget_text"] = Case(figures.budget_text, lambda: {"policies": list(shipped().values())})
+CASES["bar_kind"] = Case(figures.bar_kind, lambda: {"row": pse_rows()[0]})
+CASES["episodes_text"] = Case(figures.episodes_text, lambda: {"n": 3})
+CASES["mean_label"] = Case(figures.mean_label, lambda: {"n": 30, "window": 10})
 CASES["replay_frames"] = Case(show.replay_frames, lambda: {"record": RECORD})
 CASES["replay_page"] = Case(show.replay_page, lambda: {"record": RECORD, "title": "a mission"})
 CASES["write_replay"] = Case(
@@ -223,7 +223,7 @@ FIGURES = STORE.parent / "figures"
 if HAS_MATPLOTLIB:  # the plot extra: without it the figure writers are exempt (see EXEMPT)
     CASES["plot_mission"] = Case(plotting.plot_mission, lambda: {"record": RECORD, "path": None})
     CASES["write_figures"] = Case(
-        plotting.write_figures,
+        figures.write_figures,
         lambda: {"policies": dict(shipped()), "rows": list(pse_rows()), "folder": FIGURES},
         paths=frozenset({"folder"}),
     )

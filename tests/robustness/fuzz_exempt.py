@@ -79,6 +79,7 @@ EXEMPT = {
         "a typing Literal of a model reading's values, not callable code",
     ),
     "CliError": "an exception class",
+    "figure_class": "imports matplotlib's Figure on first use, naming the extra: test_optional_extras.py",
     "SeedRow": RECORDS,
     "format_seed_study": "formats the SeedRow records seed_rows builds: tests/test_training_seeds.py",
     "policy_sets": "trains or reads one policy set per training seed: tests/test_training_seeds.py",

@@ -27,8 +27,8 @@ from hypothesis.extra.numpy import array_shapes, arrays
 from refimpl import (
     distribution,
     evaluation,
+    figures,
     firesearch20,
-    plotting,
     success,
 )
 from refimpl.baselines import Greedy
@@ -246,36 +246,36 @@ def test_claim_checks_the_layout_and_beliefs_it_is_given(arg, value, pattern):
 @pytest.mark.parametrize(
     ("call", "error", "pattern"),
     [
-        (lambda: plotting.budget_text([]), ValueError, r"policies=\[\]: must hold at least one trained team"),
+        (lambda: figures.budget_text([]), ValueError, r"policies=\[\]: must hold at least one trained team"),
         (
-            lambda: plotting.budget_text(shipped()),
+            lambda: figures.budget_text(shipped()),
             TypeError,
             r"policies=.*: must be an iterable of StoredPolicy",
         ),
         (
-            lambda: plotting.smoothed([True, False]),
+            lambda: figures.smoothed([True, False]),
             TypeError,
             r"values=\[True, False\]: must be an array of real",
         ),
-        (lambda: plotting.smoothed([1.0], window=0), ValueError, r"window=0: must be >= 1"),
-        (lambda: plotting.reward_limits([]), ValueError, r"rewards=.*: must hold at least one episode"),
+        (lambda: figures.smoothed([1.0], window=0), ValueError, r"window=0: must be >= 1"),
+        (lambda: figures.reward_limits([]), ValueError, r"rewards=.*: must hold at least one episode"),
         (
-            lambda: plotting.reward_limits([1e308, -1e308]),
+            lambda: figures.reward_limits([1e308, -1e308]),
             ValueError,
             r"rewards=.*: must sum within the float64",
         ),
-        (lambda: plotting.bar_kind(None), TypeError, r"row=None: must be a refimpl.experiments.TableRow"),
+        (lambda: figures.bar_kind(None), TypeError, r"row=None: must be a refimpl.experiments.TableRow"),
         (
-            lambda: plotting.write_figures({"10Lx3A": shipped()["10Lx3A"]}, pse_rows(), FIGURES),
+            lambda: figures.write_figures({"10Lx3A": shipped()["10Lx3A"]}, pse_rows(), FIGURES),
             ValueError,
             r"policies=.*: lacks the teams of \['18Lx5A', '20Lx6A', '25Lx8A'\]",
         ),
         (
-            lambda: plotting.write_figures(shipped(), [], FIGURES),
+            lambda: figures.write_figures(shipped(), [], FIGURES),
             ValueError,
             r"rows=\[\]: must be one or more",
         ),
-        (lambda: plotting.write_figures(shipped(), pse_rows(), 3), TypeError, r"folder=3: must be a str"),
+        (lambda: figures.write_figures(shipped(), pse_rows(), 3), TypeError, r"folder=3: must be a str"),
     ],
 )
 def test_figure_helpers_check_their_arguments(call, error, pattern):
