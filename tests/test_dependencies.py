@@ -115,4 +115,5 @@ TRAINER = {"refimpl.learning", "refimpl.fast.learning", "refimpl.qnet", "refimpl
 def test_the_mission_loop_does_not_load_the_trainer(module):
     """The reference loop and what it is built from reach neither the trainer nor its network file."""
     assert closure(module).isdisjoint(TRAINER | {"refimpl.cli"})
+    assert not [m for m in closure(module) if m.startswith("refimpl.fast")]  # nor the twin
     assert "refimpl.options" in closure("refimpl.mission")  # the measure reaches the loop's options
