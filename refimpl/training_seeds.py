@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from ._validation import check_int, fail
+from ._validation import check_int, check_real_array, fail
 from .evaluation import Z_95, mission_generators, summarise
 from .experiments import BUDGET, PAPER_TABLE_I, PSE, SCENARIOS, TRAINING_SEED, table_rows_for, train_scenarios
 from .fast import run_mission_batched
@@ -48,12 +48,13 @@ __all__ = [
 SEEDS = (0, 1, 2, 3, 4)  # training seeds of the default study (A-282)
 EVALUATION_SEEDS = (0, 1, 2, 3)  # the sensitivity study's pooled evaluation seeds (A-226)
 MISSIONS = 250  # missions per evaluation seed: 1,000 per row and training seed
+MAX_DF = 1_000  # t_quantile_975's largest degrees of freedom (its closed form has df / 2 terms)
 
 
 def t_quantile_975(df: int) -> float:
     """The 97.5 % quantile of Student's t with ``df`` degrees of freedom, by bisection on the exact
-    closed form of P(|T| ≤ t) for integer df (Abramowitz & Stegun 26.7.3–26.7.4)."""
-    df = check_int("df", df, minimum=1)
+    closed form of P(|T| ≤ t) for integer df (Abramowitz & Stegun 26.7.3–26.7.4); 1 ≤ df ≤ 1,000."""
+    df = check_int("df", df, minimum=1, maximum=MAX_DF)
     low, high = 0.0, 1e3
     for _ in range(200):
         middle = (low + high) / 2
@@ -85,10 +86,10 @@ def _t_central(t: float, df: int) -> float:
 
 def training_interval(values: Sequence[float]) -> tuple[float, float, float]:
     """Mean of per-training-seed values and its 95 % Student-t interval, mean ± t·s/√n (A-282); one
-    value gives a zero-width interval."""
-    array = np.asarray(values, dtype=np.float64)
-    if array.ndim != 1 or array.size == 0 or not np.all(np.isfinite(array)):
-        fail("values", values, "must be a non-empty sequence of finite numbers")
+    value gives a zero-width interval; at most 1,001 values."""
+    array = check_real_array("values", values, ndim=1)
+    if not 0 < array.size <= MAX_DF + 1 or not np.all(np.isfinite(array)):
+        fail("values", values, f"must be 1 to {MAX_DF + 1:,} finite numbers")
     mean = float(array.mean())
     if array.size < 2:
         return mean, mean, mean
@@ -181,8 +182,13 @@ def seed_rows(
     set), each on the pooled missions of evaluation ``seeds`` × ``missions``: the same missions for every
     set and team (A-220)."""
     missions = check_int("missions", missions, minimum=1)
-    if not sets:
-        fail("sets", sets, "must hold at least one policy set")
+    if not isinstance(sets, Mapping) or not sets or not all(isinstance(v, Mapping) for v in sets.values()):
+        fail(
+            "sets",
+            sets,
+            "must map training seeds to policy sets (label -> StoredPolicy), at least one",
+            TypeError,
+        )
     if isinstance(seeds, (str, bytes)) or not seeds:
         fail("seeds", seeds, "must be a non-empty sequence of evaluation seeds")
     evaluation_seeds = [check_int("seed", s, minimum=0) for s in seeds]
@@ -226,8 +232,10 @@ def format_seed_study(rows: Sequence[SeedRow]) -> str:
     """The rows as Markdown: per row the mean over training seeds with its 95 % t-interval, the range,
     one set's mean evaluation half-width and the gap to the paper; then extended − dedicated per
     building, formed per training seed."""
-    if not rows:
-        fail("rows", rows, "must hold at least one SeedRow")
+    if isinstance(rows, (str, bytes)) or not isinstance(rows, Sequence) or not rows:
+        fail("rows", rows, "must be a non-empty sequence of SeedRow", TypeError)
+    if not all(isinstance(row, SeedRow) for row in rows):
+        fail("rows", rows, "must hold SeedRow objects only", TypeError)
     n, missions = len(rows[0].seeds), rows[0].missions
     lines = [
         f"Learned rows of Table I over {n} training seeds ({', '.join(map(str, rows[0].seeds))}), "
@@ -254,7 +262,7 @@ def format_seed_study(rows: Sequence[SeedRow]) -> str:
     ]
     by_row = {(r.rooms, r.agents, r.policy.endswith("extended")): r for r in rows}
     for rooms, agents in SCENARIOS:
-        if (rooms, agents) == PSE:
+        if (rooms, agents) == PSE or not {(rooms, agents, True), (rooms, agents, False)} <= set(by_row):
             continue
         ext, ded = by_row[(rooms, agents, True)], by_row[(rooms, agents, False)]
         d_success = [100 * (e - d) for e, d in zip(ext.success, ded.success, strict=True)]

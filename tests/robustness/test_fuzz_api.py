@@ -47,6 +47,7 @@ from refimpl import (
     subenvironments,
     success,
     sweeps,
+    training_seeds,
 )
 from refimpl.baselines import Greedy
 from refimpl.firesearch import END, FireSearch
@@ -541,6 +542,28 @@ CASES["iteration_gap"] = Case(study_report.iteration_gap, lambda: {"study": tiny
 CASES["study_json"] = Case(study_report.study_json, lambda: {"study": tiny_study()})
 CASES["signed"] = Case(study_report.signed, lambda: {"value": -0.3, "digits": 0})
 CASES["variant_meaning"] = Case(study_report.variant_meaning, lambda: {"label": "alignment=shifted"})
+CASES["paper_difference"] = Case(study_report.paper_difference, lambda: {"effect": tiny_study().effects[0]})
+CASES["running_reward"] = Case(
+    plotting.running_reward, lambda: {"values": np.array([1.0, -2.0]), "rate": 0.05}
+)
+CASES["t_quantile_975"] = Case(training_seeds.t_quantile_975, lambda: {"df": 4}, {"df"})
+CASES["training_interval"] = Case(training_seeds.training_interval, lambda: {"values": [0.9, 0.92, 0.88]})
+CASES["seed_rows"] = Case(
+    training_seeds.seed_rows,
+    lambda: {"sets": {0: dict(shipped())}, "missions": 1, "seeds": (0,)},
+    {"missions"},
+    max_size=2,
+)
+CASES["format_seed_study"] = Case(
+    training_seeds.format_seed_study,
+    lambda: {
+        "rows": [
+            training_seeds.SeedRow(
+                10, 3, "10Lx3A", (0, 1), (0.9, 0.92), (5.8, 5.9), (0.02, 0.02), (0.1, 0.1), 1000
+            )
+        ]
+    },
+)
 if HAS_MATPLOTLIB:
     CASES["write_heatmap"] = Case(
         study_report.write_heatmap,
@@ -969,6 +992,8 @@ EXEMPT = {
     "variants": "reads the CPU's flags (or the ones given): tests/test_portability.py",
     "cpu_flags": "parses /proc/cpuinfo text: tests/test_portability.py",
     "one_blas_thread": "takes no argument",
+    "SeedRow": RECORDS,
+    "policy_sets": "trains whole policy sets (process pools): its checks in tests/test_training_seeds.py",
 }
 
 NEEDS_PLOT = "draws with matplotlib, the plot extra, absent here: fuzzed where it is installed"
