@@ -292,7 +292,8 @@ class Mission:
 
     def _claim(self) -> tuple[int | None, int | None]:
         """The room the team names under the success reading (A-062, A-187; :func:`refimpl.success.claim`):
-        by default the most confident agent's, a `u`-led belief claiming none, ties to the lowest index."""
+        by default the most confident agent's, a `u`-led belief claiming none, ties (within a relative
+        1e-6, A-300) to the lowest index."""
         layout = self.layout
         starts = layout.starts.tolist()
         rule = self.options.success_rule

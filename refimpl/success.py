@@ -5,19 +5,27 @@ team of agents names a room; the companion code of [1] uses three different rule
 scripts. The rule is a reading, ``success_rule``:
 
 - ``"confident"`` (default, A-062): the agent of highest confidence c (largest / second largest belief
-  entry, 0 when ``u`` leads) names the room of its largest entry; ties go to the lowest agent index;
+  entry, 0 when ``u`` leads) names the room of its largest entry; ties go to the lowest agent index, and
+  confidences within a relative :data:`CLAIM_RTOL` of the largest tie (A-300);
 - ``"unanimous"`` (``Fire_TestModel.py``, 10×3): every agent's largest entry must name the same room of
   the same sub-environment and every agent elsewhere ``u``;
 - ``"unanimous-u"`` (``Fire_TestModel_POMDP20x6.py``, 20×6): the same, but an agent whose largest entry
   is ``u`` counts as agreeing — so a team in which every agent ends on ``u`` is counted as right (the
   script replaces ``u`` by the true state; a slip, kept);
 - ``"scaled"`` (``Fire_TestModel_General.py``, the extension): the agent of highest ratio names the value
-  of its largest entry, its ratio divided by 10 when that is ``u``; ties go to the first sub-environment,
-  then its first agent; a named ``u`` names no room;
+  of its largest entry, its ratio divided by 10 when that is ``u``; ties (within :data:`CLAIM_RTOL`,
+  A-300) go to the first sub-environment, then its first agent; a named ``u`` names no room;
 - ``"by-script"``: the companion profile's choice — ``"scaled"`` when η > 1, else ``"unanimous-u"`` at
   20 rooms and ``"unanimous"`` otherwise.
 
 Largest entries are taken with the lowest index on ties (``u`` first, as ``numpy.argmax``).
+
+Why a tolerance between agents (A-300): two agents' confidences can be equal in real numbers (both 10,
+say) through different arithmetic, and then rounding alone would decide which is larger, so two correct
+implementations could name different claimants (and rooms). Confidences within a relative
+:data:`CLAIM_RTOL` = 1e-6 of the largest count as tied — far above the rounding of any summation order
+(≈ 1e-15) and of the vectors' tolerance (rtol 1e-9, A-102) — and the conformance missions keep every
+confidence clear of that boundary (:func:`claim_is_clear`).
 """
 
 from __future__ import annotations
@@ -31,17 +39,45 @@ from ._validation import check_int, check_probability_vector, fail
 from .firesearch import FireSearch
 from .pomdp import PROBABILITY_ATOL
 
-__all__ = ["SUCCESS_RULES", "claim"]
+__all__ = ["CLAIM_RTOL", "SUCCESS_RULES", "claim", "claim_is_clear", "first_of_largest", "scaled_value"]
 
 SuccessRule = Literal["confident", "unanimous", "unanimous-u", "scaled", "by-script"]
 SUCCESS_RULES: tuple[SuccessRule, ...] = ("confident", "unanimous", "unanimous-u", "scaled", "by-script")
 U_SCALE = 10.0  # the extension script divides a `u`-led agent's ratio by 10
 FLOAT64 = np.dtype(np.float64)
+CLAIM_RTOL = 1e-6
+"""Values within this relative distance of the largest tie when the claimant is chosen (A-300)."""
+CLEAR_FACTOR = 10.0
+"""How far the conformance missions keep their confidences from the CLAIM_RTOL boundary (A-300)."""
+
+
+def first_of_largest(values: Sequence[float] | np.ndarray) -> int:
+    """The first index whose value is within a relative :data:`CLAIM_RTOL` of the largest, ``values``
+    non-negative (+inf allowed; only +inf ties with +inf): the claimant among agents in order (A-300)."""
+    array = np.asarray(values, dtype=np.float64)
+    return int(np.argmax(array >= array.max() * (1.0 - CLAIM_RTOL)))
+
+
+def claim_is_clear(values: Sequence[float] | np.ndarray) -> bool:
+    """Whether every value is either within CLAIM_RTOL / 10 of the largest or beyond 10 CLAIM_RTOL
+    below it, so that no rounding nor any error within the vectors' tolerance moves the claim (A-300)."""
+    array = np.asarray(values, dtype=np.float64)
+    top = array.max()
+    if not np.isfinite(top):
+        return True  # only +inf ties with +inf, exactly
+    gap = top - array
+    return bool(np.all((gap <= top * CLAIM_RTOL / CLEAR_FACTOR) | (gap >= top * CLAIM_RTOL * CLEAR_FACTOR)))
 
 
 def _ratio(b: np.ndarray) -> float:
     top, second = np.sort(b)[-1:-3:-1]
     return float("inf") if second == 0.0 else float(top / second)
+
+
+def scaled_value(belief: np.ndarray) -> float:
+    """The ``"scaled"`` rule's value of a belief (A-187): largest / second largest entry (+inf when the
+    second is 0), divided by 10 when the largest is ``u``."""
+    return _ratio(belief) / (U_SCALE if int(np.argmax(belief)) == 0 else 1.0)
 
 
 def claim(
@@ -69,12 +105,9 @@ def claim(
     if rule == "by-script":
         rule = "scaled" if len(models) > 1 else ("unanimous-u" if models[0].n_rooms == 20 else "unanimous")
     if rule == "confident":
-        best, best_confidence = None, 0.0
-        for i, b in enumerate(beliefs):
-            confidence = models[subenv[i]].confidence(b)
-            if confidence > best_confidence:
-                best, best_confidence = i, confidence
-        if best is None:
+        confidences = [models[subenv[i]].confidence(b) for i, b in enumerate(beliefs)]
+        best = first_of_largest(confidences)  # ties, within CLAIM_RTOL, to the lowest agent index (A-300)
+        if confidences[best] == 0.0:  # every agent led by u
             return None, None
         room = models[subenv[best]].claimed_room(beliefs[best])
         assert room is not None  # a confidence > 0 means a room leads
@@ -82,12 +115,8 @@ def claim(
     tops = [int(np.argmax(b)) for b in beliefs]
     if rule == "scaled":
         order = sorted(range(len(beliefs)), key=lambda i: (subenv[i], local[i]))
-        best = order[0]
-        best_value = -1.0
-        for i in order:  # strictly greater: the first sub-environment, then its first agent, on ties
-            value = _ratio(beliefs[i]) / (U_SCALE if tops[i] == 0 else 1.0)
-            if value > best_value:
-                best, best_value = i, value
+        values = [scaled_value(beliefs[i]) for i in order]
+        best = order[first_of_largest(values)]  # ties: the first sub-environment, then its first agent
         if tops[best] == 0:
             return best, None
         return best, starts[subenv[best]] + tops[best] - 1

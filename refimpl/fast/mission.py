@@ -26,7 +26,7 @@ from ..options import MissionOptions
 from ..policies import DecisionRule, PolicyError, QPolicy, assign_team, decide
 from ..qnet import QNetwork
 from ..records import NOT_ACTING, MissionRecord, StepRecord
-from ..success import claim
+from ..success import claim, first_of_largest
 from .kernels import (
     belief_update_rows,
     confidence_rows,
@@ -419,7 +419,7 @@ class BatchedMissions:
             rooms[:, group.agents] = np.argmax(beliefs[:, :, 1:], axis=2)
         out = []
         for m in range(len(self.fires)):
-            best = int(np.argmax(confidence[m]))
+            best = first_of_largest(confidence[m])  # ties within CLAIM_RTOL: the lowest agent
             claimant = best if confidence[m, best] > 0.0 else None
             claimed = (
                 None
