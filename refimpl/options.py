@@ -35,7 +35,7 @@ CHOICES: Mapping[str, tuple[str, ...]] = {
 }
 """The readings among the options: option name → its allowed values, the default first."""
 
-_NOT_IN_VECTORS = {"in_vectors": False}  # the vectors' missions run without it (see vector_fields)
+_NOT_IN_VECTORS = {"in_vectors": False}  # not an input of the vectors' missions (see vector_fields)
 
 
 @dataclass(frozen=True)
@@ -56,20 +56,20 @@ class MissionOptions:
     message_loss: float = 0.0
     keep_beliefs: bool = field(default=True, metadata=_NOT_IN_VECTORS)
     # The readings of the sources (A-180; refimpl.readings): the paper profile's value first.
-    timing: str = field(default="next-step", metadata=_NOT_IN_VECTORS)  # A-190
-    single: str = field(default="coordinated", metadata=_NOT_IN_VECTORS)  # A-191
-    alignment: str = field(default="room", metadata=_NOT_IN_VECTORS)  # A-188
-    all_on_one: str = field(default="mean", metadata=_NOT_IN_VECTORS)  # A-189
-    success_rule: str = field(default="confident", metadata=_NOT_IN_VECTORS)  # A-187
-    step_cap: str = field(default="retire", metadata=_NOT_IN_VECTORS)  # A-193
+    timing: str = "next-step"  # A-190
+    single: str = "coordinated"  # A-191
+    alignment: str = "room"  # A-188
+    all_on_one: str = "mean"  # A-189
+    success_rule: str = "confident"  # A-187
+    step_cap: str = "retire"  # A-193
     fire: str = field(default="building", metadata=_NOT_IN_VECTORS)  # A-065
     spread: str = field(default="sample", metadata=_NOT_IN_VECTORS)  # A-194
-    drift: str = field(default="fraction", metadata=_NOT_IN_VECTORS)  # A-183
-    rank_ties: str = field(default="anchored", metadata=_NOT_IN_VECTORS)  # A-184
-    home_tours: str = field(default="spread", metadata=_NOT_IN_VECTORS)  # A-181
-    end_tour: str = field(default="none", metadata=_NOT_IN_VECTORS)  # A-182
-    bm_ties: str = field(default="lowest", metadata=_NOT_IN_VECTORS)  # A-185
-    model_20: str = field(default="general", metadata=_NOT_IN_VECTORS)  # A-186
+    drift: str = "fraction"  # A-183
+    rank_ties: str = "anchored"  # A-184
+    home_tours: str = "spread"  # A-181
+    end_tour: str = "none"  # A-182
+    bm_ties: str = "lowest"  # A-185
+    model_20: str = "general"  # A-186
     allow_fixed_outcome: bool = field(default=False, metadata=_NOT_IN_VECTORS)
     """Run a mission whose Eq. (12) holds before the first step; refused otherwise (A-192)."""
 
@@ -123,8 +123,10 @@ class MissionOptions:
 
     @classmethod
     def vector_fields(cls) -> tuple[str, ...]:
-        """The options a mission of the conformance vectors states as inputs (``missions.json``); the
-        vectors always keep the beliefs (message loss is an input, with the realised deliveries)."""
+        """The options a mission of the conformance vectors states as inputs (``missions.json``): every
+        option a replay depends on, the readings included. Left out: ``keep_beliefs`` (the vectors keep
+        them), ``fire`` (the fire's room is an input) and ``spread`` (a summary of many missions), and
+        ``allow_fixed_outcome`` (no vector mission is fixed before its first step)."""
         return tuple(f.name for f in fields(cls) if f.metadata.get("in_vectors", True))
 
     def as_dict(self) -> dict[str, Any]:

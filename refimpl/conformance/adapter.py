@@ -150,12 +150,25 @@ class Adapter(Protocol):
         max_steps: int,
         consensus: str,
         message_loss: float,
+        timing: str,
+        single: str,
+        alignment: str,
+        all_on_one: str,
+        success_rule: str,
+        step_cap: str,
+        drift: str,
+        rank_ties: str,
+        home_tours: str,
+        end_tour: str,
+        bm_ties: str,
+        model_20: str,
         fire_room: int,
         observations: Sequence[Sequence[int]],
         received: Sequence[Sequence[Sequence[bool]]] | None,
     ) -> Mapping[str, Any]:
         """A whole mission (§III over §IV) with the realised observations (and, with message loss, the
-        realised deliveries) given; its outcome and trace."""
+        realised deliveries) given, under the readings named (A-180: ``timing`` … ``model_20``, the
+        fields of :class:`refimpl.options.MissionOptions`); its outcome and trace."""
         ...
 
 
@@ -332,8 +345,8 @@ class ReferenceAdapter:
 
 def mission_outcome(record: MissionRecord) -> dict[str, Any]:
     """A record's outcome and trace: its JSON form without the inputs of a mission case (the building,
-    the options, the fire's room and, in the trace, the realised deliveries)."""
-    given = ("n_rooms", "n_agents", *MissionOptions.names(), "fire_room")
+    the options and readings, the fire's room and, in the trace, the realised deliveries)."""
+    given = ("n_rooms", "n_agents", *MissionOptions.names(), "readings", "fire_room")
     outcome = {key: value for key, value in record.to_dict().items() if key not in given}
     outcome["trace"] = [{k: v for k, v in step.items() if k != "received"} for step in outcome["trace"]]
     return outcome

@@ -98,6 +98,8 @@ TABLE: dict[str, tuple[Row, ...]] = {
         Valid("sure-ends", "a sure belief ends", _at(3, SURE, 1, 0, 1), REWARDS),
         Valid("own-room-penalty", "standing in the top room, the agent scouts the next",
               _at(4, SEARCH, 0, 0, 1), REWARDS),
+        Valid("last-room-wins", "the last room leads: BM scouts it, action n_rooms, the last allowed index",
+              _at(3, [0.125, 0.125, 0.25, 0.5], 3, 0, 1), REWARDS),
         Acceptable("tie", "rooms 0 and 1 tie at 200: refimpl scouts room 0 (action 1)", (2,),
                    _at(3, TIE, 3, 0, 1), (*REWARDS, "argmax-lowest")),
         *invalid(

@@ -6,7 +6,21 @@ takes another reading skips the cases carrying the flag (docs/conformance.md).
 
 from __future__ import annotations
 
-__all__ = ["FLAGS"]
+from ...options import MissionOptions
+from ...readings import READINGS
+
+__all__ = ["FLAGS", "MISSION_READINGS", "reading_flag"]
+
+MISSION_READINGS = tuple(
+    r for r in READINGS if r.name != "reading" and r.name in MissionOptions.vector_fields()
+)
+"""The readings a mission case states as inputs besides Eq. (12)'s (A-180): every one a replay depends on."""
+
+
+def reading_flag(name: str, value: str) -> str:
+    """The flag of a mission case played under ``value`` of reading ``name``: ``reading-timing-same-step``."""
+    return f"reading-{name}-{value}".replace("_", "-")
+
 
 FLAGS: dict[str, tuple[str, tuple[str, ...]]] = {
     "rooms-as-states": ("dim(S) counts rooms: the PSE has 10 rooms and 11 actions", ("A-013",)),
@@ -61,4 +75,23 @@ FLAGS: dict[str, tuple[str, tuple[str, ...]]] = {
         "a lost message leaves its receiver alone: each agent agrees with the beliefs it received",
         ("A-028", "A-067"),
     ),
+    "claim-rtol": (
+        "the claimant: confidences within a relative 1e-6 of the largest tie, the lowest agent index claims; "
+        "an exact float comparison names another",
+        ("A-062", "A-300"),
+    ),
+    "readings-paper": (
+        "every reading of the sources but Eq. (12)'s at the paper profile's value (the inputs name each)",
+        ("A-180",),
+    ),
+    "readings-companion": (
+        "every reading of the sources at the companion profile's value, as the code of [1] plays (the inputs "
+        "name each)",
+        ("A-180",),
+    ),
+    **{
+        reading_flag(r.name, value): (f"{r.summary}: {value!r} (the input {r.name})", (r.register,))
+        for r in MISSION_READINGS
+        for value in r.values[1:]
+    },
 }

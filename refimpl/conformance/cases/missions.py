@@ -3,7 +3,8 @@ observations."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import copy
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -13,21 +14,45 @@ from ...distribution import agent_counts
 from ...firesearch import FireSearch
 from ...mission import run_mission
 from ...subenvironments import num_subenvironments, partition_states
-from ..adapter import MISSION_CONFIG, mission_outcome, network_from_json, team_member
+from ...success import claim_is_clear, scaled_value
+from ..adapter import MISSION_CONFIG, ReferenceAdapter, mission_outcome, network_from_json, team_member
 from .base import Cases, Function, Row, Valid, VectorFile, invalid, network
 from .base import type_error as te
 from .base import value_error as ve
+from .flags import MISSION_READINGS, reading_flag
 
-__all__ = ["FILE", "RULES", "TABLE", "MissionRun", "exercised"]
+__all__ = ["FILE", "RULES", "TABLE", "MissionRun", "exercised", "separated"]
 
 
 INPUTS = MISSION_CONFIG
 """The inputs of a mission case that configure the mission, in the order the files give them."""
+PAPER = {reading.name: reading.paper for reading in MISSION_READINGS}
+"""The paper profile's readings (besides Eq. (12)'s), a mission case's inputs unless it says otherwise."""
+COMPANION = {reading.name: reading.companion for reading in MISSION_READINGS}
+"""The companion profile's readings (besides Eq. (12)'s, ``half`` there)."""
+CLAIM_FLAG = "claim-rtol"
+
+
+def reading_flags(config: dict[str, Any]) -> tuple[str, ...]:
+    """The reading flags of a mission played with ``config``: one per reading off the paper profile's
+    value, and ``readings-paper`` or ``readings-companion`` when every reading (Eq. (12)'s aside) is at
+    that profile's value (A-180)."""
+    flags = [reading_flag(name, config[name]) for name in PAPER if config[name] != PAPER[name]]
+    if not flags:
+        flags.append("readings-paper")
+    if all(config[name] == value for name, value in COMPANION.items()):
+        flags.append("readings-companion")
+    return tuple(flags)
 
 
 @dataclass(frozen=True)
 class MissionRun:
-    """A mission run with ``seed``; its fire room and realised observations become the case's inputs."""
+    """A mission run with ``seed``; its fire room and realised observations become the case's inputs.
+
+    ``drawn`` replaces some readings while the observations are drawn (the case then replays them under
+    its own readings): a reading under which agents scout less (``timing="same-step"``, say) is best shown
+    on the observations of a mission that scouted more, so both readings can replay them.
+    """
 
     slug: str
     comment: str
@@ -35,14 +60,19 @@ class MissionRun:
     seed: int
     flags: tuple[str, ...]
     config: dict[str, Any]
+    drawn: dict[str, str] = field(default_factory=dict)
 
     def declare(self, cases: Cases) -> None:
-        defaults: dict[str, Any] = {"max_steps": 8, "message_loss": 0.0}
+        defaults: dict[str, Any] = {"max_steps": 8, "message_loss": 0.0, **PAPER}
         config = {key: (defaults | self.config)[key] for key in INPUTS}
         members = [team_member(member, index) for index, member in enumerate(self.team)]
         options = {key: value for key, value in config.items() if key not in ("n_rooms", "n_agents")}
         record = run_mission(
-            config["n_rooms"], config["n_agents"], members, rng=np.random.default_rng(self.seed), **options
+            config["n_rooms"],
+            config["n_agents"],
+            members,
+            rng=np.random.default_rng(self.seed),
+            **(options | self.drawn),
         )
         realised = {
             "team": self.team,
@@ -50,8 +80,10 @@ class MissionRun:
             "observations": record.observation_table.tolist(),
             "received": None if record.received_table is None else record.received_table.tolist(),
         }
-        Valid(self.slug, self.comment, config | realised, self.flags).declare(cases)
-        if cases.built[-1]["output"] != mission_outcome(record):
+        Valid(self.slug, self.comment, config | realised, (*self.flags, *reading_flags(config))).declare(
+            cases
+        )
+        if not self.drawn and cases.built[-1]["output"] != mission_outcome(record):
             raise RuntimeError(f"case {cases.built[-1]['id']}: the replay differs from the recorded mission")
 
 
@@ -72,6 +104,8 @@ RULES = (
 def exercised(case: dict[str, Any]) -> set[str]:
     """The rules of :data:`RULES` a built mission case exercises, read from its inputs and trace alone."""
     inputs, trace = case["inputs"], case["output"]["trace"]
+    if any(inputs[name] != value for name, value in PAPER.items()):
+        return set()  # the rules below are read under the paper profile's readings
     n_rooms, r, pse = inputs["n_rooms"], inputs["n_agents"], inputs["pse_rooms"]
     eta = num_subenvironments(n_rooms, pse)
     models = [FireSearch(len(block)) for block in partition_states(n_rooms, pse)]
@@ -125,11 +159,96 @@ def _asrp_binds(
     return set()
 
 
-def _check_coverage(cases: list[dict[str, Any]]) -> None:
-    covered = set().union(*(exercised(case) for case in cases if case["verdict"] == "valid"))
+UNSEEN = {
+    ("end_tour", "added"): "it only lowers end's reward while u leads (by 1,000 at home, 10 elsewhere), "
+    "where BM's end already lies below some room's reward in every mission searched (BM teams of 2-6 agents "
+    "in 4-10 rooms, 80 seeds each); a Q-network team never reads the reward (it matters to training, A-182)",
+    (
+        "rank_ties",
+        "chained",
+    ): "it differs from anchored only on three or more rooms whose beliefs chain within "
+    "1e-4, which no small mission meets; firesearch_reward/rank-ties-anchored pins it (flag rank-anchored)",
+}
+"""Readings no mission replay can tell from the paper's value, with why (docs/conformance.md)."""
+
+
+def separated(case: dict[str, Any]) -> set[tuple[str, str]]:
+    """The ``(reading, value)`` pairs the valid mission ``case`` tells from the paper profile: it plays one
+    or two readings (Eq. (12)'s aside) off the paper's value, and its outcome changes when that reading
+    alone is set back to the paper's."""
+    inputs = case["inputs"]
+    off = [name for name, value in PAPER.items() if inputs[name] != value]
+    if not off or len(off) > 2:
+        return set()  # a profile's missions are not read for separations (one replay per reading)
+    told = set()
+    for name in off:
+        try:
+            other = ReferenceAdapter().replay_mission(**copy.deepcopy(inputs | {name: PAPER[name]}))
+        except (ValueError, TypeError):
+            continue  # the paper's reading cannot even replay these inputs: no clean separation
+        if other != case["output"]:
+            told.add((name, inputs[name]))
+    return told
+
+
+def claim_values(case: dict[str, Any]) -> tuple[list[float], list[int]] | None:
+    """The values the claimant is chosen by at the end of a valid mission ``case`` (confidences, or the
+    ``scaled`` rule's ratios, A-187) and the agents in the order ties go by; None under a unanimity rule."""
+    inputs = case["inputs"]
+    blocks = partition_states(inputs["n_rooms"], inputs["pse_rooms"])
+    eta, rule = len(blocks), inputs["success_rule"]
+    if rule == "by-script":
+        rule = "scaled" if eta > 1 else "unanimous"
+    beliefs = [np.asarray(b) for b in case["output"]["trace"][-1]["beliefs"]]
+    agents = list(range(inputs["n_agents"]))
+    if rule == "confident":
+        return [FireSearch(len(blocks[i % eta])).confidence(beliefs[i]) for i in agents], agents
+    if rule == "scaled":
+        order = sorted(agents, key=lambda i: (i % eta, i // eta))
+        return [scaled_value(beliefs[i]) for i in order], order
+    return None
+
+
+def _claim_problems(case: dict[str, Any]) -> list[str]:
+    """A mission's claim must be clear of the tolerance's boundary (A-300), and the case carries
+    ``claim-rtol`` exactly when an exact float comparison would name another claimant."""
+    chosen = claim_values(case)
+    if chosen is None:
+        return []
+    values, order = chosen
+    problems = []
+    if not claim_is_clear(values):
+        problems.append(f"case {case['id']}: a confidence lies near the claim's tolerance (A-300): {values}")
+    top = max(values)
+    exact = None if top == 0.0 else order[values.index(top)]
+    if (exact != case["output"]["claimant"]) != (CLAIM_FLAG in case["flags"]):
+        depends = "depends" if exact != case["output"]["claimant"] else "does not depend"
+        problems.append(
+            f"case {case['id']}: its claimant {depends} on the tolerance: flag {CLAIM_FLAG!r} or not"
+        )
+    return problems
+
+
+def _check(cases: list[dict[str, Any]]) -> None:
+    """The mission cases exercise every rule of :data:`RULES`, separate every reading's alternative value
+    from the default (:func:`separated`), and keep their claims clear of the tolerance (A-300)."""
+    valid = [case for case in cases if case["verdict"] == "valid"]
+    covered = set().union(*(exercised(case) for case in valid))
     missing = [rule for rule in RULES if rule not in covered]
     if missing:
         raise RuntimeError(f"missions.json: no mission case exercises {missing}")
+    told = set().union(*(separated(case) for case in valid))
+    untold = [
+        f"{r.name}={value}"
+        for r in MISSION_READINGS
+        for value in r.values[1:]
+        if (r.name, value) not in told and (r.name, value) not in UNSEEN
+    ]
+    if untold:
+        raise RuntimeError(f"missions.json: no mission case separates {untold} from the paper profile")
+    problems = [problem for case in valid for problem in _claim_problems(case)]
+    if problems:
+        raise RuntimeError("missions.json: " + "; ".join(problems))
 
 
 BM = [{"rule": "greedy"}]
@@ -146,6 +265,7 @@ REPLAY = dict(
     max_steps=8,
     consensus="nb",
     message_loss=0.0,
+    **PAPER,
     team=BM,
     fire_room=0,
     observations=[[2, 2]],
@@ -176,8 +296,9 @@ TABLE: dict[str, tuple[Row, ...]] = {
         MissionRun("bm-7x5-one-step", "every agent retires after one step, still led by u: no claim",
                    BM, 1, (*BM_FLAGS, "consensus-nb"),
                    dict(n_rooms=7, n_agents=5, pse_rooms=4, consensus="nb", max_steps=1, **COMMON)),
-        MissionRun("bm-4x12-average", "12 agents in one environment: the consensus gain drops below 0.05",
-                   BM, 0, (*BM_FLAGS, "consensus-average"),
+        MissionRun("bm-4x12-average", "12 agents in one environment: the consensus gain drops below 0.05; "
+                   "agents 1, 6 and 8 end within 7e-11 of each other, so agent 1 claims (A-300)",
+                   BM, 0, (*BM_FLAGS, "consensus-average", CLAIM_FLAG),
                    dict(n_rooms=4, n_agents=12, pse_rooms=4, consensus="average", max_steps=2, **COMMON)),
         MissionRun("bm-1x1", "the smallest mission: one room, one agent, l = 1, one step", BM, 0,
                    (*BM_FLAGS, "consensus-nb"),
@@ -189,6 +310,71 @@ TABLE: dict[str, tuple[Row, ...]] = {
                        ("mission-loop", "fire-model", "reward-of-1", f"eq12-{reading}", "consensus-none"),
                        dict(n_rooms=7, n_agents=7, pse_rooms=4, l=3, reading=reading, consensus="none"))
             for reading in READINGS
+        ),
+        MissionRun("bm-6x5-real-tie",
+                   "agents 2 (w = 0) and 3 (w = 1) both end at confidence 10 in real numbers, agent 3's "
+                   "float an ulp above: the tolerance gives agent 2 the claim, room 0, the fire (A-300)",
+                   BM, 207,
+                   (*BM_FLAGS, "consensus-none", CLAIM_FLAG),
+                   dict(n_rooms=6, n_agents=5, pse_rooms=3, consensus="none", **COMMON)),
+        *(
+            MissionRun(f"bm-4x2-{reading_flag(name, value)[8:]}",
+                       f"4 rooms, 2 BM agents, one environment, {name} = {value!r}: {why}", BM, seed,
+                       (*BM_FLAGS, f"consensus-{consensus}"),
+                       dict(n_rooms=4, n_agents=2, pse_rooms=4, consensus=consensus, **COMMON,
+                            **{name: value}))
+            for name, value, seed, consensus, why in (
+                ("single", "uncoordinated", 5, "none", "Eq. (12) does not end the other agent (A-191)"),
+                ("alignment", "shifted", 5, "nb", "NB biases the entry after the room (A-188)"),
+                ("all_on_one", "scaled", 9, "nb", "both agents in one room (A-189)"),
+                ("success_rule", "unanimous", 1, "nb", "no claimant, the team's room (A-187)"),
+                ("success_rule", "unanimous-u", 1, "nb", "no claimant, the team's room (A-187)"),
+                ("success_rule", "by-script", 1, "nb", "unanimous at 4 rooms, eta = 1 (A-187)"),
+                ("drift", "per-room", 1, "nb", "u drifts to each room scouted (A-183)"),
+                ("bm_ties", "last", 5, "nb", "BM's tie to the last maximal action (A-185)"),
+            )
+        ),
+        MissionRun("bm-6x5-success-rule-scaled",
+                   "as bm-6x5-real-tie (seed 0) with success_rule = 'scaled': another claimant (A-187)",
+                   BM, 0, (*BM_FLAGS, "consensus-none"),
+                   dict(n_rooms=6, n_agents=5, pse_rooms=3, consensus="none", success_rule="scaled",
+                        **COMMON)),
+        MissionRun("bm-8x4-timing-same-step",
+                   "an end counts for Eq. (12) within its own step (A-190), on observations drawn under "
+                   "next-step", BM, 14, (*BM_FLAGS, "consensus-nb"),
+                   dict(n_rooms=8, n_agents=4, pse_rooms=4, consensus="nb", max_steps=3, timing="same-step",
+                        **COMMON), drawn={"timing": "next-step"}),
+        MissionRun("bm-7x5-step-cap-count-out",
+                   "same-step timing, and an agent reaching the cap leaves D in its last step (A-193): "
+                   "another outcome than retiring after it", BM, 0, (*BM_FLAGS, "consensus-nb"),
+                   dict(n_rooms=7, n_agents=5, pse_rooms=4, consensus="nb", max_steps=2, timing="same-step",
+                        step_cap="count-out", **COMMON), drawn={"step_cap": "retire"}),
+        MissionRun("bm-10x3-home-tours-companion",
+                   "10 rooms: the tours from home start at rooms 1, 10, 4 as in the companion tables (A-181)",
+                   BM, 1, (*BM_FLAGS, "consensus-nb"),
+                   dict(n_rooms=10, n_agents=3, pse_rooms=10, consensus="nb", max_steps=3,
+                        home_tours="companion", **COMMON), drawn={"home_tours": "spread"}),
+        MissionRun("bm-20x2-model-20-companion",
+                   "20 rooms under the companion's 20-room model (A-186); its rewards tie, BM takes the "
+                   "lowest", BM, 11, (*BM_FLAGS, "consensus-nb", "argmax-lowest"),
+                   dict(n_rooms=20, n_agents=2, pse_rooms=20, consensus="nb", model_20="companion",
+                        **COMMON)),
+        *(
+            MissionRun(f"{slug}-companion", f"{comment}, every reading the companion profile's", team, seed,
+                       (*flags, "eq12-half", f"consensus-{config['consensus']}"),
+                       dict(config, l=2, reading="half", **COMPANION))
+            for slug, comment, team, seed, flags, config in (
+                ("bm-7x5", "7 rooms as 4 + 3, 5 BM agents", BM, 1, (*BM_FLAGS[:2], "reward-of-1"),
+                 dict(n_rooms=7, n_agents=5, pse_rooms=4, consensus="nb")),
+                ("bm-4x3", "one environment, 3 BM agents", BM, 2, (*BM_FLAGS[:2], "reward-of-1"),
+                 dict(n_rooms=4, n_agents=3, pse_rooms=4, consensus="nb")),
+                ("bm-7x5-lossy", "as bm-7x5-companion, messages lost with probability 0.5", BM, 1,
+                 (*BM_FLAGS[:2], "reward-of-1", "lost-messages"),
+                 dict(n_rooms=7, n_agents=5, pse_rooms=4, consensus="nb", message_loss=0.5)),
+                ("qnet-5x4", "5 rooms as 3 + 2, two PSE networks of 3 rooms", NETS, 0,
+                 (*NET_FLAGS[:2], *NET_FLAGS[3:]),
+                 dict(n_rooms=5, n_agents=4, pse_rooms=3, consensus="nb")),
+            )
         ),
         MissionRun("qnet-5x4-nb", "5 rooms as 3 + 2, two PSE networks of 3 rooms: ASRP in w = 1", NETS, 0,
                    (*NET_FLAGS, "consensus-nb"),
@@ -205,6 +391,8 @@ TABLE: dict[str, tuple[Row, ...]] = {
              ve("observations", "has no row for step 1"), dict(REPLAY, observations=[])),
             ("received-too-short", "with message loss the deliveries hold an entry for every step",
              ve("received", "has no entry for step 1"), dict(REPLAY, message_loss=0.5, received=[])),
+            ("reading-unknown", "a reading takes one of its listed values (A-180)",
+             ve("timing", "must be one of"), dict(REPLAY, timing="later")),
             ("fire-room-beyond", "the fire is in a room 0 … n_rooms - 1",
              ve("fire_room", "must be < n_rooms = 4"),
              dict(REPLAY, fire_room=4)),
@@ -233,7 +421,12 @@ FILE = VectorFile(
         "With message loss, each agent that observed agrees with itself and the members whose belief it "
         "received (received[t][i][j]); NB on those beliefs, average consensus on the graph of received "
         "messages (A-067).",
-        "The mission succeeds when the most confident agent names the fire's room (A-062).",
+        "Under success_rule 'confident' the mission succeeds when the most confident agent names the fire's "
+        "room (A-062); confidences within a relative 1e-6 of the largest tie, the lowest agent index claims "
+        "(A-300).",
+        "Every case names the readings it is played under (A-180): reading (Eq. (12)) and timing … model_20, "
+        "the fields of refimpl.options.MissionOptions; the flags name each one off the paper profile's "
+        "value.",
     ),
     functions={
         "replay_mission": Function(
@@ -245,9 +438,15 @@ FILE = VectorFile(
                 "l": "l of Eq. (12)",
                 "reading": "reading of Eq. (12) (A-005)",
                 "max_steps": "per-agent step cap (A-064)",
-                "consensus": "'nb', 'average' (gain 0.05, tol 3e-5) or 'none' (A-063)",
+                "consensus": "'nb', 'average' (gain min(0.05, 0.5 / (n - 1)), tol 3e-5, at most 10,000 "
+                "iterations) or 'none' (A-063)",
                 "message_loss": "the probability with which messages were lost (0 = none); the mission "
                 "depends on it only through 'received' (A-067)",
+                **{
+                    reading.name: f"{reading.summary}: one of {list(reading.values)}, the paper profile's "
+                    f"first ({reading.register})"
+                    for reading in MISSION_READINGS
+                },
                 "fire_room": "the room on fire, 0 … n_rooms - 1",
                 "observations": "realised observations, a row per step, an entry per agent (-1 = none)",
                 "received": "null without message loss, else received[t][i][j]: agent i got agent j's belief "
@@ -258,5 +457,5 @@ FILE = VectorFile(
         ),
     },
     table=TABLE,
-    check=_check_coverage,
+    check=_check,
 )
