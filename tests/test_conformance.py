@@ -135,9 +135,11 @@ def test_the_readings_give_different_missions():
 
 def test_missions_hold_their_realised_observations_as_inputs():
     for case in (c for c in CASES if c.function == "replay_mission" and c.verdict == "valid"):
-        trace = case.expected["output"]["trace"]
-        assert [step["observations"] for step in trace] == case.inputs["observations"]
-        assert len(trace) == case.expected["output"]["iterations"]
+        trace, table = case.expected["output"]["trace"], case.inputs["observations"]
+        assert len(trace) == case.expected["output"]["iterations"] <= len(table)
+        read = [step["observations"] for step in trace]
+        # every observation the trace reports is the table's; an entry no agent reads may hold anything
+        assert read == [[o if seen != -1 else -1 for o, seen in zip(row, step)] for row, step in zip(table, read)]
 
 
 # --- values worked out by hand -----------------------------------------------------------------------

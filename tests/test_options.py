@@ -65,7 +65,8 @@ def test_options_are_frozen():
         MissionOptions().l = 3
 
 
-def test_the_vectors_state_every_option_but_keep_beliefs():
-    fields = ("pse_rooms", "l", "reading", "max_steps", "consensus", "message_loss")
-    assert MissionOptions.vector_fields() == fields
+def test_the_vectors_state_every_option_a_replay_depends_on():
+    left_out = ("keep_beliefs", "fire", "spread", "allow_fixed_outcome")
+    assert MissionOptions.vector_fields() == tuple(n for n in MissionOptions.names() if n not in left_out)
+    assert {"timing", "step_cap", "success_rule", "model_20"} <= set(MissionOptions.vector_fields())
     assert list(MissionOptions().as_dict()) == list(MissionOptions.names())

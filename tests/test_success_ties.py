@@ -1,4 +1,4 @@
-"""The claimant at confidences that tie in real numbers (A-300): a relative tolerance, not rounding, decides."""
+"""The claimant at confidences that tie in real numbers (A-300): a tolerance decides, not rounding."""
 
 from __future__ import annotations
 
