@@ -139,7 +139,11 @@ def test_missions_hold_their_realised_observations_as_inputs():
         assert len(trace) == case.expected["output"]["iterations"] <= len(table)
         read = [step["observations"] for step in trace]
         # every observation the trace reports is the table's; an entry no agent reads may hold anything
-        assert read == [[o if seen != -1 else -1 for o, seen in zip(row, step)] for row, step in zip(table, read)]
+        given = [
+            [o if seen != -1 else -1 for o, seen in zip(row, step, strict=True)]
+            for row, step in zip(table, read, strict=False)
+        ]
+        assert read == given
 
 
 # --- values worked out by hand -----------------------------------------------------------------------

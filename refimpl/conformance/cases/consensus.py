@@ -39,6 +39,10 @@ TABLE: dict[str, tuple[Row, ...]] = {
              dict(beliefs=[[0.5, 0.5], [0.5, 0.6]], alpha=HALF, adjacency=PAIR)),
             ("empty-belief", "a belief has at least one component", ve("beliefs", "must not be empty"),
              dict(beliefs=[[]], alpha=[[0.0]], adjacency=[[False]])),
+            ("text-beliefs", "beliefs hold numbers", te("beliefs", "must be an array of real numbers"),
+             dict(beliefs=[["0.5", "0.5"], ["0.5", "0.5"]], alpha=HALF, adjacency=PAIR)),
+            ("text-alpha", "alpha holds numbers", te("alpha", "must be an array of real numbers"),
+             dict(beliefs=TWO, alpha=[["0", "0.5"], ["0.5", "0"]], adjacency=PAIR)),
         ),
     ),
     "average_consensus": (
@@ -57,6 +61,10 @@ TABLE: dict[str, tuple[Row, ...]] = {
             ("gain-zero", "gain > 0", ve("gain", "must be > 0"), dict(AVERAGING, gain=0.0, max_iter=10)),
             ("negative-tol", "tol >= 0", ve("tol", "must be >= 0"), dict(AVERAGING, tol=-1.0, max_iter=10)),
             ("max-iter-zero", "max_iter >= 1", ve("max_iter", "must be >= 1"), dict(AVERAGING, max_iter=0)),
+            ("text-gain", "gain is a number", te("gain", "must be an array of real numbers"),
+             dict(AVERAGING, gain="0.05", max_iter=10)),
+            ("text-tol", "tol is a number", te("tol", "must be an array of real numbers"),
+             dict(AVERAGING, tol="3e-5", max_iter=10)),
         ),
     ),
     "novelty_biased_consensus": (
@@ -86,6 +94,9 @@ TABLE: dict[str, tuple[Row, ...]] = {
             ("float-components", "components are integers (0.5 is not)",
              te("components", "must be an array of integers"),
              dict(beliefs=TWO, components=[0.5, 1.0], focus_weight=0.8)),
+            ("text-focus-weight", "focus_weight is a number",
+             te("focus_weight", "must be an array of real numbers"),
+             dict(beliefs=TWO, components=[0, 1], focus_weight="0.8")),
         ),
     ),
 }

@@ -41,6 +41,8 @@ TABLE: dict[str, tuple[Row, ...]] = {
             ("larger-than-pse", "a sub-environment never exceeds the PSE (Eq. (5))",
              ve("n_rooms", "a sub-environment may not exceed the PSE's 3 rooms"),
              _at(4, 4, initial_belief(4))),
+            ("pse-rooms-zero", "a PSE has at least one room", ve("pse_rooms", "must be >= 1"),
+             dict(_at(1, 1, initial_belief(1)), pse_rooms=0)),
         ),
     ),
 }

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from .base import Function, Row, Valid, VectorFile, invalid, network
+from .base import type_error as te
 from .base import value_error as ve
 
 __all__ = ["FILE", "TABLE"]
@@ -31,6 +32,12 @@ TABLE: dict[str, tuple[Row, ...]] = {
              dict(layers=[HIDDEN[0], {"W": [[1.0, 0.0]] * 3, "b": [0.0, 0.0]}], x=X)),
             ("bias-wrong-length", "b has one entry per output", ve("layers", "must have shape (2,)"),
              dict(layers=[{"W": [[1.0, 0.0]], "b": [0.0]}], x=[0.5])),
+            ("text-input", "x holds numbers", te("x", "must be an array of real numbers"),
+             dict(layers=HIDDEN, x="0.5, 1.0, 0.0")),
+            ("text-weights", "W holds numbers", te("layers", "must be an array of real numbers"),
+             dict(layers=[{"W": [["1.0", "0.0"]], "b": [0.0, 0.0]}], x=[0.5])),
+            ("text-bias", "b holds numbers", te("layers", "must be an array of real numbers"),
+             dict(layers=[{"W": [[1.0, 0.0]], "b": ["0.0", "0.0"]}], x=[0.5])),
         ),
     ),
 }
