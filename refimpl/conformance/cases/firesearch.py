@@ -50,6 +50,8 @@ TABLE: dict[str, tuple[Row, ...]] = {
     "firesearch_reward": (
         Valid("u-leads-agent-0", "u leads: rank value 20 plus agent 0's tour from home",
               _at(4, B4, 4, 0, 2), REWARDS),
+        Valid("certain-room", "one room holds all the belief: c = top / 0 = +inf, sure (A-035)",
+              _at(3, [0.0, 1.0, 0.0, 0.0], 3, 0, 1), REWARDS),
         Valid("u-leads-agent-1", "agent 1 of 2 starts at room 2 and tours backwards",
               _at(4, B4, 4, 1, 2), REWARDS),
         Valid("u-leads-in-a-room", "agent 0 in room 1: tour from there, own room penalised",
@@ -88,6 +90,10 @@ TABLE: dict[str, tuple[Row, ...]] = {
         *invalid(
             ("agent-beyond-team", "agents are 0 … n_agents - 1", ve("agent", "must be <= 1"),
              _at(4, B4, 4, 2, 2)),
+            ("no-rooms", "a model has at least one room", ve("n_rooms", "must be >= 1"),
+             _at(0, [1.0], 0, 0, 1)),
+            ("belief-not-normalised", "a belief sums to 1", ve("belief", "must sum to 1"),
+             _at(3, [0.5, 0.6, 0.0, 0.0], 3, 0, 1)),
             ("location-beyond-home", "locations are rooms 0 … Δ - 1 and home Δ",
              ve("location", "must be <= 4"),
              _at(4, B4, 5, 0, 1)),
