@@ -21,7 +21,7 @@ from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
-from .bounded import read_bytes
+from .._validation import read_bounded
 
 __all__ = [
     "ATOL_MAX",
@@ -106,7 +106,7 @@ def read_document(path: Path) -> Any:
     """The JSON value of ``path``; :class:`VectorFileError` if it cannot be read as JSON (one problem)."""
     where = one_line(f"path={str(path)!r}")
     try:
-        data = read_bytes(path, MAX_BYTES)
+        data = read_bounded(path, MAX_BYTES, name="path")  # a regular file only, at most the limit
         containers = data.count(b"[") + data.count(b"{")  # strings' brackets too: an upper bound
         if containers > MAX_CONTAINERS:
             raise VectorFileError([f"{where}: holds {containers:,} arrays and objects, more than the limit "
