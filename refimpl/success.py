@@ -39,7 +39,7 @@ from ._validation import check_int, check_probability_vector, fail
 from .firesearch import FireSearch
 from .pomdp import PROBABILITY_ATOL
 
-__all__ = ["CLAIM_RTOL", "SUCCESS_RULES", "claim", "claim_is_clear", "first_of_largest", "scaled_value"]
+__all__ = ["CLAIM_RTOL", "SUCCESS_RULES", "claim"]
 
 SuccessRule = Literal["confident", "unanimous", "unanimous-u", "scaled", "by-script"]
 SUCCESS_RULES: tuple[SuccessRule, ...] = ("confident", "unanimous", "unanimous-u", "scaled", "by-script")
