@@ -95,25 +95,25 @@ class _Pool:
     joined, every pipe closed, and nothing is left for the interpreter to wait for at exit.
     """
 
-    def __init__(self, workers: int, initializer: Callable[..., None] | None, initargs: tuple[Any, ...]):
-        context = multiprocessing.get_context()
+    def __init__(self) -> None:
         self.workers: list[tuple[Any, Connection]] = []
-        try:
-            for _ in range(workers):
-                ours, theirs = context.Pipe(duplex=True)
-                arguments = (theirs, ours, initializer, initargs)
-                process = context.Process(target=_serve, args=arguments, daemon=True, name="refimpl-worker")
-                self.workers.append((process, ours))
-                # No interrupt may land between the fork and the moment the process object knows its child:
-                # another thread (a progress bar's) can take the signal while this one blocks it, and the
-                # interrupt would then be raised inside start(), leaving a child no one stops (A-262).
-                # The child inherits the block, until it handles the signals itself.
-                with signals_deferred(), blocked(signal.SIGINT, signal.SIGTERM):
-                    process.start()
-                theirs.close()
-        except BaseException:
-            self.stop()
-            raise
+
+    def start(self, workers: int, initializer: Callable[..., None] | None, initargs: tuple[Any, ...]) -> None:
+        """Start ``workers`` processes; each is in :attr:`workers` before it starts, so :meth:`stop`
+        reaches every process an interrupt may leave behind."""
+        context = multiprocessing.get_context()
+        for _ in range(workers):
+            ours, theirs = context.Pipe(duplex=True)
+            arguments = (theirs, ours, initializer, initargs)
+            process = context.Process(target=_serve, args=arguments, daemon=True, name="refimpl-worker")
+            self.workers.append((process, ours))
+            # No interrupt may land between the fork and the moment the process object knows its child:
+            # another thread (a progress bar's) can take the signal while this one blocks it, and the
+            # interrupt would then be raised inside start(), leaving a child no one stops (A-262).
+            # The child inherits the block, until it handles the signals itself.
+            with signals_deferred(), blocked(signal.SIGINT, signal.SIGTERM):
+                process.start()
+            theirs.close()
 
     def map(
         self,
@@ -264,8 +264,9 @@ def pool_map(
         if on_result is not None:
             on_result(index, result)
 
-    pool = _Pool(workers, initializer, initargs)
+    pool = _Pool()  # no process yet: an interrupt from here on finds every started worker in the pool
     try:
+        pool.start(workers, initializer, initargs)
         pool.map(function, tasks, finished, on_note)
     except BaseException:
         pool.stop()

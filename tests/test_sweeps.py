@@ -215,7 +215,7 @@ launch = multiprocessing.popen_fork.Popen._launch
 def launch_then_interrupt(self, process_obj):
     launch(self, process_obj)
     os.kill(os.getpid(), signal.SIGINT)  # the main thread blocks it: the other thread takes it
-    time.sleep(0.5)
+    time.sleep(1.0)  # time for that thread to run, even on a loaded machine
 multiprocessing.popen_fork.Popen._launch = launch_then_interrupt
 try:
     pool_map(time.sleep, [30.0], 1)
