@@ -15,6 +15,7 @@ import signal
 from collections.abc import Iterator
 from concurrent.futures import Executor
 from contextlib import AbstractContextManager, contextmanager
+from multiprocessing import resource_tracker
 from typing import Any
 
 from .._validation import check_int, fail
@@ -61,7 +62,8 @@ def _dask_executor(scheduler: str | None, workers: int | None) -> Iterator[Execu
     try:
         # A cluster half started cannot be stopped: Ctrl-C and SIGTERM wait for its start. Its processes
         # and threads start with Ctrl-C blocked, for good: a terminal's Ctrl-C stops them through the parent.
-        with signals_deferred(), blocked(signal.SIGINT), _quiet_resource_tracker():
+        # The resource tracker is started first: starting it unblocks Ctrl-C in the thread that does.
+        with signals_deferred(), _quiet_resource_tracker(), blocked(signal.SIGINT):
             cluster = LocalCluster(
                 n_workers=workers, threads_per_worker=1, dashboard_address=None, silence_logs=logging.ERROR
             )
@@ -77,13 +79,19 @@ def _dask_executor(scheduler: str | None, workers: int | None) -> Iterator[Execu
 
 @contextmanager
 def _quiet_resource_tracker() -> Iterator[None]:
-    """Start processes (the cluster's workers and multiprocessing's resource tracker) whose warnings about
-    the semaphores of killed workers are silenced: after an abandoned cluster (A-262) the tracker would
-    print them to the terminal once the command has exited."""
+    """Start multiprocessing's resource tracker now, and the cluster's workers inside, with their warnings
+    about the semaphores of killed workers silenced: after an abandoned cluster (A-262) the tracker would
+    print them to the terminal once the command has exited.
+
+    Started here, the tracker is not started by the first worker's launch: multiprocessing unblocks
+    Ctrl-C in the thread that starts the tracker, and every worker would then be launched with Ctrl-C
+    deliverable, to print a traceback if it met one while its interpreter starts."""
     quiet = "ignore::UserWarning:multiprocessing.resource_tracker"
     before = os.environ.get("PYTHONWARNINGS")
     os.environ["PYTHONWARNINGS"] = quiet if not before else f"{before},{quiet}"
     try:
+        if os.name == "posix":  # the tracker is POSIX only
+            resource_tracker.ensure_running()
         yield
     finally:
         if before is None:

@@ -156,6 +156,37 @@ def test_a_signal_stops_a_dask_local_cluster_in_one_line(tmp_path, delay, send, 
     check(stopped(process, send(process)), status, word)
 
 
+LAUNCHES = textwrap.dedent(
+    """
+    import signal
+    from multiprocessing import util
+    from refimpl.sensitivity.cluster import dask_executor
+
+    launches, spawn = [], util.spawnv_passfds
+
+    def recorded(*args):
+        launches.append(signal.SIGINT in signal.pthread_sigmask(signal.SIG_BLOCK, []))
+        return spawn(*args)
+
+    util.spawnv_passfds = recorded
+    with dask_executor("local", 3):
+        pass
+    print(launches)
+    """
+)
+
+
+@pytest.mark.optional("dask")
+def test_every_process_of_a_dask_local_cluster_is_launched_with_ctrl_c_blocked():
+    """The tracker multiprocessing starts with the first worker unblocks Ctrl-C in the launching thread;
+    a worker launched after it then meets a terminal's Ctrl-C in its interpreter's start, and prints a
+    traceback (A-262). In a fresh interpreter, where no tracker runs yet."""
+    done = subprocess.run(
+        [sys.executable, "-c", LAUNCHES], capture_output=True, text=True, env=ENV, timeout=120, check=True
+    )  # fmt: skip
+    assert done.stdout.strip() == str([True] * 4), done.stdout  # the tracker, then three workers
+
+
 def test_absurd_study_sizes_and_worker_counts_are_refused_before_any_work():
     for argv, pattern in (
         (["--missions", 10**12], "--missions=1000000000000 --seeds=4 seeds: the run needs up to"),
