@@ -46,6 +46,7 @@ nav:
       - The PettingZoo environment: api/parallel-env.md
       - The replay page: api/show.md
       - Conformance vectors and harness: api/conformance.md
+      - Conformance harness: api/conformance-harness.md
       - Conformance cases: api/conformance-cases.md
       - Conformance internals: api/conformance-internals.md
       - The command line: api/cli.md

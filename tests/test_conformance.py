@@ -27,16 +27,9 @@ from refimpl.conformance.adapter import (
 from refimpl.conformance.cases import FILES, FLAGS, Cases, Invalid, Raises, Valid
 from refimpl.conformance.commands import register
 from refimpl.conformance.generate import build_files, write_vectors
-from refimpl.conformance.harness import (
-    compare,
-    failure_text,
-    plain,
-    read_patterns,
-    reproduction,
-    run_case,
-    run_cases,
-    selected,
-)
+from refimpl.conformance.harness import read_patterns, run_case, run_cases, selected
+from refimpl.conformance.judging import compare
+from refimpl.conformance.reproduction import failure_text, reproduction
 from refimpl.conformance.vectors import (
     SCHEMA_FILE,
     VECTORS_DIR,
@@ -46,6 +39,7 @@ from refimpl.conformance.vectors import (
     load_vectors,
     vector_paths,
 )
+from refimpl.conformance.worker import plain
 
 CASES = load_vectors()
 BY_ID = {case.id: case for case in CASES}
@@ -506,7 +500,7 @@ def test_cli_vectors_generate_writes_the_shipped_bytes(tmp_path, capsys):
         ("module:", ValueError, "must have the form"),
         ("no_such_module_h5:make", ValueError, "cannot import module 'no_such_module_h5'"),
         ("broken_adapters:Missing", ValueError, "has no attribute 'Missing'"),
-        ("refimpl.conformance.harness:REPORT_SCHEMA", TypeError, "must be callable"),
+        ("refimpl.conformance.results:REPORT_SCHEMA", TypeError, "must be callable"),
     ],
 )
 def test_load_adapter_rejects_bad_specs(spec, exc, match):

@@ -11,7 +11,7 @@ import jsonschema
 import pytest
 
 from refimpl.cli import main
-from refimpl.conformance.harness import reproduction
+from refimpl.conformance.reproduction import reproduction
 from refimpl.conformance.vector_schema import VectorFileError, check_document
 from refimpl.conformance.vectors import SCHEMA_FILE, VECTORS_DIR, Case, load_file, load_vectors
 

@@ -7,7 +7,8 @@ import json
 import broken_adapters
 import pytest
 
-from refimpl.conformance.harness import failure_text, run_case
+from refimpl.conformance.harness import run_case
+from refimpl.conformance.reproduction import failure_text
 from refimpl.conformance.vectors import VECTORS_DIR, load_vectors
 
 CASES = load_vectors()

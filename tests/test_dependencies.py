@@ -93,11 +93,8 @@ def test_the_graph_sees_function_level_imports():
     assert "refimpl.mission" in graph()["refimpl.evaluation"]
 
 
-OWNED_ELSEWHERE = "refimpl.conformance."  # the conformance harness is changed under its own issue
-
-
 def test_no_import_cycle():
-    assert [c for c in _cycles() if not all(m.startswith(OWNED_ELSEWHERE) for m in c)] == []
+    assert _cycles() == []
 
 
 def test_the_command_line_is_imported_by_nothing():

@@ -21,22 +21,11 @@ from pathlib import Path
 from typing import Any
 
 from ..files import open_regular, printable, write_file
+from .coverage import SHIPPED, coverage_problem, expand_require, unmatched_methods
 from .generate import write_vectors
-from .harness import (
-    DEFAULT_TIMEOUT,
-    MAX_TIMEOUT,
-    REPORT_SCHEMA,
-    SHIPPED,
-    VERDICTS,
-    Result,
-    Runner,
-    coverage_problem,
-    expand_require,
-    failure_text,
-    read_patterns,
-    summarise,
-    unmatched_methods,
-)
+from .harness import DEFAULT_TIMEOUT, MAX_TIMEOUT, VERDICTS, Runner, read_patterns
+from .reproduction import failure_text
+from .results import REPORT_SCHEMA, Result, summarise
 from .stdio import Command, FactoryError
 from .vector_schema import VectorFileError, one_line
 from .vectors import load_vectors

@@ -26,7 +26,7 @@ from decimal import Decimal
 from typing import Any
 
 from .adapter import ReferenceAdapter
-from .harness import names_argument
+from .judging import names_argument
 
 __all__ = ["MAX_EXACT_INTEGER", "check_language_neutral", "neutral"]
 

@@ -68,7 +68,8 @@ class _State:
 
     def __init__(self, config: pytest.Config) -> None:
         from .commands import parse_command, parse_names, parse_seconds, parse_verdicts
-        from .harness import DEFAULT_TIMEOUT, Runner, expand_require, read_patterns, unmatched_methods
+        from .coverage import expand_require, unmatched_methods
+        from .harness import DEFAULT_TIMEOUT, Runner, read_patterns
         from .stdio import FactoryError
         from .vectors import load_vectors
 
@@ -165,7 +166,7 @@ class CaseItem(pytest.Item):
         self.case = case
 
     def runtest(self) -> None:
-        from .harness import failure_text
+        from .reproduction import failure_text
 
         state = self.config.stash[_STATE]
         result = state.runner.run(self.case)
@@ -215,7 +216,7 @@ def pytest_collection_modifyitems(
 
 
 def pytest_sessionfinish(session: pytest.Session) -> None:
-    from .harness import coverage_problem
+    from .coverage import coverage_problem
 
     state = session.config.stash.get(_STATE, None)
     if state is None:

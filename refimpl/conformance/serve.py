@@ -18,9 +18,10 @@ import threading
 import time
 from typing import Any, BinaryIO
 
+from .outcome import Opaque, Outcome
 from .stdio import PROTOCOL
 from .vector_schema import one_line
-from .worker import Opaque, Outcome, call, public_methods, raised
+from .worker import call, public_methods, raised
 
 __all__ = ["answer", "main"]
 

@@ -1,6 +1,6 @@
-"""Calling an adapter: one call's outcome as plain data.
+"""Calling an adapter: one method, whatever it does, as an :class:`.outcome.Outcome`.
 
-:func:`call` runs one method and turns whatever happens into an :class:`Outcome`: a return value (as
+:func:`call` runs one method and turns whatever happens into an :class:`.outcome.Outcome`: a return value (as
 JSON data: it is written as JSON text and read back, so only builtins remain), a raised exception (any
 ``BaseException``: ``SystemExit`` and ``KeyboardInterrupt`` too), or a missing method. A Python adapter
 named ``"module:factory"`` runs it in a process of its own (:mod:`.serve`), which the harness drives over
@@ -14,57 +14,14 @@ import contextlib
 import copy
 import json
 from collections.abc import Mapping
-from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Any
 
 import numpy as np
 
-from .stdio import FactoryError
+from .outcome import Opaque, Outcome
 from .vector_schema import one_line
 
-__all__ = [
-    "FactoryError",
-    "Opaque",
-    "Outcome",
-    "call",
-    "one_line",
-    "plain",
-    "public_methods",
-]
-
-Kind = Literal["output", "raised", "missing", "timeout", "died", "garbled"]
-
-
-@dataclass(frozen=True)
-class Opaque:
-    """A returned value that is not plain data (or could not be sent back), shown by its ``repr``."""
-
-    text: str
-
-    def __repr__(self) -> str:
-        return self.text
-
-
-@dataclass(frozen=True)
-class Outcome:
-    """What one call did: ``output`` (``value``), ``raised`` (``types``, ``message``), or no outcome.
-
-    ``types`` are the names of the raised exception's class and its bases, most derived first, and
-    ``partial`` the steps of a replay done before it (its ``trace`` attribute, if a list); ``missing``,
-    ``timeout``, ``died`` and ``garbled`` (an answer outside the protocol) say in ``message`` why the
-    call has no outcome.
-    """
-
-    kind: Kind
-    value: Any = None
-    types: tuple[str, ...] = ()
-    message: str = ""
-    partial: Any = None
-
-    @property
-    def exception(self) -> str:
-        """``"Type: message"`` of a raised exception."""
-        return f"{self.types[0]}: {self.message}" if self.types else self.message
+__all__ = ["call", "data", "plain", "public_methods", "raised"]
 
 
 def plain(value: Any) -> Any:

@@ -29,7 +29,7 @@ FORBIDDEN_MODULES = {
     "ctypes",
 }
 FORBIDDEN_CALLS = {"eval", "exec", "compile", "__import__", "system", "popen", "execv", "execve", "spawnv"}
-ALLOWED = {"refimpl/conformance/stdio.py": {"subprocess"}, "refimpl/portability.py": {"subprocess"}}
+ALLOWED = {"refimpl/conformance/processes.py": {"subprocess"}, "refimpl/portability.py": {"subprocess"}}
 """The named exceptions (docs/security.md): the harness starts the adapter command the user names, and
 the portability check runs refimpl itself in child processes."""
 

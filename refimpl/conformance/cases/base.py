@@ -21,7 +21,7 @@ import numpy as np
 from ..._validation import fail
 from ...firesearch import FireSearch
 from ..adapter import ReferenceAdapter
-from ..harness import names_argument
+from ..judging import names_argument
 from .flags import FLAGS
 
 __all__ = [
