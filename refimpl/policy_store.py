@@ -17,6 +17,7 @@ import hashlib
 import math
 import os
 import stat
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -77,15 +78,25 @@ def _field(path: Path, field: str, value: Any, rule: str) -> None:
     fail("manifest", str(path), f"field {field}={value!r}: {rule}")
 
 
-def _non_finite(value: Any, where: str) -> str | None:
-    """The dotted path of the first NaN or infinity in a parsed JSON value, if any."""
-    if isinstance(value, float) and not math.isfinite(value):
+def _first(value: Any, found: Callable[[Any], bool], where: str = "") -> str | None:
+    """The dotted path of the first item of a parsed JSON value (the value itself included) for which
+    ``found`` holds, if any."""
+    if found(value):
         return where
     items = value.items() if isinstance(value, dict) else enumerate(value) if isinstance(value, list) else ()
     for key, item in items:
-        if found := _non_finite(item, f"{where}.{key}" if where else str(key)):
-            return found
+        if (path := _first(item, found, f"{where}.{key}" if where else str(key))) is not None:
+            return path
     return None
+
+
+def _non_finite(value: Any) -> bool:
+    return isinstance(value, float) and not math.isfinite(value)
+
+
+def _huge(value: Any) -> bool:
+    """An integer too long to parse (:class:`HugeInt`)."""
+    return isinstance(value, HugeInt)
 
 
 def _read_manifest(folder: Path, fd: int) -> tuple[Path, dict[str, Any]]:
@@ -101,23 +112,12 @@ def _read_manifest(folder: Path, fd: int) -> tuple[Path, dict[str, Any]]:
         fail("manifest", str(path), f"must be a policy manifest of format_version {MANIFEST_VERSION}")
     if set(manifest) != {"format_version", "scenarios"} or not isinstance(manifest["scenarios"], dict):
         fail("manifest", str(path), "must hold exactly format_version and scenarios (labels to entries)")
-    if where := _non_finite(manifest, ""):
+    if (where := _first(manifest, _non_finite)) is not None:
         fail("manifest", str(path), f"field {where}: NaN and Infinity are not numbers a manifest may hold")
-    if where := _huge(manifest, ""):
+    if (where := _first(manifest, _huge)) is not None:
         fail("manifest", str(path), f"field {where}: an integer of more than {MAX_DIGITS} digits is no count "
              "or seed a manifest may hold")  # fmt: skip
     return path, manifest
-
-
-def _huge(value: Any, where: str) -> str | None:
-    """The dotted path of the first integer too long to parse (:class:`HugeInt`) in a parsed JSON value."""
-    if isinstance(value, HugeInt):
-        return where
-    items = value.items() if isinstance(value, dict) else enumerate(value) if isinstance(value, list) else ()
-    for key, item in items:
-        if found := _huge(item, f"{where}.{key}" if where else str(key)):
-            return found
-    return None
 
 
 def _plain_name(path: Path, field: str, name: Any) -> str:
