@@ -7,6 +7,7 @@ the root ``refimpl``, the public face, which imports the public API of every par
 """
 
 import ast
+import re
 from functools import cache
 from pathlib import Path
 
@@ -114,3 +115,49 @@ def test_the_mission_loop_does_not_load_the_trainer(module):
     assert closure(module).isdisjoint(TRAINER | {"refimpl.cli"})
     assert not [m for m in closure(module) if m.startswith("refimpl.fast")]  # nor the twin
     assert "refimpl.options" in closure("refimpl.mission")  # the measure reaches the loop's options
+
+
+ARCHITECTURE = PACKAGE.parent / "docs" / "architecture.md"
+
+
+def wings() -> list[tuple[str, list[str]]]:
+    """The wings of docs/architecture.md's table, bottom to top: (wing, its modules as dotted names; a
+    name ending in ``.`` stands for a folder's every module)."""
+    rows = re.findall(r"^\| ([^|]+?) \| ([^|]+?) \|", ARCHITECTURE.read_text(encoding="utf-8"), re.M)
+    found = []
+    for wing, cell in rows[1:]:  # the header apart (its rule has no cells)
+        names = re.findall(r"`([\w/]+)`", cell)
+        found.append((wing, [f"refimpl.{n.rstrip('/').replace('/', '.')}" + ("." if n.endswith("/") else "")
+                             for n in names]))  # fmt: skip
+    return found
+
+
+def wing_of(module: str) -> int | None:
+    """The rank of the row that names ``module`` alone, else of the row that names its folder."""
+    for named in (lambda m: module == m, lambda m: m.endswith(".") and f"{module}.".startswith(m)):
+        for rank, (_, members) in enumerate(wings()):
+            if any(named(m) for m in members):
+                return rank
+    return None
+
+
+def test_every_module_has_a_wing_in_the_architecture_table():
+    left_out = sorted(m for m in graph() if m not in ("refimpl", "refimpl.__main__") and wing_of(m) is None)
+    assert wing_of("refimpl.fast") == wing_of("refimpl.fast.mission") != wing_of("refimpl.cli")
+    assert (
+        wing_of("refimpl.sensitivity.command")
+        == wing_of("refimpl.cli")
+        > wing_of("refimpl.sensitivity.study")
+    )
+    assert left_out == [], f"docs/architecture.md names no wing for {left_out}"
+
+
+def test_each_wing_imports_only_the_wings_below_it_or_itself():
+    upward = [
+        f"{module} ({wings()[wing_of(module)][0]}) imports {target} ({wings()[wing_of(target)][0]})"
+        for module, targets in graph().items()
+        if wing_of(module) is not None
+        for target in targets
+        if wing_of(target) is not None and wing_of(target) > wing_of(module)
+    ]
+    assert upward == []
