@@ -247,6 +247,15 @@ INDEX: tuple[Entry, ...] = (
         ("A-060", "A-061", "A-062", "A-063", "A-064", "A-065", "A-066"),
     ),
     Entry(
+        "§IV-A (success)",
+        (),
+        "the room a finished mission names, under each success rule",
+        ("refimpl.success.claim",),
+        ("test_success_ties.py::test_*", "test_readings.py::test_success_rules_on_one_environment"),
+        ("mission_claim",),
+        ("A-043", "A-062", "A-187", "A-300"),
+    ),
+    Entry(
         "§II-C in a mission",
         (3,),
         "lost consensus messages in a mission",

@@ -34,6 +34,7 @@ from collections.abc import Sequence
 from typing import Any, Literal
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ._validation import check_int, check_probability_vector, fail
 from .firesearch import FireSearch
@@ -86,7 +87,7 @@ def claim(
     starts: Sequence[int],
     subenv: Sequence[int],
     local: Sequence[int],
-    beliefs: Sequence[np.ndarray],
+    beliefs: Sequence[ArrayLike],
     fire_room: int,
 ) -> tuple[int | None, int | None]:
     """(claimant, claimed room of the building) of a finished mission under success rule ``rule``.

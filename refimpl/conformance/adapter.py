@@ -10,12 +10,7 @@ does not have skips its cases; raising ``NotImplementedError`` skips one case. I
 from __future__ import annotations
 
 import functools
-import importlib
-import importlib.util
-import sys
 from collections.abc import Callable, Mapping, Sequence
-from pathlib import Path
-from types import ModuleType
 from typing import Any, Protocol, cast
 
 import numpy as np
@@ -25,11 +20,14 @@ from .._validation import fail
 from ..baselines import Greedy
 from ..completion import Eq12Reading
 from ..firesearch import FireSearch
+from ..layout import Layout
 from ..mission import Mission
 from ..options import MissionOptions
 from ..policies import QPolicy
 from ..qnet import QNetwork
 from ..records import MissionRecord
+from ..success import claim
+from .loading import adapter_factory, load_adapter
 
 __all__ = [
     "MISSION_CONFIG",
@@ -114,9 +112,18 @@ class Adapter(Protocol):
         ...
 
     def firesearch_reward(
-        self, n_rooms: int, belief: Vector, location: int, agent: int, n_agents: int
+        self,
+        n_rooms: int,
+        belief: Vector,
+        location: int,
+        agent: int,
+        n_agents: int,
+        rank_ties: str = "anchored",
+        home_tours: str = "spread",
+        end_tour: str = "none",
     ) -> Vector:
-        """R(b, a) of [1] for every action, ``end`` first (A-034 … A-040)."""
+        """R(b, a) of [1] for every action, ``end`` first (A-034 … A-040), under the reward's readings
+        (A-184, A-181, A-182; optional inputs, the paper profile's values by default)."""
         ...
 
     def firesearch_greedy_action(
@@ -169,6 +176,19 @@ class Adapter(Protocol):
         """A whole mission (§III over §IV) with the realised observations (and, with message loss, the
         realised deliveries) given, under the readings named (A-180: ``timing`` … ``model_20``, the
         fields of :class:`refimpl.options.MissionOptions`); its outcome and trace."""
+        ...
+
+    def mission_claim(
+        self,
+        n_rooms: int,
+        n_agents: int,
+        pse_rooms: int,
+        success_rule: str,
+        beliefs: Sequence[Vector],
+        fire_room: int,
+    ) -> Mapping[str, Any]:
+        """The room a finished mission names from its agents' last beliefs under a success rule, §IV-A
+        (A-062, A-187, A-300): ``{"claimant", "claimed_room", "success"}``."""
         ...
 
 
@@ -302,9 +322,18 @@ class ReferenceAdapter:
         return FireSearch(n_rooms).belief_update(np.asarray(belief), action, observation).tolist()
 
     def firesearch_reward(
-        self, n_rooms: int, belief: Vector, location: int, agent: int, n_agents: int
+        self,
+        n_rooms: int,
+        belief: Vector,
+        location: int,
+        agent: int,
+        n_agents: int,
+        rank_ties: str = "anchored",
+        home_tours: str = "spread",
+        end_tour: str = "none",
     ) -> list[float]:
-        return FireSearch(n_rooms).reward(np.asarray(belief), location, agent, n_agents).tolist()
+        model = FireSearch(n_rooms, rank_ties=rank_ties, home_tours=home_tours, end_tour=end_tour)
+        return model.reward(np.asarray(belief), location, agent, n_agents).tolist()
 
     def firesearch_greedy_action(
         self, n_rooms: int, belief: Vector, location: int, agent: int, n_agents: int
@@ -342,6 +371,27 @@ class ReferenceAdapter:
             mission.step()
         return mission_outcome(mission.record())
 
+    def mission_claim(
+        self,
+        n_rooms: int,
+        n_agents: int,
+        pse_rooms: int,
+        success_rule: str,
+        beliefs: Sequence[Vector],
+        fire_room: int,
+    ) -> dict[str, Any]:
+        options = MissionOptions(pse_rooms=pse_rooms, success_rule=success_rule)  # checks both
+        layout = Layout.of(n_rooms, n_agents, options.pse_rooms)
+        if isinstance(beliefs, (str, bytes)) or not isinstance(beliefs, Sequence):
+            fail("beliefs", beliefs, "must be a list of beliefs, one per agent", TypeError)
+        if len(beliefs) != layout.n_agents:
+            fail("beliefs", beliefs, f"must hold one belief per agent, {layout.n_agents}")
+        subenv, local = layout.subenv.tolist(), layout.local.tolist()
+        claimant, room = claim(
+            options.success_rule, layout.models, layout.starts.tolist(), subenv, local, beliefs, fire_room
+        )
+        return {"claimant": claimant, "claimed_room": room, "success": room == fire_room}
+
 
 def mission_outcome(record: MissionRecord) -> dict[str, Any]:
     """A record's outcome and trace: its JSON form without the inputs of a mission case (the building,
@@ -350,61 +400,3 @@ def mission_outcome(record: MissionRecord) -> dict[str, Any]:
     outcome = {key: value for key, value in record.to_dict().items() if key not in given}
     outcome["trace"] = [{k: v for k, v in step.items() if k != "received"} for step in outcome["trace"]]
     return outcome
-
-
-def adapter_factory(spec: str) -> Callable[[], object]:
-    """The factory named ``"module:factory"`` or ``"path/to/file.py:factory"``, without calling it.
-
-    ``module`` must be importable (installed, or on ``PYTHONPATH``): a console script does not put the
-    current folder on ``sys.path``. A file path (ending in ``.py``) is loaded as Python runs a script,
-    with the file's folder first on ``sys.path``. ``factory`` may be a dotted attribute path.
-    """
-    if not isinstance(spec, str):
-        fail("adapter", spec, 'must be a string "module:factory"', TypeError)
-    module_name, _, attribute = spec.rpartition(":")
-    if not module_name or not attribute:
-        fail("adapter", spec, 'must have the form "module:factory" or "path/to/file.py:factory"')
-    try:
-        target: Any = _import(module_name)
-    except (OSError, ImportError) as exc:
-        raise ValueError(f"adapter={spec!r}: cannot import module {module_name!r} ({exc})") from None
-    except Exception as exc:  # the module's own code failed: SyntaxError, NameError, ...
-        problem = f"{type(exc).__name__}: {exc}"
-        raise ValueError(f"adapter={spec!r}: importing {module_name!r} raised {problem}") from None
-    for part in attribute.split("."):
-        if not hasattr(target, part):
-            fail("adapter", spec, f"module {module_name!r} has no attribute {attribute!r}")
-        target = getattr(target, part)
-    if not callable(target):
-        fail("adapter", spec, f"{attribute!r} must be callable (a class or a factory function)", TypeError)
-    return target
-
-
-def _import(module_name: str) -> ModuleType:
-    """Import a module by name, or a ``.py`` file by path (registered as ``refimpl_adapter_<stem>``)."""
-    if not module_name.endswith(".py"):
-        return importlib.import_module(module_name)
-    path = Path(module_name).resolve()
-    if not path.is_file():
-        raise ImportError(f"no such file: {module_name}")
-    name = "refimpl_adapter_" + "".join(c if c.isalnum() else "_" for c in path.stem)
-    if (loaded := sys.modules.get(name)) is not None and getattr(loaded, "__file__", None) == str(path):
-        return loaded
-    spec = importlib.util.spec_from_file_location(name, path)
-    if spec is None or spec.loader is None:
-        raise ImportError(f"cannot load {module_name} as a Python file")
-    module = importlib.util.module_from_spec(spec)
-    if str(path.parent) not in sys.path:
-        sys.path.insert(0, str(path.parent))
-    sys.modules[name] = module
-    try:
-        spec.loader.exec_module(module)
-    except BaseException:
-        del sys.modules[name]
-        raise
-    return module
-
-
-def load_adapter(spec: str) -> object:
-    """Build the adapter named ``spec`` (see :func:`adapter_factory`): find its factory and call it."""
-    return adapter_factory(spec)()

@@ -23,7 +23,7 @@ from .vectors import SCHEMA_FILE, SCHEMA_NAME, VECTORS_DIR, dumps, load_vectors
 
 __all__ = ["ATOL", "GENERATOR_VERSION", "PAPER", "RTOL", "build_files", "files_table", "write_vectors"]
 
-GENERATOR_VERSION = 5
+GENERATOR_VERSION = 6
 PAPER = "Extending Decision-Making Policies in Partially Observable Environments for Active Perception"
 RTOL, ATOL = 1e-9, 1e-12
 TOLERANCE_RULE = (

@@ -20,6 +20,7 @@ from . import (
     pomdp,
     qnet,
     subenvironments,
+    success,
 )
 from .base import Acceptable, Cases, Function, Invalid, Raises, Valid, VectorFile
 from .flags import FLAGS
@@ -48,6 +49,7 @@ FILES: tuple[VectorFile, ...] = (
     firesearch.FILE,  # §IV
     policies.FILE,  # §III-A over §IV
     missions.FILE,  # §III over §IV
+    success.FILE,  # §IV-A
 )
 """Every vector file, in the paper's order."""
 

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+from ...readings import READINGS
 from .base import Acceptable, Function, Row, Valid, VectorFile, initial_belief, invalid
 from .base import value_error as ve
+from .flags import reading_flag
 
 __all__ = ["FILE", "TABLE"]
 
@@ -12,6 +14,13 @@ SEARCH, SURE, B4 = [0.1, 0.4, 0.3, 0.1, 0.1], [0.05, 0.8, 0.1, 0.05], initial_be
 ENDED = [0.1, 0.6, 0.2, 0.1]
 THRESHOLD_TOP = 0.667 * 3 / 4  # with 0.25 below it, c is exactly the float64 0.667 K (A-037)
 TIE = [0.1, 0.4, 0.4, 0.1]
+CHAIN = [0.1, 0.3, 0.29994, 0.29988, 0.00018]  # each room 6e-5 below the one before
+EDGE = [0.3997, 0.6, 0.0002, 0.0001]  # the last two rooms exactly the float 1e-4 apart
+TEN = initial_belief(10)
+CHAINED, ADDED, COMPANION_TOURS = (
+    reading_flag(*pair)
+    for pair in (("rank_ties", "chained"), ("end_tour", "added"), ("home_tours", "companion"))
+)
 
 
 def _at(n_rooms: int, belief: list[float], location: int, agent: int, n_agents: int) -> dict[str, object]:
@@ -79,7 +88,26 @@ TABLE: dict[str, tuple[Row, ...]] = {
         Valid("rank-ties-anchored",
               "rooms 0.3, 0.29994, 0.29988: the third is 6e-5 below its neighbour but 1.2e-4 below the "
               "rank's first, so rank 2 (anchored; chained ranks would give it rank 1, A-034)",
-              _at(4, [0.1, 0.3, 0.29994, 0.29988, 0.00018], 4, 0, 1), (*REWARDS, "rank-anchored")),
+              _at(4, CHAIN, 4, 0, 1), (*REWARDS, "rank-anchored")),
+        Valid("rank-ties-chained", "the same rooms with rank_ties = 'chained': each within 1e-4 of the one "
+              "before, all three share rank 1 (A-184)", dict(_at(4, CHAIN, 4, 0, 1), rank_ties="chained"),
+              (*REWARDS, CHAINED)),
+        Valid("rank-tolerance-boundary", "rooms 2e-4 and 1e-4 lie exactly 1e-4 apart: within the tolerance, "
+              "one rank (anchored, A-034)", _at(3, EDGE, 3, 0, 1), (*REWARDS, "rank-anchored")),
+        Valid("rank-ties-chained-boundary", "the same under 'chained': a room exactly 1e-4 below the one "
+              "before is not less than 1e-4 below it, so it starts rank 3 (A-184)",
+              dict(_at(3, EDGE, 3, 0, 1), rank_ties="chained"), (*REWARDS, CHAINED)),
+        Valid("end-tour-added-home", "end_tour = 'added', u leads at home: end gets 10 × -100 more (A-182)",
+              dict(_at(4, B4, 4, 0, 2), end_tour="added"), (*REWARDS, ADDED)),
+        Valid("end-tour-added-in-a-room", "end_tour = 'added', u leads in room 1: end gets -10 more (A-182)",
+              dict(_at(4, B4, 1, 0, 2), end_tour="added"), (*REWARDS, ADDED)),
+        Valid("home-tours-companion-agent-1", "10 rooms, companion home tours: agent 1 starts at room 9 and "
+              "tours backwards (A-181)", dict(_at(10, TEN, 10, 1, 4), home_tours="companion"),
+              (*REWARDS, COMPANION_TOURS)),
+        Valid("home-tours-companion-agent-3",
+              "the same for agent 3 of 4, beyond the companion's three tables: the spread start "
+              "(3 · 10) // 4 = room 7 (A-181)",
+              dict(_at(10, TEN, 10, 3, 4), home_tours="companion"), (*REWARDS, COMPANION_TOURS)),
         Valid("u-second-sets-c",
               "u is the second largest entry: c = 0.5 / 0.3 < 0.667 K counts u (A-035), search; over "
               "rooms alone c = 5 would be sure",
@@ -97,6 +125,8 @@ TABLE: dict[str, tuple[Row, ...]] = {
             ("location-beyond-home", "locations are rooms 0 … Δ - 1 and home Δ",
              ve("location", "must be <= 4"),
              _at(4, B4, 5, 0, 1)),
+            ("rank-ties-unknown", "a reading takes one of its listed values",
+             ve("rank_ties", "must be one of"), dict(_at(4, B4, 4, 0, 1), rank_ties="nearest")),
         ),
     ),
     "firesearch_greedy_action": (
@@ -135,6 +165,12 @@ REWARD_ARGS = {
     "agent": "0 … n_agents - 1, the agent's index in its sub-environment",
     "n_agents": "agents of the sub-environment, >= 1",
 }
+REWARD_READINGS = tuple(
+    (r.name, r.summary, r.values, r.register)
+    for r in READINGS
+    if r.name in ("rank_ties", "home_tours", "end_tour")
+)
+"""The readings of the reward a ``firesearch_reward`` case may state (A-180); absent, the paper's value."""
 FILE = VectorFile(
     name="firesearch",
     title="§IV: the fire-search model, the reward of [1] and the BM baseline",
@@ -149,7 +185,15 @@ FILE = VectorFile(
             {"n_rooms": ROOMS, "belief": BELIEF, "action": "0 … Δ", "observation": "0 … 3"},
             "the updated belief, Δ + 1 probabilities",
         ),
-        "firesearch_reward": Function(REWARD_ARGS, "R(b, a) for a = 0 … Δ (end first)"),
+        "firesearch_reward": Function(
+            REWARD_ARGS
+            | {
+                name: f"optional, {summary}: one of {list(values)}, the paper profile's {values[0]!r} when "
+                f"absent ({register})"
+                for name, summary, values, register in REWARD_READINGS
+            },
+            "R(b, a) for a = 0 … Δ (end first)",
+        ),
         "firesearch_greedy_action": Function(REWARD_ARGS, "argmax_a R(b, a), an action index"),
         "firesearch_input_vector": Function(
             {

@@ -75,6 +75,11 @@ FLAGS: dict[str, tuple[str, tuple[str, ...]]] = {
         "a lost message leaves its receiver alone: each agent agrees with the beliefs it received",
         ("A-028", "A-067"),
     ),
+    "claim-confident": (
+        "the most confident agent names its room: c = largest / second largest entry (+inf when the second "
+        "is 0), 0 when u leads, which names no room",
+        ("A-043", "A-062"),
+    ),
     "claim-rtol": (
         "the claimant: confidences within a relative 1e-6 of the largest tie, the lowest agent index claims; "
         "an exact float comparison names another",
