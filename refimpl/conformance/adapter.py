@@ -121,9 +121,10 @@ class Adapter(Protocol):
         rank_ties: str = "anchored",
         home_tours: str = "spread",
         end_tour: str = "none",
+        model_20: str = "general",
     ) -> Vector:
         """R(b, a) of [1] for every action, ``end`` first (A-034 … A-040), under the reward's readings
-        (A-184, A-181, A-182; optional inputs, the paper profile's values by default)."""
+        (A-184, A-181, A-182, A-186; optional inputs, the paper profile's values by default)."""
         ...
 
     def firesearch_greedy_action(
@@ -331,8 +332,10 @@ class ReferenceAdapter:
         rank_ties: str = "anchored",
         home_tours: str = "spread",
         end_tour: str = "none",
+        model_20: str = "general",
     ) -> list[float]:
-        model = FireSearch(n_rooms, rank_ties=rank_ties, home_tours=home_tours, end_tour=end_tour)
+        readings = dict(rank_ties=rank_ties, home_tours=home_tours, end_tour=end_tour, model_20=model_20)
+        model = FireSearch(n_rooms, **readings)
         return model.reward(np.asarray(belief), location, agent, n_agents).tolist()
 
     def firesearch_greedy_action(

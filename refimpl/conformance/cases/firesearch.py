@@ -16,10 +16,16 @@ THRESHOLD_TOP = 0.667 * 3 / 4  # with 0.25 below it, c is exactly the float64 0.
 TIE = [0.1, 0.4, 0.4, 0.1]
 CHAIN = [0.1, 0.3, 0.29994, 0.29988, 0.00018]  # each room 6e-5 below the one before
 EDGE = [0.3997, 0.6, 0.0002, 0.0001]  # the last two rooms exactly the float 1e-4 apart
-TEN = initial_belief(10)
-CHAINED, ADDED, COMPANION_TOURS = (
+TEN, TWENTY = initial_belief(10), initial_belief(20)
+SEARCH_20 = [0.05, 0.2, 0.15, 0.12, 0.1, 0.08] + [0.02] * 15  # five ranks, then fifteen rooms tied
+CHAINED, ADDED, COMPANION_TOURS, MODEL_20 = (
     reading_flag(*pair)
-    for pair in (("rank_ties", "chained"), ("end_tour", "added"), ("home_tours", "companion"))
+    for pair in (
+        ("rank_ties", "chained"),
+        ("end_tour", "added"),
+        ("home_tours", "companion"),
+        ("model_20", "companion"),
+    )
 )
 
 
@@ -108,6 +114,12 @@ TABLE: dict[str, tuple[Row, ...]] = {
               "the same for agent 3 of 4, beyond the companion's three tables: the spread start "
               "(3 · 10) // 4 = room 7 (A-181)",
               dict(_at(10, TEN, 10, 3, 4), home_tours="companion"), (*REWARDS, COMPANION_TOURS)),
+        Valid("model-20-companion-u-leads",
+              "the companion's 20-room model, u leads at home: no rank values, end -10, agent 1's home tour "
+              "(1-based rooms 10, 9, 8, 7 and the source's slip 18, 17, 16, 15), -10 elsewhere (A-186)",
+              dict(_at(20, TWENTY, 20, 1, 2), model_20="companion"), (*REWARDS, MODEL_20)),
+        Valid("model-20-companion-search", "the same model searching: ranks 200, 160, 120, 100, 70 (A-186)",
+              dict(_at(20, SEARCH_20, 20, 0, 2), model_20="companion"), (*REWARDS, MODEL_20)),
         Valid("u-second-sets-c",
               "u is the second largest entry: c = 0.5 / 0.3 < 0.667 K counts u (A-035), search; over "
               "rooms alone c = 5 would be sure",
@@ -168,7 +180,7 @@ REWARD_ARGS = {
 REWARD_READINGS = tuple(
     (r.name, r.summary, r.values, r.register)
     for r in READINGS
-    if r.name in ("rank_ties", "home_tours", "end_tour")
+    if r.name in ("rank_ties", "home_tours", "end_tour", "model_20")
 )
 """The readings of the reward a ``firesearch_reward`` case may state (A-180); absent, the paper's value."""
 FILE = VectorFile(
