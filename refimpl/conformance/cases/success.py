@@ -4,7 +4,8 @@ A mission's claim depends only on its layout and its agents' last beliefs, so th
 directly: the beliefs no short mission reaches (a room certain, confidence +inf), agents that disagree
 (the unanimity rules part from each other and from the scaled rule), a ``u``-led agent whose ratio / 10
 decides the scaled rule, and the companion profile's choice of rule at 20 rooms in one environment.
-Every claimant is clear of the tolerance's boundary (A-300) but the two that pin it.
+The beliefs are inputs, so only the division of two entries separates implementations (≈ 1e-16): the two
+cases that pin the tolerance of A-300 lie at half and 1.5 times it.
 """
 
 from __future__ import annotations
@@ -53,8 +54,8 @@ FOUR_U, FOUR_2, FOUR_1 = belief(6, 1, 1, 1, 1), belief(1, 1, 1, 6, 1), belief(1,
 TWENTY_U = belief(30, *[1] * 20)
 TWENTY_7 = belief(1, *[1] * 7, 30, *[1] * 12)  # room 7 leads
 SURE = [0.1, 0.5, 0.2, 0.1, 0.1]  # c = 2.5
-NEAR = 1.0 - CLAIM_RTOL / 20  # a relative gap of 5e-8: a tie under the tolerance (A-300)
-FAR = 1.0 - CLAIM_RTOL * 20  # 2e-5: beyond it
+NEAR = 1.0 - CLAIM_RTOL / 2  # a relative gap of 5e-7: a tie under the tolerance (A-300)
+FAR = 1.0 - CLAIM_RTOL * 1.5  # 1.5e-6: beyond it; both far from rounding (the beliefs are inputs)
 
 
 def _ten(scale: float) -> list[float]:
@@ -73,9 +74,9 @@ TABLE: dict[str, tuple[Row, ...]] = {
         Valid("confident-all-u", "every agent led by u: no claimant, no room",
               _claim("confident", 4, 4, [FOUR_U, FOUR_U], 0), CONFIDENT),
         Valid("confident-within-tolerance",
-              "agent 0's confidence lies 5e-8 (relative) below agent 1's: a tie, the lowest index claims "
+              "agent 0's confidence lies 5e-7 (relative) below agent 1's: a tie, the lowest index claims "
               "(A-300)", _claim("confident", 4, 4, [_ten(NEAR), _ten(1.0)], 1), (*CONFIDENT, "claim-rtol")),
-        Valid("confident-beyond-tolerance", "agent 0's confidence lies 2e-5 below agent 1's: agent 1 claims",
+        Valid("confident-beyond-tolerance", "agent 0's confidence is 1.5e-6 below agent 1's: agent 1 claims",
               _claim("confident", 4, 4, [_ten(FAR), _ten(1.0)], 1), CONFIDENT),
         Valid("scaled-u-led-claims",
               "agent 0 is led by u with ratio 52, scaled to 5.2, above agent 1's 5: agent 0 claims and names "
