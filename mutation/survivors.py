@@ -37,7 +37,7 @@ FLAGS = "dataclass flags, read-only views and properties no vector path reads"
 ADAPTER_BELIEFS = "the adapter checks the beliefs' form and count first (one list per agent)"
 FAST_BELIEFS = (
     "the fast path of the belief check, which only a mission's own float64 arrays take (valid by "
-    "construction); the adapter gives lists, which take the checked path"
+    "construction), while the adapter's lists take the checked path"
 )
 RATIO = (
     "second = 0 still gives +inf (float64 top / 0 is +inf, a warning, not an error), and second = 1 "
@@ -79,7 +79,7 @@ RULES: tuple[tuple[str, str, str, str, str], ...] = (
     ("success", "_checked", "subenv = _ints(", OUTSIDE, BUILT),
     ("success", "_checked", "local = _ints(", OUTSIDE, BUILT),
     ("success", "_checked", "0 <= w < len(models)", OUTSIDE, BUILT),
-    ("success", "_sequence", "", OUTSIDE, f"{BUILT}; the beliefs' form: {ADAPTER_BELIEFS}"),
+    ("success", "_sequence", "", OUTSIDE, f"{BUILT}, and the beliefs, whose form the adapter checks first"),
     ("success", "_ints", "", OUTSIDE, BUILT),
     ("success", "_beliefs", "type(b) is np.ndarray", OUTSIDE, FAST_BELIEFS),
     ("success", "_beliefs", "for b, n in zip(", OUTSIDE, FAST_BELIEFS),
