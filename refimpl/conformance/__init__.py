@@ -4,6 +4,7 @@
 - :mod:`.cases`: the cases as data, one module per vector file;
 - :mod:`.generate`: the files, with expected outcomes computed by refimpl (``refimpl vectors generate``);
 - :mod:`.adapter`: the :class:`Adapter` protocol an implementation plugs in through, and refimpl's own;
+  :mod:`.loading` finds an adapter by name (``module:factory``);
 - :mod:`.vector_schema`: the checks every vector file passes before it is used (the schema, by hand);
 - :mod:`.harness`: running an adapter on the cases (``refimpl conformance --adapter module:factory``):
   :mod:`.judging` (pass / fail / skip of one case), :mod:`.results` (the report), :mod:`.coverage`
