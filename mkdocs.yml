@@ -49,6 +49,7 @@ nav:
       - Conformance harness: api/conformance-harness.md
       - Conformance cases: api/conformance-cases.md
       - Conformance internals: api/conformance-internals.md
+      - Calling an adapter: api/conformance-calls.md
       - The command line: api/cli.md
 markdown_extensions:
   - attr_list
