@@ -210,6 +210,7 @@ LINUX = os.path.isdir("/proc/self/task")
 INTERRUPTED_DURING_START = """
 import multiprocessing.popen_fork, os, signal, threading, time
 from refimpl.sweeps import pool_map
+signal.signal(signal.SIGINT, signal.default_int_handler)  # as a command has it, even in the background
 threading.Thread(target=time.sleep, args=(60,), daemon=True).start()  # as a progress bar's monitor thread
 launch = multiprocessing.popen_fork.Popen._launch
 def launch_then_interrupt(self, process_obj):
