@@ -79,6 +79,13 @@ def _units(config: TrainingConfig) -> int:
     return config.transitions if config.transitions is not None else int(config.episodes or 0)
 
 
+def _replay_work(config: TrainingConfig) -> float:
+    """The replay work per episode: gradient steps × samples per replay, over the episodes between
+    replays. The paper profile gives every scenario the same; the companion's 20-room training (A-281)
+    about five times the 10-room one."""
+    return config.updates_per_replay * config.batch_size / config.replay_every
+
+
 def _train_one(task: tuple[TrainingConfig, int, int]) -> TrainingResult:
     """One scenario's training with the vectorised twin (byte-identical to :func:`refimpl.learning.train`
     under every reading, A-241, A-280); reports its progress after each episode batch when asked."""
@@ -112,10 +119,11 @@ def train_scenarios(
     ``budget=None, episodes=N``.
 
     A training run cannot be split (every replay needs all earlier episodes), so the tasks are handed out
-    longest first — fewest agents first: a smaller team completes more, shorter episodes in the same
-    budget, and the twin's cost grows with the number of episode batches — which keeps both cores of a
-    2-core machine busy until near the end. By default a process pool on the local cores runs them;
-    ``executor`` may be any :class:`concurrent.futures.Executor` instead.
+    longest first — the most replay work per episode first (:func:`_replay_work`), then fewest agents: a
+    smaller team completes more, shorter episodes in the same budget, and the twin's cost grows with the
+    number of episode batches — which keeps both cores of a 2-core machine busy until near the end. By
+    default a process pool on the local cores runs them; ``executor`` may be any
+    :class:`concurrent.futures.Executor` instead.
 
     ``per_scenario`` maps a scenario (rooms, agents) to config keywords of its own, on top of ``config``
     (a training profile per scenario, :func:`refimpl.training_profiles.training_profile`, A-281).
@@ -130,7 +138,7 @@ def train_scenarios(
         for n, r in scenarios
     ]
     tasks = [(c, seed, index) for index, c in enumerate(configs)]
-    order = sorted(range(len(tasks)), key=lambda k: (configs[k].n_agents, k))  # longest first
+    order = sorted(range(len(tasks)), key=lambda k: (-_replay_work(configs[k]), configs[k].n_agents, k))
     if not tasks:
         return []
     if executor is not None:

@@ -62,6 +62,15 @@ def test_the_longest_training_is_handed_out_first():
     assert [(r.config.n_rooms, r.config.n_agents) for r in results] == scenarios
 
 
+def test_a_training_with_more_replay_work_per_episode_is_handed_out_first():
+    """The companion profile's 20-room training (A-281: 4,024 steps of 512 samples every 30 episodes)
+    costs more than the 10-room ones with more episodes: it starts first, not third."""
+    with _Recording() as pool:
+        train_scenarios(None, 0, executor=pool, per_scenario={(20, 6): {"updates_per_replay": 16}},
+                        episodes=2, **TINY)  # fmt: skip
+    assert pool.order == [(20, 6), (10, 3), (18, 5), (25, 8)]
+
+
 def test_a_scenario_takes_its_own_settings_and_bad_ones_are_refused():
     """A-281: ``per_scenario`` gives one scenario config keywords of its own, on top of the common ones."""
     with ThreadPoolExecutor(1) as pool:
