@@ -42,6 +42,7 @@ from .experiments import (
     table_one,
     train_scenarios,
 )
+from .fast.checkpoints import CHECKPOINT_SECONDS
 from .figures import FIG2_CURVES, write_figures
 from .files import printable
 from .layout import Layout
@@ -168,10 +169,21 @@ def _train(args: argparse.Namespace, folder: Path, shown: Path) -> None:
             args.seed,
             progress=lambda done: bar.update(done - bar.n),
             per_scenario=readings,
+            checkpoints=_checkpoint_folder(getattr(args, "checkpoints", None)),
             **options,
         )
     save_policies(results, folder, force=args.force)
     print(f"trained in {time.perf_counter() - started:.0f} s", file=sys.stderr)
+
+
+def _checkpoint_folder(folder: Path | None) -> Path | None:
+    """``--checkpoints``: created when missing; refused when it names something that is not a folder."""
+    if folder is None:
+        return None
+    if folder.exists() and not folder.is_dir():
+        raise CliError(f"--checkpoints={printable(folder)!r}: must be a folder, not a file")
+    folder.mkdir(parents=True, exist_ok=True)
+    return folder
 
 
 FIGURES = ("fig2_training_reward.png", "fig3_success_rate.png")
@@ -317,6 +329,14 @@ def build_parser() -> argparse.ArgumentParser:
         formatter_class=formatter,
     )
     train_parser.add_argument("--out", type=Path, required=True, help="folder for the policy set")
+    train_parser.add_argument(
+        "--checkpoints",
+        type=Path,
+        metavar="DIR",
+        help=f"keep each scenario's training state in DIR (every {CHECKPOINT_SECONDS / 60:.0f} minutes and "
+        "at the end) and resume from the checkpoints found there: a stopped training started again with "
+        "the same flags ends in the same policy set",
+    )
     _training_options(train_parser)
     train_parser.set_defaults(handler=_cmd_train)
 

@@ -13,12 +13,14 @@ import os
 from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import Executor
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, Literal
 
 from ._validation import fail
 from .baselines import Greedy
 from .evaluation import Evaluation, evaluate
 from .fast import evaluate_batched, train_batched, twin_can_run
+from .fast.checkpoints import Checkpointing
 from .learning import TrainingConfig, TrainingResult
 from .options import MissionOptions
 from .policies import QPolicy
@@ -86,12 +88,16 @@ def _replay_work(config: TrainingConfig) -> float:
     return config.updates_per_replay * config.batch_size / config.replay_every
 
 
-def _train_one(task: tuple[TrainingConfig, int, int]) -> TrainingResult:
+_Task = tuple[TrainingConfig, int, int, Checkpointing | None]
+
+
+def _train_one(task: _Task) -> TrainingResult:
     """One scenario's training with the vectorised twin (byte-identical to :func:`refimpl.learning.train`
-    under every reading, A-241, A-280); reports its progress after each episode batch when asked."""
-    config, seed, index = task
+    under every reading, A-241, A-280), checkpointed when asked; reports its progress after each episode
+    batch when asked."""
+    config, seed, index, checkpoint = task
     if not _REPORTS:
-        return train_batched(config, seed)
+        return train_batched(config, seed, checkpoint=checkpoint)
     batches, episodes_per_tick = 0, config.replay_every
 
     def report(transitions: int) -> None:
@@ -100,7 +106,7 @@ def _train_one(task: tuple[TrainingConfig, int, int]) -> TrainingResult:
         done = transitions if config.transitions is not None else batches * episodes_per_tick
         note((index, min(done, _units(config))))
 
-    return train_batched(config, seed, progress=report)
+    return train_batched(config, seed, progress=report, checkpoint=checkpoint)
 
 
 def train_scenarios(
@@ -111,6 +117,7 @@ def train_scenarios(
     executor: Executor | None = None,
     progress: Callable[[int], None] | None = None,
     per_scenario: Mapping[tuple[int, int], Mapping[str, Any]] | None = None,
+    checkpoints: str | os.PathLike[str] | None = None,
     **config: Any,
 ) -> list[TrainingResult]:
     """Train the PSE and the dedicated teams, one task per scenario (§IV, A-080), with the vectorised
@@ -128,6 +135,10 @@ def train_scenarios(
     ``per_scenario`` maps a scenario (rooms, agents) to config keywords of its own, on top of ``config``
     (a training profile per scenario, :func:`refimpl.training_profiles.training_profile`, A-281).
 
+    ``checkpoints`` is a folder where each training keeps a checkpoint (``<scenario>-seed<seed>.npz``,
+    written every :data:`refimpl.fast.checkpoints.CHECKPOINT_SECONDS` and at the end) and resumes from the
+    one it finds there: a stopped run started again ends in the same bytes.
+
     ``progress`` is called with the work done so far, summed over the scenarios, in the budget's unit
     (at most ``budget × len(scenarios)``): after every episode batch of every scenario with the default
     pool, after every finished scenario with another executor.
@@ -137,7 +148,11 @@ def train_scenarios(
         TrainingConfig(n_rooms=n, n_agents=r, transitions=budget, **(config | dict(own.get((n, r), {}))))
         for n, r in scenarios
     ]
-    tasks = [(c, seed, index) for index, c in enumerate(configs)]
+    folder = None if checkpoints is None else Path(checkpoints)
+    tasks: list[_Task] = [
+        (c, seed, k, None if folder is None else Checkpointing(folder / _checkpoint_name(c, seed)))
+        for k, c in enumerate(configs)
+    ]
     order = sorted(range(len(tasks)), key=lambda k: (-_replay_work(configs[k]), configs[k].n_agents, k))
     if not tasks:
         return []
@@ -156,6 +171,10 @@ def train_scenarios(
     return _train_in_pool(tasks, order, progress)
 
 
+def _checkpoint_name(config: TrainingConfig, seed: int) -> str:
+    return f"{scenario_label(config.n_rooms, config.n_agents)}-seed{seed}.npz"
+
+
 def _checked_per_scenario(per_scenario: Any) -> Mapping[tuple[int, int], Mapping[str, Any]]:
     if per_scenario is None:
         return {}
@@ -172,7 +191,7 @@ def _checked_per_scenario(per_scenario: Any) -> Mapping[tuple[int, int], Mapping
 
 
 def _train_in_pool(
-    tasks: list[tuple[TrainingConfig, int, int]], order: list[int], progress: Callable[[int], None] | None
+    tasks: list[_Task], order: list[int], progress: Callable[[int], None] | None
 ) -> list[TrainingResult]:
     """:func:`train_scenarios` on a process pool of its own, its workers reporting every episode batch."""
     done = [0] * len(tasks)

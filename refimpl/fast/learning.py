@@ -18,6 +18,8 @@ built here and valid by construction, so the unchecked kernels are called direct
 
 from __future__ import annotations
 
+import os
+import time
 from collections.abc import Callable
 
 import numpy as np
@@ -27,6 +29,7 @@ from ..firesearch import END
 from ..learning import Learners, TrainingConfig, TrainingResult, memory_capacity
 from ..products import Factor, matmul, split_columns
 from ..qnet import Adam, QNetwork
+from .checkpoints import Checkpointing, capture, resume
 from .kernels import (
     belief_update_rows,
     input_vector_rows,
@@ -397,22 +400,36 @@ def _take(learners: Learners, group: _Group, memories: _Memories) -> bool:
 
 
 def train_batched(
-    config: TrainingConfig, seed: int, *, progress: Callable[[int], None] | None = None
+    config: TrainingConfig,
+    seed: int,
+    *,
+    progress: Callable[[int], None] | None = None,
+    checkpoint: Checkpointing | None = None,
 ) -> TrainingResult:
     """:func:`refimpl.learning.train`, vectorised over the episodes between two replays; same result.
 
     ``progress`` is called with the number of transitions done after each group of ``replay_every``
-    episodes (an episode batch).
+    episodes (an episode batch). With ``checkpoint`` the run's state is written to its file between
+    batches (:class:`refimpl.fast.checkpoints.Checkpointing`), and a run that finds the file there resumes
+    from it: the result is the same bytes as an uninterrupted run's.
     """
     learners = Learners.start(config, seed)
     team = _Team(learners.networks, learners.optimizers[0])
     memories = _Memories(config.n_agents, memory_capacity(config), learners.networks[0].n_inputs)
+    if checkpoint is not None and os.path.lexists(checkpoint.path):
+        resume(checkpoint.path, learners, team, memories)
+    written = time.monotonic()
     while learners.within_budget:
         group = _Group(learners, learners.episode_generators(config.replay_every))
         _play_group(group, team, learners.epsilon, config)
         if _take(learners, group, memories):
             _replay(team, memories, config, learners.replay_rng)
             learners.decay()
+        if checkpoint is not None and (
+            not learners.within_budget or time.monotonic() - written >= checkpoint.every
+        ):
+            capture(learners, team, memories).save(checkpoint.path, config, seed)
+            written = time.monotonic()
         if progress is not None:
             progress(learners.transitions)
     return learners.result()

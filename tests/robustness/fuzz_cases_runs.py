@@ -34,6 +34,7 @@ from refimpl import (
     training_seeds,
 )
 from refimpl.baselines import Greedy
+from refimpl.fast import checkpoints as fast_checkpoints
 from refimpl.firesearch import END, FireSearch
 from refimpl.learning import TrainingConfig, TrainingResult
 from refimpl.options import MissionOptions
@@ -94,6 +95,11 @@ CASES["evaluate_batched"] = Case(
 CASES["train_batched"] = Case(
     fast.train_batched,
     lambda: {"config": TrainingConfig(**TINY_TRAINING), "seed": 0, "progress": None},
+)
+CASES["Checkpointing"] = Case(
+    fast_checkpoints.Checkpointing,
+    lambda: {"path": STORE / "run.npz", "every": 60.0},
+    paths=frozenset({"path"}),
 )
 CASES["load_policies"] = Case(
     policy_store.load_policies, lambda: {"directory": STORE}, paths=frozenset({"directory"})

@@ -57,6 +57,12 @@ EXEMPT = {
     "PolicyError": "an exception class",
     "DecisionRule": "a typing Protocol, not callable code",
     "Learners": "the state of one training run, built only by train() and train_batched(), both fuzzed",
+    "TrainingState": "a training twin's state, made by capture(); its reader is driven with damaged and "
+    "hostile files by test_training_checkpoints.py",
+    "capture": "reads the training twin's own objects between two batches: through train_batched with a "
+    "checkpoint, test_training_checkpoints.py",
+    "resume": "puts a checked checkpoint into a training twin's fresh objects: damaged checkpoints in "
+    "test_training_checkpoints.py",
     "ReplayMemory": "part of a training run's state, built only by train(), fuzzed",
     "q_target": "a training kernel fed only by train() with checked arrays; train is fuzzed",
     "decide": "mission plumbing exported for the twin (issue 13 §2 stops exporting it)",

@@ -1,0 +1,185 @@
+"""Checkpoints of the training twin (refimpl.fast.checkpoints): a run stopped between episode batches and
+started again from its checkpoint ends in the same bytes as a run that never stopped; a checkpoint of
+another training, or a file that is not one, is refused with its rule."""
+
+import io
+import json
+import os
+
+import numpy as np
+import pytest
+
+from refimpl.cli import main
+from refimpl.fast.checkpoints import Checkpointing, TrainingState
+from refimpl.fast.learning import train_batched
+from refimpl.learning import COMPANION_REPLAY, TrainingConfig
+from refimpl.policy_store import load_policies
+
+RING = TrainingConfig(n_rooms=5, n_agents=3, transitions=1_500, hidden=(8,), batch_size=8, memory_size=60)
+HISTORY = TrainingConfig(
+    n_rooms=4, n_agents=2, transitions=900, hidden=(8,), next_state="own", end_target="reward",
+    **(COMPANION_REPLAY | {"batch_size": 16, "updates_per_replay": 3}),
+)  # fmt: skip
+EPISODES = TrainingConfig(n_rooms=6, n_agents=2, transitions=None, episodes=75, hidden=(8,), batch_size=8)
+
+
+class _StopError(Exception):
+    pass
+
+
+def _stopped_after(batches):
+    seen = []
+
+    def progress(transitions):
+        seen.append(transitions)
+        if len(seen) == batches:
+            raise _StopError
+
+    return progress
+
+
+def _same(one, other):
+    assert [n.to_bytes() for n in one.networks] == [n.to_bytes() for n in other.networks]
+    assert one.episode_rewards.tobytes() == other.episode_rewards.tobytes()
+    assert one.transitions == other.transitions
+
+
+@pytest.mark.parametrize("config", [RING, HISTORY, EPISODES], ids=["ring", "history", "episodes"])
+def test_a_run_stopped_and_resumed_twice_ends_in_the_same_bytes(tmp_path, config):
+    whole = train_batched(config, 4)
+    checkpoint = Checkpointing(tmp_path / "run.npz", every=0)
+    for batches in (2, 3):  # stopped after its 2nd batch, then 3 batches after the resume
+        with pytest.raises(_StopError):
+            train_batched(config, 4, progress=_stopped_after(batches), checkpoint=checkpoint)
+    resumed = train_batched(config, 4, checkpoint=checkpoint)
+    assert resumed.episodes > 5 * config.replay_every  # the stops fell inside the run
+    _same(resumed, whole)
+
+
+def test_a_finished_checkpoint_gives_the_result_without_training(tmp_path):
+    checkpoint = Checkpointing(tmp_path / "run.npz", every=3600)
+    seen = []
+    first = train_batched(RING, 1, progress=lambda t: seen.append(os.path.exists(checkpoint.path)),
+                          checkpoint=checkpoint)  # fmt: skip
+    assert seen[0] is False and seen[-1] is True  # not written before an hour passed; written at the end
+    again = []
+    _same(train_batched(RING, 1, progress=again.append, checkpoint=checkpoint), first)
+    assert again == []  # nothing left to play
+
+
+def test_a_checkpoint_of_another_training_or_seed_is_refused(tmp_path):
+    checkpoint = Checkpointing(tmp_path / "run.npz", every=0)
+    with pytest.raises(_StopError):
+        train_batched(RING, 1, progress=_stopped_after(1), checkpoint=checkpoint)
+    other = TrainingConfig(**(RING.to_dict() | {"hidden": (8,), "gamma": 0.05}))
+    with pytest.raises(
+        ValueError, match=r"checkpoint=.*run\.npz.*another training \(gamma: 0\.001, not 0\.05\)"
+    ):
+        train_batched(other, 1, checkpoint=checkpoint)
+    with pytest.raises(ValueError, match=r"checkpoint=.*training seed 1, not 2"):
+        train_batched(RING, 2, checkpoint=checkpoint)
+
+
+def _rewritten(path, **changes):
+    with np.load(path, allow_pickle=False) as archive:
+        arrays = {name: archive[name] for name in archive.files}
+    header = json.loads(arrays["header"].tobytes())
+    for name, value in changes.items():
+        if name in header:
+            header[name] = value
+        elif value is None:
+            del arrays[name]
+        else:
+            arrays[name] = value
+    arrays["header"] = np.frombuffer(json.dumps(header).encode(), dtype=np.uint8)
+    buffer = io.BytesIO()
+    np.savez(buffer, **arrays)
+    path.write_bytes(buffer.getvalue())
+
+
+@pytest.mark.parametrize(
+    ("changes", "rule"),
+    [
+        ({"format": "other/1"}, r"its format must be 'refimpl-training-checkpoint/1'"),
+        ({"theta": np.zeros((3, 5))}, r"its parameters and moments must have the shape"),
+        ({"theta": np.full((3, 5), np.nan)}, r"its array 'theta' must be finite"),
+        ({"actions": np.zeros((3, 60))}, r"its array 'actions' must be int64 with 2 dimensions"),
+        ({"memory_cursor": np.array([60, 0, 0])}, r"its memories do not fit this training's replay memory"),
+        (
+            {"memory_size": np.array([-1, 0, 0])},
+            r"its Adam steps, memory sizes and cursors must be 3 counts >= 0 each",
+        ),
+        ({"rewards": None}, r"its array 'rewards' must be float64"),
+        ({"extra": np.zeros(2)}, r"holds the arrays"),
+        ({"spawned": 1}, r"it books 10 episodes but spawned 1 episode generators"),
+        ({"transitions": -3}, r"its transitions must be an integer >= 0"),
+        ({"epsilon": "0x1.8p+1"}, r"its epsilon must lie in \[0, 1\]"),
+        ({"epsilon": 0.5}, r"its epsilon must be a float in hex notation"),
+        ({"replay_rng": {"bit_generator": "MT19937"}}, r"its replay generator must be a PCG64 state"),
+        (
+            {"replay_rng": {"bit_generator": "PCG64", "state": 3}},
+            r"its replay generator must be a PCG64 state",
+        ),
+        ({"replay_rng": [1]}, r"its replay generator's state must be a JSON object"),
+    ],
+    ids=lambda value: str(value)[:40],
+)
+def test_a_damaged_checkpoint_is_refused_with_its_rule(tmp_path, changes, rule):
+    checkpoint = Checkpointing(tmp_path / "run.npz", every=0)
+    with pytest.raises(_StopError):
+        train_batched(RING, 1, progress=_stopped_after(1), checkpoint=checkpoint)
+    _rewritten(checkpoint.path, **changes)
+    with pytest.raises(ValueError, match=rf"checkpoint='.*run\.npz': {rule}"):
+        train_batched(RING, 1, checkpoint=checkpoint)
+
+
+@pytest.mark.parametrize(
+    ("content", "rule"),
+    [
+        (b"not a zip file", r"is not a training checkpoint"),
+        (None, r"is not a training checkpoint"),  # an object array: never unpickled
+        (b"", r"is not a training checkpoint"),
+    ],
+)
+def test_a_file_that_is_no_checkpoint_is_refused_unread(tmp_path, content, rule):
+    path = tmp_path / "run.npz"
+    if content is None:
+        buffer = io.BytesIO()
+        np.savez(buffer, header=np.array([{"format": "x"}], dtype=object))
+        content = buffer.getvalue()
+    path.write_bytes(content)
+    with pytest.raises(ValueError, match=rf"checkpoint='.*run\.npz': {rule}"):
+        TrainingState.load(path, RING, 1)
+
+
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="needs os.mkfifo")
+def test_a_fifo_in_place_of_a_checkpoint_is_refused_without_blocking(tmp_path):
+    os.mkfifo(tmp_path / "run.npz")
+    with pytest.raises(ValueError, match=r"checkpoint=.*FIFO"):
+        train_batched(RING, 1, checkpoint=Checkpointing(tmp_path / "run.npz"))
+
+
+def test_checkpointing_checks_its_arguments():
+    with pytest.raises(TypeError, match=r"path=3: must be a path"):
+        Checkpointing(3)
+    with pytest.raises(ValueError, match=r"every=-1: must be a number of seconds >= 0"):
+        Checkpointing("run.npz", every=-1)
+    with pytest.raises(ValueError, match=r"every=nan"):
+        Checkpointing("run.npz", every=float("nan"))
+    with pytest.raises(TypeError, match=r"every='60': must be a number of seconds"):
+        Checkpointing("run.npz", every="60")
+
+
+def test_train_resumes_from_its_checkpoints_folder(tmp_path, capsys):
+    flags = ["train", "--episodes", "20", "--checkpoints", str(tmp_path / "checkpoints")]
+    assert main([*flags, "--out", str(tmp_path / "whole")]) == 0
+    names = sorted(p.name for p in (tmp_path / "checkpoints").iterdir())
+    assert names == ["10Lx3A-seed0.npz", "18Lx5A-seed0.npz", "20Lx6A-seed0.npz", "25Lx8A-seed0.npz"]
+    assert main([*flags, "--out", str(tmp_path / "again")]) == 0  # every training resumes finished
+    whole, again = load_policies(tmp_path / "whole"), load_policies(tmp_path / "again")
+    for label, policy in whole.items():
+        assert [n.to_bytes() for n in policy.networks] == [n.to_bytes() for n in again[label].networks]
+    (tmp_path / "file").write_bytes(b"")
+    assert main(["train", "--episodes", "20", "--checkpoints", str(tmp_path / "file"),
+                 "--out", str(tmp_path / "third")]) == 2  # fmt: skip
+    assert "--checkpoints=" in capsys.readouterr().err
