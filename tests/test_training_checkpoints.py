@@ -5,6 +5,10 @@ another training, or a file that is not one, is refused with its rule."""
 import io
 import json
 import os
+import signal
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -183,3 +187,37 @@ def test_train_resumes_from_its_checkpoints_folder(tmp_path, capsys):
     assert main(["train", "--episodes", "20", "--checkpoints", str(tmp_path / "file"),
                  "--out", str(tmp_path / "third")]) == 2  # fmt: skip
     assert "--checkpoints=" in capsys.readouterr().err
+
+
+KILLED_CHILD = """
+import sys
+from refimpl.fast.checkpoints import Checkpointing
+from refimpl.fast.learning import train_batched
+from refimpl.learning import COMPANION_REPLAY, TrainingConfig
+config = TrainingConfig(n_rooms=4, n_agents=2, transitions=3_000, hidden=(8,), next_state="own",
+                        **(COMPANION_REPLAY | {"batch_size": 16, "updates_per_replay": 20}))
+train_batched(config, 5, checkpoint=Checkpointing(sys.argv[1], every=0),
+              progress=lambda done: print(done, flush=True))
+"""
+
+
+def test_a_training_killed_at_any_moment_resumes_to_the_same_bytes(tmp_path):
+    """Real processes killed (SIGKILL) at moments spread over the run: each start resumes from the last
+    whole checkpoint (a write is a rename into place), and the run ends in the bytes of one that never
+    stopped."""
+    config = TrainingConfig(n_rooms=4, n_agents=2, transitions=3_000, hidden=(8,), next_state="own",
+                            **(COMPANION_REPLAY | {"batch_size": 16, "updates_per_replay": 20}))  # fmt: skip
+    whole = train_batched(config, 5)
+    path, killed = tmp_path / "run.npz", 0
+    env = os.environ | {"PYTHONPATH": str(Path(__file__).resolve().parents[1])}
+    for batches in (1, 3, 2, 4, 1):  # killed once this many more batches are reported
+        child = subprocess.Popen([sys.executable, "-c", KILLED_CHILD, str(path)], env=env,
+                                 stdout=subprocess.PIPE, text=True)  # fmt: skip
+        for _ in range(batches):
+            if not child.stdout.readline():
+                break
+        child.send_signal(signal.SIGKILL)
+        killed += child.wait() == -signal.SIGKILL
+        child.stdout.close()
+    assert killed >= 3  # most starts died mid-run
+    _same(train_batched(config, 5, checkpoint=Checkpointing(path, every=0)), whole)
