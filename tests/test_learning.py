@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from refimpl.fast.learning import train_batched
 from refimpl.firesearch import FireSearch
 from refimpl.learning import Learners, ReplayMemory, TrainingConfig, q_target, train
 from refimpl.training_config import DEFAULT_TRANSITIONS
@@ -52,8 +53,9 @@ def test_training_shapes_and_progress():
 
 
 def test_training_improves_the_reward():
+    """Run by the twin, which gives train's bytes (tests/test_fast_learning.py) in about half the time."""
     config = TrainingConfig(n_rooms=10, n_agents=3, transitions=20_000, hidden=(32, 32))
-    rewards = train(config, seed=0).episode_rewards
+    rewards = train_batched(config, seed=0).episode_rewards
     quarter = rewards.size // 4
     assert rewards[-quarter:].mean() > rewards[:quarter].mean() + 500
 

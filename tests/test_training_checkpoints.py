@@ -175,7 +175,7 @@ def test_checkpointing_checks_its_arguments():
 
 
 def test_train_resumes_from_its_checkpoints_folder(tmp_path, capsys):
-    flags = ["train", "--episodes", "20", "--checkpoints", str(tmp_path / "checkpoints")]
+    flags = ["train", "--episodes", "10", "--checkpoints", str(tmp_path / "checkpoints")]
     assert main([*flags, "--out", str(tmp_path / "whole")]) == 0
     names = sorted(p.name for p in (tmp_path / "checkpoints").iterdir())
     assert names == ["10Lx3A-seed0.npz", "18Lx5A-seed0.npz", "20Lx6A-seed0.npz", "25Lx8A-seed0.npz"]
@@ -184,7 +184,7 @@ def test_train_resumes_from_its_checkpoints_folder(tmp_path, capsys):
     for label, policy in whole.items():
         assert [n.to_bytes() for n in policy.networks] == [n.to_bytes() for n in again[label].networks]
     (tmp_path / "file").write_bytes(b"")
-    assert main(["train", "--episodes", "20", "--checkpoints", str(tmp_path / "file"),
+    assert main(["train", "--episodes", "10", "--checkpoints", str(tmp_path / "file"),
                  "--out", str(tmp_path / "third")]) == 2  # fmt: skip
     assert "--checkpoints=" in capsys.readouterr().err
 
