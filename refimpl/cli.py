@@ -157,6 +157,7 @@ def _train(args: argparse.Namespace, folder: Path, shown: Path) -> None:
     for rooms, agents in SCENARIOS:  # every config checked before the banner: one line for a bad one
         TrainingConfig(n_rooms=rooms, n_agents=agents, transitions=None if options else budget,
                        **options, **readings[rooms, agents])  # fmt: skip
+    checkpoints = _checkpoint_folder(getattr(args, "checkpoints", None), folder, shown)
     print(
         f"training {len(SCENARIOS)} scenarios, {budget:,} {unit} each, seed {args.seed} -> "
         f"{printable(shown)}",
@@ -169,19 +170,26 @@ def _train(args: argparse.Namespace, folder: Path, shown: Path) -> None:
             args.seed,
             progress=lambda done: bar.update(done - bar.n),
             per_scenario=readings,
-            checkpoints=_checkpoint_folder(getattr(args, "checkpoints", None)),
+            checkpoints=checkpoints,
             **options,
         )
     save_policies(results, folder, force=args.force)
     print(f"trained in {time.perf_counter() - started:.0f} s", file=sys.stderr)
 
 
-def _checkpoint_folder(folder: Path | None) -> Path | None:
-    """``--checkpoints``: created when missing; refused when it names something that is not a folder."""
+def _checkpoint_folder(folder: Path | None, policy_set: Path, shown: Path) -> Path | None:
+    """``--checkpoints``: created when missing; refused when it is not a folder or lies in the policy
+    set's folder (which holds the set alone), before any training."""
     if folder is None:
         return None
     if folder.exists() and not folder.is_dir():
         raise CliError(f"--checkpoints={printable(folder)!r}: must be a folder, not a file")
+    inside, target = folder.resolve(), policy_set.resolve()
+    if inside == target or target in inside.parents:
+        raise CliError(
+            f"--checkpoints={printable(folder)!r}: must lie outside the policy set's folder "
+            f"{printable(shown)!r}, which holds the set alone"
+        )
     folder.mkdir(parents=True, exist_ok=True)
     return folder
 

@@ -187,6 +187,11 @@ def test_train_resumes_from_its_checkpoints_folder(tmp_path, capsys):
     assert main(["train", "--episodes", "10", "--checkpoints", str(tmp_path / "file"),
                  "--out", str(tmp_path / "third")]) == 2  # fmt: skip
     assert "--checkpoints=" in capsys.readouterr().err
+    for inside in ("fourth", "fourth/checkpoints"):  # refused before training, not at the save
+        assert main(["train", "--episodes", "10", "--checkpoints", str(tmp_path / inside),
+                     "--out", str(tmp_path / "fourth")]) == 2  # fmt: skip
+        err = capsys.readouterr().err
+        assert "must lie outside the policy set's folder" in err and "training 4 scenarios" not in err
 
 
 KILLED_CHILD = """
