@@ -34,6 +34,7 @@ __all__ = [
     "encode_layers",
     "read_network_file",
     "read_npy",
+    "read_npz",
     "write_network_file",
 ]
 
@@ -106,7 +107,7 @@ def decode_layers(data: bytes, source: str) -> Layers:
     _check_bytes(data, source)
     if len(data) > MAX_FILE_BYTES:
         raise ValueError(f"{source}: larger than the limit of {MAX_FILE_BYTES:,} bytes for a network (A-150)")
-    arrays = _read_npz(data, source)
+    arrays = read_npz(data, source)
     for key in ("format_version", "layer_sizes", "activations"):
         if key not in arrays:
             raise ValueError(f"{source}: missing key {key!r}")
@@ -220,8 +221,13 @@ def _check_directory(data: bytes, source: str) -> None:
         )
 
 
-def _read_npz(data: bytes, source: str) -> dict[str, np.ndarray]:
-    """Every member of an ``.npz`` archive held in memory, each header checked before its data is read."""
+def read_npz(data: bytes, source: str, *, kinds: str = _NUMERIC_KINDS) -> dict[str, np.ndarray]:
+    """Every member of an ``.npz`` archive held in memory, each header checked before its data is read
+    (A-150): plain (uncompressed) ``.npy`` members of the numpy ``kinds`` (a network file's
+    ``activations`` are strings), nothing unpickled; every problem is ``ValueError(source: ...)``."""
+    _check_bytes(data, source)
+    if not isinstance(kinds, str):
+        fail("kinds", kinds, "must be a string of numpy dtype kinds", TypeError)
     if not data.startswith(b"PK"):
         if data.startswith(b"\x93NUMPY"):
             try:
@@ -257,9 +263,9 @@ def _read_npz(data: bytes, source: str) -> dict[str, np.ndarray]:
                 raise ValueError(
                     f"{source}: not a readable .npz archive ({type(exc).__name__}: {exc})"
                 ) from None
-            kinds = "SU" if key == "activations" else _NUMERIC_KINDS
             try:
-                arrays[key] = read_npy(content, f"member {info.filename!r}", kinds=kinds)
+                member = f"member {info.filename!r}"
+                arrays[key] = read_npy(content, member, kinds="SU" if key == "activations" else kinds)
             except ValueError as exc:
                 raise ValueError(f"{source}: not a readable .npz archive ({exc})") from None
     if (

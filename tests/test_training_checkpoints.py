@@ -113,6 +113,7 @@ def _rewritten(path, **changes):
             {"memory_size": np.array([-1, 0, 0])},
             r"its Adam steps, memory sizes and cursors must be 3 counts >= 0 each",
         ),
+        ({"actions": np.full((3, 60), 6)}, r"its memories' actions must lie in \[0, 6\)"),
         ({"rewards": None}, r"its array 'rewards' must be float64"),
         ({"extra": np.zeros(2)}, r"holds the arrays"),
         ({"spawned": 1}, r"it books 10 episodes but spawned 1 episode generators"),
@@ -140,16 +141,20 @@ def test_a_damaged_checkpoint_is_refused_with_its_rule(tmp_path, changes, rule):
 @pytest.mark.parametrize(
     ("content", "rule"),
     [
-        (b"not a zip file", r"is not a training checkpoint"),
-        (None, r"is not a training checkpoint"),  # an object array: never unpickled
-        (b"", r"is not a training checkpoint"),
+        (b"not a zip file", r"not a readable \.npz archive \(not a zip archive\)"),
+        (None, r"not a readable \.npz archive .*object arrays, which are refused"),  # never unpickled
+        (b"", r"not a readable \.npz archive"),
+        ("compressed", r"member 'header.npy' is compressed; refimpl writes uncompressed \.npz files"),
     ],
 )
 def test_a_file_that_is_no_checkpoint_is_refused_unread(tmp_path, content, rule):
     path = tmp_path / "run.npz"
-    if content is None:
+    if content is None or content == "compressed":
         buffer = io.BytesIO()
-        np.savez(buffer, header=np.array([{"format": "x"}], dtype=object))
+        if content is None:
+            np.savez(buffer, header=np.array([{"format": "x"}], dtype=object))
+        else:
+            np.savez_compressed(buffer, header=np.zeros(10**6, dtype=np.uint8))  # a small zip bomb
         content = buffer.getvalue()
     path.write_bytes(content)
     with pytest.raises(ValueError, match=rf"checkpoint='.*run\.npz': {rule}"):

@@ -4,9 +4,10 @@ ends in the same bytes as a run that never stopped.
 
 A checkpoint holds what the next batch reads: the stacked parameters, Adam moments and step counts, the
 replay memories, the episode rewards so far, ε, the transitions done, how many episode generators were
-spawned and the replay generator's state (A-083). It is a ``.npz`` of plain arrays (read with
-``allow_pickle=False``) and a JSON header naming the format, the training's config and its seed; a file
-written for another training, or not by refimpl, is refused with the rule it breaks.
+spawned and the replay generator's state (A-083). It is a ``.npz`` of plain arrays, read as a network
+file is (:func:`refimpl.network_file.read_npz`: headers first, nothing unpickled), with a JSON header
+naming the format, the training's config and its seed; a file written for another training, or not by
+refimpl, is refused with the rule it breaks.
 """
 
 from __future__ import annotations
@@ -14,7 +15,6 @@ from __future__ import annotations
 import io
 import json
 import os
-import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, NoReturn
@@ -23,6 +23,7 @@ import numpy as np
 
 from ..files import always, open_regular, write_file
 from ..learning import Learners
+from ..network_file import read_npz
 from ..training_config import TrainingConfig
 
 __all__ = ["CHECKPOINT_FORMAT", "CHECKPOINT_SECONDS", "Checkpointing", "TrainingState", "capture", "resume"]
@@ -108,11 +109,7 @@ class TrainingState:
         """The state in ``path``, refused unless it is a checkpoint of this config and seed, whole."""
         with open_regular(path, name="checkpoint") as handle:
             data = handle.read()
-        try:
-            with np.load(io.BytesIO(data), allow_pickle=False) as archive:
-                stored = {name: archive[name] for name in archive.files}
-        except (OSError, ValueError, zipfile.BadZipFile, EOFError) as error:
-            raise ValueError(f"checkpoint={str(path)!r}: is not a training checkpoint ({error})") from None
+        stored = read_npz(data, f"checkpoint={str(path)!r}", kinds="biuf")  # nothing unpickled
         header = _header(path, stored.pop("header", None))
         _same_training(path, header, config, seed)
         state = cls(
@@ -133,10 +130,12 @@ class TrainingState:
         n_inputs: int,
         capacity: int | None,
         replay_rng: np.random.Generator,
+        n_actions: int,
     ) -> None:
         """Refuse the state read from ``path`` unless it fits a run whose stacked parameters have ``shape``
         (agents, P), whose inputs have ``n_inputs`` entries, whose memories are rings of ``capacity`` (None:
-        the whole history, A-160) and whose replay generator is of ``replay_rng``'s kind."""
+        the whole history, A-160), whose replay generator is of ``replay_rng``'s kind and whose networks
+        have ``n_actions`` outputs."""
         m, rows = shape[0], self.inputs.shape[1]
         size, cursor = self.memory_size, self.memory_cursor
         rule = None
@@ -153,6 +152,8 @@ class TrainingState:
             or (capacity is not None and rows == capacity and (cursor < capacity).all())
         ):
             rule = "its memories do not fit this training's replay memory (A-160) and transitions"
+        elif ((self.actions < 0) | (self.actions >= n_actions)).any():
+            rule = f"its memories' actions must lie in [0, {n_actions})"
         elif self.rewards.size > self.spawned:
             rule = f"it books {self.rewards.size} episodes but spawned {self.spawned} episode generators"
         elif not _fits_generator(self.replay_rng, replay_rng):
@@ -200,7 +201,9 @@ def resume(path: Path, learners: Learners, team: Any, memories: Any) -> None:
     """Put the checkpoint ``path`` into a fresh run of the training twin (:func:`capture`'s objects), after
     checking that it was written for the same config and seed and fits the run."""
     state = TrainingState.load(path, learners.config, learners.seed)
-    state.check_fits(path, team.theta.shape, memories.inputs.shape[2], memories.capacity, learners.replay_rng)
+    n_actions = team.networks[0].n_outputs
+    shape, n_inputs = team.theta.shape, memories.inputs.shape[2]
+    state.check_fits(path, shape, n_inputs, memories.capacity, learners.replay_rng, n_actions)
     for name in ("theta", "moment1", "moment2"):
         getattr(team, name)[...] = getattr(state, name)
     team.steps = state.adam_steps.tolist()

@@ -147,6 +147,9 @@ CASES["evaluate_sweep"] = Case(
 )
 CASES["decode_layers"] = Case(network_file.decode_layers, lambda: {"data": net().to_bytes(), "source": "x"})
 CASES["read_npy"] = Case(network_file.read_npy, lambda: {"data": NPY, "source": "x", "kinds": "f"})
+CASES["read_npz"] = Case(
+    network_file.read_npz, lambda: {"data": net().to_bytes(), "source": "x", "kinds": "iuf"}
+)
 CASES["check_int"] = Case(
     lambda value: _validation.check_int("n", value, minimum=0, maximum=9), lambda: {"value": 3}
 )
