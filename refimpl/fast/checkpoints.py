@@ -25,6 +25,7 @@ from ..files import always, open_regular, write_file
 from ..learning import Learners
 from ..network_file import read_npz
 from ..training_config import TrainingConfig
+from .memories import StackedMemories
 
 __all__ = ["CHECKPOINT_FORMAT", "CHECKPOINT_SECONDS", "Checkpointing", "TrainingState", "capture", "resume"]
 
@@ -173,20 +174,20 @@ def _fits_generator(state: dict[str, Any], rng: np.random.Generator) -> bool:
     return True
 
 
-def capture(learners: Learners, team: Any, memories: Any) -> TrainingState:
+def capture(learners: Learners, team: Any, memories: StackedMemories) -> TrainingState:
     """The state of a run of the training twin (:mod:`refimpl.fast.learning`: its learners, stacked team
     and memories) between two episode batches."""
-    rows = memories.capacity if memories.capacity is not None else max(memories.size)
+    inputs, next_inputs, actions, rewards, ended = memories.in_use()
     return TrainingState(
         theta=team.theta,
         moment1=team.moment1,
         moment2=team.moment2,
         adam_steps=np.array(team.steps, dtype=np.int64),
-        inputs=memories.inputs[:, :rows],
-        next_inputs=memories.next_inputs[:, :rows],
-        actions=memories.actions[:, :rows],
-        memory_rewards=memories.rewards[:, :rows],
-        ended=memories.ended[:, :rows],
+        inputs=inputs,
+        next_inputs=next_inputs,
+        actions=actions,
+        memory_rewards=rewards,
+        ended=ended,
         memory_size=np.array(memories.size, dtype=np.int64),
         memory_cursor=np.array(memories.cursor, dtype=np.int64),
         rewards=np.array(learners.rewards, dtype=np.float64),
@@ -197,26 +198,16 @@ def capture(learners: Learners, team: Any, memories: Any) -> TrainingState:
     )
 
 
-def resume(path: Path, learners: Learners, team: Any, memories: Any) -> None:
+def resume(path: Path, learners: Learners, team: Any, memories: StackedMemories) -> None:
     """Put the checkpoint ``path`` into a fresh run of the training twin (:func:`capture`'s objects), after
     checking that it was written for the same config and seed and fits the run."""
     state = TrainingState.load(path, learners.config, learners.seed)
     n_actions = team.networks[0].n_outputs
     shape, n_inputs = team.theta.shape, memories.inputs.shape[2]
     state.check_fits(path, shape, n_inputs, memories.capacity, learners.replay_rng, n_actions)
-    for name in ("theta", "moment1", "moment2"):
-        getattr(team, name)[...] = getattr(state, name)
-    team.steps = state.adam_steps.tolist()
-    team._factors = None
-    for network in team.networks:
-        network._changed()
-    rows = state.inputs.shape[1]
-    if rows > memories.actions.shape[1]:
-        memories._grow(rows)
-    saved = (state.inputs, state.next_inputs, state.actions, state.memory_rewards, state.ended)
-    for name, array in zip(("inputs", "next_inputs", "actions", "rewards", "ended"), saved, strict=True):
-        getattr(memories, name)[:, :rows] = array
-    memories.size, memories.cursor = state.memory_size.tolist(), state.memory_cursor.tolist()
+    team.restore(state.theta, state.moment1, state.moment2, state.adam_steps.tolist())
+    columns = (state.inputs, state.next_inputs, state.actions, state.memory_rewards, state.ended)
+    memories.restore(columns, state.memory_size.tolist(), state.memory_cursor.tolist())
     learners.rewards = state.rewards.tolist()
     learners.epsilon, learners.transitions = state.epsilon, state.transitions
     seeds = learners.episode_seeds

@@ -37,6 +37,7 @@ from .kernels import (
     reward_rows,
     sample_observation_rows,
 )
+from .memories import StackedMemories
 
 __all__ = ["train_batched"]
 
@@ -90,6 +91,17 @@ class _Team:
         self.steps = [0] * m
         self._factors: list[Factor] | None = None
 
+    def restore(self, theta: np.ndarray, moment1: np.ndarray, moment2: np.ndarray, steps: list[int]) -> None:
+        """Take a checkpoint's parameters, Adam moments and step counts (:mod:`refimpl.fast.checkpoints`)."""
+        self.theta[...], self.moment1[...], self.moment2[...] = theta, moment1, moment2
+        self.steps = list(steps)
+        self._changed()
+
+    def _changed(self) -> None:
+        self._factors = None  # the parameters changed
+        for network in self.networks:
+            network._changed()
+
     def factors(self, agents: slice | None = None) -> list[Factor]:
         """Every layer's stacked ``W`` split for :func:`refimpl.products.matmul` (A-263), computed once per
         update; ``agents`` selects a slice of the team. Each agent's columns are split on their own, so a
@@ -140,9 +152,7 @@ class _Team:
             if depth > 0:
                 delta = matmul(delta, self.W[depth][agents].transpose(0, 2, 1))
                 delta *= a_prev > 0.0
-        self._factors = None  # the parameters change below
-        for network in self.networks:
-            network._changed()
+        self._changed()  # the parameters change below
         first = agents.start or 0
         self.steps[agents] = [self.steps[first] + 1] * len(self.steps[agents])
         correction1 = 1.0 - self.beta1 ** self.steps[first]
@@ -170,56 +180,6 @@ class _Team:
         theta -= work
 
 
-class _Memories:
-    """The agents' replay memories as stacked arrays, (m, capacity, …): rings of ``capacity`` entries, or
-    the whole history when ``capacity`` is None (growing); the content of each agent's
-    :class:`refimpl.learning.ReplayMemory`."""
-
-    def __init__(self, n_agents: int, capacity: int | None, n_inputs: int) -> None:
-        self.capacity, rows = capacity, capacity or 1024
-        self.inputs = np.zeros((n_agents, rows, n_inputs))
-        self.next_inputs = np.zeros((n_agents, rows, n_inputs))
-        self.actions = np.zeros((n_agents, rows), dtype=np.int64)
-        self.rewards = np.zeros((n_agents, rows))
-        self.ended = np.zeros((n_agents, rows), dtype=bool)
-        self.size = [0] * n_agents
-        self.cursor = [0] * n_agents
-
-    def _grow(self, rows: int) -> None:
-        for name in ("inputs", "next_inputs", "actions", "rewards", "ended"):
-            old = getattr(self, name)
-            new = np.zeros((old.shape[0], rows, *old.shape[2:]), dtype=old.dtype)
-            new[:, : old.shape[1]] = old
-            setattr(self, name, new)
-
-    def add(
-        self, j: int, x: np.ndarray, a: np.ndarray, r: np.ndarray, x_next: np.ndarray, e: np.ndarray
-    ) -> None:
-        """Add agent j's transitions in order, as that many ``ReplayMemory.add`` calls would."""
-        k, at = len(a), self.cursor[j]
-        if self.capacity is None:
-            if at + k > self.actions.shape[1]:
-                self._grow(max(2 * self.actions.shape[1], at + k))
-            positions: slice | np.ndarray = slice(at, at + k)
-            self.cursor[j] = self.size[j] = at + k
-        else:
-            keep = min(k, self.capacity)  # of more than a ring's worth, only the last ones remain
-            x, a, r, x_next, e = x[-keep:], a[-keep:], r[-keep:], x_next[-keep:], e[-keep:]
-            positions = (at + k - keep + np.arange(keep)) % self.capacity
-            self.cursor[j] = (at + k) % self.capacity
-            self.size[j] = min(self.size[j] + k, self.capacity)
-        self.inputs[j, positions], self.next_inputs[j, positions] = x, x_next
-        self.actions[j, positions], self.rewards[j, positions], self.ended[j, positions] = a, r, e
-
-    def gather(self, agents: np.ndarray, batch: np.ndarray) -> tuple[np.ndarray, ...]:
-        """Inputs, next inputs, actions, rewards and ended flags of ``batch`` (…, k, B) of ``agents`` (k,)."""
-        j = agents[:, None]
-        return tuple(
-            array[j, batch]
-            for array in (self.inputs, self.next_inputs, self.actions, self.rewards, self.ended)
-        )
-
-
 def _forward_with_next(
     team: _Team, agents: slice, x: np.ndarray, x_next: np.ndarray
 ) -> tuple[list[np.ndarray], np.ndarray, np.ndarray]:
@@ -244,7 +204,7 @@ def _targets(
     return targets
 
 
-def _replay(team: _Team, memories: _Memories, config: TrainingConfig, rng: np.random.Generator) -> None:
+def _replay(team: _Team, memories: StackedMemories, config: TrainingConfig, rng: np.random.Generator) -> None:
     """Every agent's replay (:func:`refimpl.learning._replay`), the agents stacked; the minibatches are
     drawn first, in the reference's order (agent by agent, step by step)."""
     m = len(team.networks)
@@ -371,7 +331,7 @@ def _play_group(group: _Group, team: _Team, epsilon: float, config: TrainingConf
         group.log.append((rows, x, a, r, x_next, ended))
 
 
-def _take(learners: Learners, group: _Group, memories: _Memories) -> bool:
+def _take(learners: Learners, group: _Group, memories: StackedMemories) -> bool:
     """Book the group's episodes while the budget lasts and store their transitions, episode by episode and
     step by step (the reference's order); True when a replay is due."""
     m = group.m
@@ -415,7 +375,7 @@ def train_batched(
     """
     learners = Learners.start(config, seed)
     team = _Team(learners.networks, learners.optimizers[0])
-    memories = _Memories(config.n_agents, memory_capacity(config), learners.networks[0].n_inputs)
+    memories = StackedMemories(config.n_agents, memory_capacity(config), learners.networks[0].n_inputs)
     if checkpoint is not None and os.path.lexists(checkpoint.path):
         resume(checkpoint.path, learners, team, memories)
     written = time.monotonic()

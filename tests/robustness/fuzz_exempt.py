@@ -57,6 +57,8 @@ EXEMPT = {
     "PolicyError": "an exception class",
     "DecisionRule": "a typing Protocol, not callable code",
     "Learners": "the state of one training run, built only by train() and train_batched(), both fuzzed",
+    "StackedMemories": "the training twin's replay memories, built only by train_batched (fuzzed) from a "
+    "checked config",
     "TrainingState": "a training twin's state, made by capture(); its reader is driven with damaged and "
     "hostile files by test_training_checkpoints.py",
     "capture": "reads the training twin's own objects between two batches: through train_batched with a "
