@@ -105,7 +105,8 @@ def check_probability_vector(name: str, value: Any, *, atol: float) -> np.ndarra
         fail(name, value, "must not be empty")
     if np.any(array < 0):
         fail(name, value, "entries must be >= 0")
-    total = float(array.sum())
+    with np.errstate(over="ignore"):  # entries near the float maximum sum to inf: refused below, no warning
+        total = float(array.sum())
     if abs(total - 1.0) > atol:
         fail(name, value, f"must sum to 1 within {atol:g}, sums to {total!r}")
     return array
