@@ -2,7 +2,9 @@
 
 Full run: ``python -m pytest benchmarks --benchmark-only``. Smoke run, seconds, every benchmark once on
 small sizes: ``python -m pytest benchmarks --benchmark-disable``. The plain ``python -m pytest`` does not
-collect this folder (``testpaths = ["tests"]``).
+collect this folder (``testpaths = ["tests"]``). The benchmarks run in one process: the ``-n auto`` of the
+test options gives them no xdist workers (timings of parallel workers would disturb each other, and
+pytest-benchmark switches itself off under xdist).
 """
 
 from __future__ import annotations
@@ -13,6 +15,11 @@ import pytest
 from refimpl.experiments import SCENARIOS
 from refimpl.policy_store import load_policies, scenario_label
 from refimpl.qnet import QNetwork
+
+
+def pytest_xdist_auto_num_workers(config: pytest.Config) -> int:
+    """``-n auto`` (pyproject's addopts) starts no worker for the benchmarks: they run in this process."""
+    return 0
 
 
 @pytest.fixture(scope="session")
