@@ -520,7 +520,7 @@ GOOD = FireSearch(10).initial_belief()
         (np.append(GOOD[:-1], np.nan), ValueError, r"belief=.*: must contain only finite numbers"),
         (np.r_[1.1, -0.1, GOOD[2:] * 0], ValueError, r"belief=.*: entries must be >= 0"),
         (GOOD * 2, ValueError, r"belief=.*: must sum to 1"),
-        (np.full(11, 1.7e308), ValueError, r"belief=.*: must sum to 1 .*, sums to inf"),  # no overflow warning
+        (np.full(11, 1.7e308), ValueError, r"belief=.*: must sum to 1 .*, sums to inf"),  # no warning
         ([[0.5, 0.5]], ValueError, r"belief=.*: must be 1-dimensional"),
         (["a"] * 11, TypeError, r"belief=.*: must be an array of real numbers"),
     ],
