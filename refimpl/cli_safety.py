@@ -28,6 +28,7 @@ from types import FrameType
 
 from .experiments import SCENARIOS
 from .files import PNG_MARK, is_marked_png, marked_png, open_regular, printable, write_file
+from .interrupts import catch
 from .policies import PolicyError
 
 __all__ = [
@@ -71,8 +72,8 @@ def _say(text: str) -> None:
 
 def guarded(run: Callable[[], int], *, debug: bool = False) -> int:
     """Run a command; turn every exception into one line on stderr and an exit status (A-154)."""
-    previous = signal.signal(signal.SIGTERM, _on_sigterm)
-    interrupt = signal.signal(signal.SIGINT, signal.default_int_handler)  # Ctrl-C: KeyboardInterrupt
+    previous = catch(signal.SIGTERM, _on_sigterm)  # an ignored signal stays ignored (A-154)
+    interrupt = catch(signal.SIGINT, signal.default_int_handler)  # Ctrl-C: KeyboardInterrupt
     try:
         return run()
     except KeyboardInterrupt:

@@ -8,9 +8,21 @@ import os
 import signal
 import sys
 import threading
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
+from types import FrameType
+from typing import Any
 
-__all__ = ["blocked", "exit_on_signals", "signals_deferred"]
+__all__ = ["blocked", "catch", "exit_on_signals", "signals_deferred"]
+
+
+def catch(number: int, handler: Callable[[int, FrameType | None], Any]) -> Any:
+    """Give the signal ``number`` to ``handler`` and return the handling before, unless the process was
+    started with the signal ignored: then it stays ignored (A-154). A shell without job control starts a
+    background job so, with Ctrl-C ignored, because the terminal's Ctrl-C is not meant for it."""
+    before = signal.getsignal(number)
+    if before != signal.SIG_IGN:
+        signal.signal(number, handler)
+    return before
 
 
 @contextlib.contextmanager
@@ -56,8 +68,8 @@ def exit_on_signals() -> None:
     once with one line, exit 130 or 143: nothing is written or started yet (A-262). The command's own
     run then takes the signals over (:func:`refimpl.cli_safety.guarded`)."""
     if threading.current_thread() is threading.main_thread():
-        signal.signal(signal.SIGINT, _exit_now)
-        signal.signal(signal.SIGTERM, _exit_now)
+        catch(signal.SIGINT, _exit_now)
+        catch(signal.SIGTERM, _exit_now)
 
 
 def _exit_now(number: int, frame: object) -> None:

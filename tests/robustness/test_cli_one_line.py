@@ -137,6 +137,37 @@ def test_a_signal_during_training_is_one_line_and_leaves_nothing(tmp_path, sig, 
     assert sorted(p.name for p in tmp_path.iterdir()) == []  # no set, no temporary folder, no lock
 
 
+def test_a_command_started_with_ctrl_c_ignored_keeps_it_ignored(tmp_path):
+    """A background job of a shell without job control starts with SIGINT ignored: the terminal's Ctrl-C
+    (to the whole process group) leaves its training running, and SIGTERM still ends it in one line."""
+    env = os.environ | {"PYTHONPATH": str(ROOT)}
+    out = str(tmp_path / "set")
+    command = [sys.executable, "-m", "refimpl.cli", "train", "--out", out, "--episodes", "100000"]
+    process = subprocess.Popen(
+        command,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+        start_new_session=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN),  # in the child, before exec
+    )
+    try:
+        assert process.stderr.readline().startswith("training 4 scenarios")
+        time.sleep(1.0)
+        os.killpg(process.pid, signal.SIGINT)
+        with pytest.raises(subprocess.TimeoutExpired):
+            process.wait(timeout=2.0)  # still training
+        process.send_signal(signal.SIGTERM)
+        _, err = process.communicate(timeout=60)
+    finally:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(process.pid, signal.SIGKILL)
+        process.wait()
+    assert process.returncode == 143, err
+    assert err.strip().splitlines()[-1] == "refimpl: terminated" and "interrupted" not in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
 def test_the_reproduce_figures_are_replaced_only_when_refimpl_wrote_them(tmp_path):
     pytest.importorskip("matplotlib")
     first = refimpl("reproduce", "--missions", 1, "--out", tmp_path)
