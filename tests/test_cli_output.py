@@ -75,6 +75,20 @@ def test_the_progress_lines_say_how_much_is_done():
     assert len(lines) == 10  # one per tenth crossed: 2, 3, 4, 5, 6, 7, 8, 9, 10, 11 of 11
 
 
+def test_a_long_run_says_how_far_it_is_at_least_every_ten_minutes_while_it_advances():
+    now = [0.0]
+    progress = _PlainProgress(1_000, "training", "transitions", clock=lambda: now[0])
+    with contextlib.redirect_stderr(io.StringIO()) as err:
+        for seconds, n in [(300, 5), (599, 5), (601, 5), (1300, 0), (1500, 0), (1700, 5), (1800, 90)]:
+            now[0] = seconds
+            progress.update(n)
+    assert err.getvalue().splitlines() == [
+        "training: 15 of 1,000 transitions done (1 %)",  # 601 s after the start, the first heartbeat
+        "training: 20 of 1,000 transitions done (2 %)",  # no line while nothing advanced (1300, 1500 s)
+        "training: 110 of 1,000 transitions done (11 %)",  # a tenth crossed, 100 s after the last line
+    ]
+
+
 def test_reproduce_json_labels_the_papers_figures(capsys, tmp_path):
     assert main(["reproduce", "--missions", "2", "--json", "--out", str(tmp_path)]) == 0
     run = json.loads(capsys.readouterr().out)
