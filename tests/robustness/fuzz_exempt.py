@@ -38,6 +38,7 @@ EXEMPT = {
     "signals_deferred": "a context manager of no argument: test_atomic_saves.py (saves killed mid-swap)",
     "blocked": "a context manager of signal numbers: test_shutdown.py (workers started under it)",
     "exit_on_signals": "installs the command line's start-up handlers: test_shutdown.py",
+    "catch": "installs a signal handler unless the signal is ignored: test_cli_one_line.py",
     "note": "a worker's progress report, refused outside a pool: test_sweeps.py",
     "pool_map": "the local pool: its failures and interrupts in test_sweeps.py and test_shutdown.py",
     "locked_target": "check_target's checks, fuzzed, then the lock: test_files_kept.py",
