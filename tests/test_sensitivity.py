@@ -169,7 +169,11 @@ def test_a_local_dask_cluster_gives_the_same_study(policies):
     kwargs = {"readings": ("reading",), "companion": False} | SMALL
     with (
         distributed.LocalCluster(
-            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+            n_workers=2,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},  # no port clash beside another test's
         ) as cluster,
         distributed.Client(cluster) as client,
     ):

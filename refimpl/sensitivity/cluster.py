@@ -65,7 +65,13 @@ def _dask_executor(scheduler: str | None, workers: int | None) -> Iterator[Execu
         # The resource tracker is started first: starting it unblocks Ctrl-C in the thread that does.
         with signals_deferred(), _quiet_resource_tracker(), blocked(signal.SIGINT):
             cluster = LocalCluster(
-                n_workers=workers, threads_per_worker=1, dashboard_address=None, silence_logs=logging.ERROR
+                n_workers=workers,
+                threads_per_worker=1,
+                dashboard_address=None,
+                # no dashboard; the scheduler's HTTP server on a free local port, not Dask's default 8787,
+                # which a second cluster on the machine would find taken and warn about on the terminal
+                scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
+                silence_logs=logging.ERROR,
             )
             client = Client(cluster)
         with _worker_deaths():

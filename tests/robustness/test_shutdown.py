@@ -156,6 +156,34 @@ def test_a_signal_stops_a_dask_local_cluster_in_one_line(tmp_path, delay, send, 
     check(stopped(process, send(process)), status, word)
 
 
+BUSY_PORT = textwrap.dedent(
+    """
+    import socket
+    from refimpl.sensitivity.cluster import dask_executor
+
+    taken = socket.socket()
+    try:
+        taken.bind(("127.0.0.1", 8787))  # Dask's default HTTP port, as another cluster holds it
+        taken.listen()
+    except OSError:
+        pass  # held already
+    with dask_executor("local", 1):
+        pass
+    print("done")
+    """
+)
+
+
+@pytest.mark.optional("dask")
+def test_a_local_cluster_beside_another_says_nothing_of_ports():
+    """Two studies on one machine: the second LocalCluster's HTTP server takes a free port without Dask's
+    "Port 8787 is already in use" warning on the terminal (the command's output stays its own lines)."""
+    done = subprocess.run(
+        [sys.executable, "-c", BUSY_PORT], capture_output=True, text=True, env=ENV, timeout=120, check=True
+    )
+    assert done.stdout.strip() == "done" and "already in use" not in done.stderr, done.stderr
+
+
 LAUNCHES = textwrap.dedent(
     """
     import signal
