@@ -14,8 +14,9 @@ import numpy as np
 import pytest
 
 from refimpl.cli import main
+from refimpl.fast import learning as fast_learning
 from refimpl.fast.checkpoints import Checkpointing, TrainingState
-from refimpl.fast.learning import train_batched
+from refimpl.fast.learning import _fingerprint, train_batched
 from refimpl.learning import COMPANION_REPLAY, TrainingConfig
 from refimpl.policy_store import load_policies
 
@@ -126,6 +127,12 @@ def _rewritten(path, **changes):
             r"its replay generator must be a PCG64 state",
         ),
         ({"replay_rng": [1]}, r"its replay generator's state must be a JSON object"),
+        (
+            {"numerics": "0123456789abcdef"},
+            r"was written by a refimpl that trains this config to other bytes \(numerics 0123456789abcdef, "
+            r"this refimpl's [0-9a-f]{16}\); resume it with the refimpl that wrote it, or remove it",
+        ),
+        ({"numerics": 7}, r"its numerics must be a fingerprint string, got 7"),
     ],
     ids=lambda value: str(value)[:40],
 )
@@ -136,6 +143,41 @@ def test_a_damaged_checkpoint_is_refused_with_its_rule(tmp_path, changes, rule):
     _rewritten(checkpoint.path, **changes)
     with pytest.raises(ValueError, match=rf"checkpoint='.*run\.npz': {rule}"):
         train_batched(RING, 1, checkpoint=checkpoint)
+
+
+def _header_of(path):
+    with np.load(path, allow_pickle=False) as archive:
+        return json.loads(archive["header"].tobytes())
+
+
+def test_a_checkpoint_names_its_arithmetic_and_one_from_before_the_fingerprint_still_resumes(tmp_path):
+    checkpoint = Checkpointing(tmp_path / "run.npz", every=0)
+    with pytest.raises(_StopError):
+        train_batched(HISTORY, 3, progress=_stopped_after(2), checkpoint=checkpoint)
+    assert _header_of(checkpoint.path)["numerics"] == _fingerprint(HISTORY, 3)
+    with np.load(checkpoint.path, allow_pickle=False) as archive:  # as refimpl wrote it before 2026-12-20
+        arrays = {name: archive[name] for name in archive.files}
+    header = _header_of(checkpoint.path)
+    del header["numerics"]
+    arrays["header"] = np.frombuffer(json.dumps(header).encode(), dtype=np.uint8)
+    buffer = io.BytesIO()
+    np.savez(buffer, **arrays)
+    checkpoint.path.write_bytes(buffer.getvalue())
+    _same(train_batched(HISTORY, 3, checkpoint=checkpoint), train_batched(HISTORY, 3))
+    assert _header_of(checkpoint.path)["numerics"] == _fingerprint(HISTORY, 3)  # named from the resume on
+
+
+def test_the_fingerprint_is_the_arithmetic_of_the_config_and_seed(monkeypatch):
+    first = _fingerprint(RING, 1)
+    assert len(first) == 16 and first == _fingerprint(RING, 1)
+    assert len({first, _fingerprint(RING, 2), _fingerprint(HISTORY, 1)}) == 3
+    shifted = TrainingConfig(**(RING.to_dict() | {"hidden": (8,), "alignment": "shifted"}))
+    assert _fingerprint(shifted, 1) != first  # a consensus reading the learners see
+    targets = fast_learning._targets
+    monkeypatch.setattr(fast_learning, "_targets", lambda *args: targets(*args) * (1 + 2**-40))
+    assert _fingerprint(RING, 1) != first  # the Q targets' last bits
+    monkeypatch.undo()
+    assert _fingerprint(RING, 1) == first
 
 
 @pytest.mark.parametrize(
@@ -202,7 +244,8 @@ def test_train_resumes_from_its_checkpoints_folder(tmp_path, capsys):
 KILLED_CHILD = """
 import sys
 from refimpl.fast.checkpoints import Checkpointing
-from refimpl.fast.learning import train_batched
+from refimpl.fast import learning as fast_learning
+from refimpl.fast.learning import _fingerprint, train_batched
 from refimpl.learning import COMPANION_REPLAY, TrainingConfig
 config = TrainingConfig(n_rooms=4, n_agents=2, transitions=3_000, hidden=(8,), next_state="own",
                         **(COMPANION_REPLAY | {"batch_size": 16, "updates_per_replay": 20}))

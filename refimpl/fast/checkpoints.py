@@ -6,8 +6,10 @@ A checkpoint holds what the next batch reads: the stacked parameters, Adam momen
 replay memories, the episode rewards so far, ε, the transitions done, how many episode generators were
 spawned and the replay generator's state (A-083). It is a ``.npz`` of plain arrays, read as a network
 file is (:func:`refimpl.network_file.read_npz`: headers first, nothing unpickled), with a JSON header
-naming the format, the training's config and its seed; a file written for another training, or not by
-refimpl, is refused with the rule it breaks.
+naming the format, the training's config, its seed and the fingerprint of the arithmetic that wrote it;
+a file written for another training, by a refimpl that trains the config to other bytes, or not by
+refimpl, is refused with the rule it breaks. (A checkpoint written before the fingerprint, which names
+none, is resumed as before.)
 """
 
 from __future__ import annotations
@@ -89,12 +91,14 @@ class TrainingState:
     spawned: int
     replay_rng: dict[str, Any]
 
-    def save(self, path: Path, config: TrainingConfig, seed: int) -> None:
-        """Write the state as ``path`` (replacing the previous checkpoint whole, never in part)."""
+    def save(self, path: Path, config: TrainingConfig, seed: int, numerics: str | None = None) -> None:
+        """Write the state as ``path`` (replacing the previous checkpoint whole, never in part), with the
+        fingerprint ``numerics`` of the arithmetic that trains it when given."""
         header = {
             "format": CHECKPOINT_FORMAT,
             "config": config.to_dict(),
             "seed": seed,
+            **({} if numerics is None else {"numerics": numerics}),
             "epsilon": self.epsilon.hex(),
             "transitions": self.transitions,
             "spawned": self.spawned,
@@ -106,13 +110,17 @@ class TrainingState:
         write_file(path, buffer.getvalue(), replace=always)
 
     @classmethod
-    def load(cls, path: Path, config: TrainingConfig, seed: int) -> TrainingState:
-        """The state in ``path``, refused unless it is a checkpoint of this config and seed, whole."""
+    def load(
+        cls, path: Path, config: TrainingConfig, seed: int, numerics: str | None = None
+    ) -> TrainingState:
+        """The state in ``path``, refused unless it is a checkpoint of this config and seed, whole, and —
+        when both name one — written by the arithmetic of the fingerprint ``numerics``."""
         with open_regular(path, name="checkpoint") as handle:
             data = handle.read()
         stored = read_npz(data, f"checkpoint={str(path)!r}", kinds="biuf")  # nothing unpickled
         header = _header(path, stored.pop("header", None))
         _same_training(path, header, config, seed)
+        _same_numerics(path, header.get("numerics", numerics), numerics)
         state = cls(
             **{name: _array(path, stored, name) for name in _ARRAYS},
             epsilon=_float_hex(path, header.get("epsilon")),
@@ -198,10 +206,13 @@ def capture(learners: Learners, team: Any, memories: StackedMemories) -> Trainin
     )
 
 
-def resume(path: Path, learners: Learners, team: Any, memories: StackedMemories) -> None:
+def resume(
+    path: Path, learners: Learners, team: Any, memories: StackedMemories, numerics: str | None = None
+) -> None:
     """Put the checkpoint ``path`` into a fresh run of the training twin (:func:`capture`'s objects), after
-    checking that it was written for the same config and seed and fits the run."""
-    state = TrainingState.load(path, learners.config, learners.seed)
+    checking that it was written for the same config and seed (by the arithmetic of the fingerprint
+    ``numerics``, when given) and fits the run."""
+    state = TrainingState.load(path, learners.config, learners.seed, numerics)
     n_actions = team.networks[0].n_outputs
     shape, n_inputs = team.theta.shape, memories.inputs.shape[2]
     state.check_fits(path, shape, n_inputs, memories.capacity, learners.replay_rng, n_actions)
@@ -253,6 +264,17 @@ def _same_training(path: Path, header: dict[str, Any], config: TrainingConfig, s
             )
     if header.get("seed") != seed:
         _refuse(path, f"was written for training seed {header.get('seed')!r}, not {seed}")
+
+
+def _same_numerics(path: Path, written: Any, wanted: str | None) -> None:
+    if written is not None and not isinstance(written, str):
+        _refuse(path, f"its numerics must be a fingerprint string, got {written!r}")
+    if wanted is not None and written != wanted:
+        _refuse(
+            path,
+            f"was written by a refimpl that trains this config to other bytes (numerics {written}, this "
+            f"refimpl's {wanted}); resume it with the refimpl that wrote it, or remove it to start again",
+        )
 
 
 def _array(path: Path, stored: dict[str, np.ndarray], name: str) -> np.ndarray:

@@ -18,6 +18,8 @@ built here and valid by construction, so the unchecked kernels are called direct
 
 from __future__ import annotations
 
+import dataclasses
+import hashlib
 import os
 import time
 from collections.abc import Callable
@@ -373,11 +375,12 @@ def train_batched(
     batches (:class:`refimpl.fast.checkpoints.Checkpointing`), and a run that finds the file there resumes
     from it: the result is the same bytes as an uninterrupted run's.
     """
+    fingerprint = None if checkpoint is None else _fingerprint(config, seed)
     learners = Learners.start(config, seed)
     team = _Team(learners.networks, learners.optimizers[0])
     memories = StackedMemories(config.n_agents, memory_capacity(config), learners.networks[0].n_inputs)
     if checkpoint is not None and os.path.lexists(checkpoint.path):
-        resume(checkpoint.path, learners, team, memories)
+        resume(checkpoint.path, learners, team, memories, fingerprint)
     written = time.monotonic()
     while learners.within_budget:
         group = _Group(learners, learners.episode_generators(config.replay_every))
@@ -388,8 +391,32 @@ def train_batched(
         if checkpoint is not None and (
             not learners.within_budget or time.monotonic() - written >= checkpoint.every
         ):
-            capture(learners, team, memories).save(checkpoint.path, config, seed)
+            capture(learners, team, memories).save(checkpoint.path, config, seed, fingerprint)
             written = time.monotonic()
         if progress is not None:
             progress(learners.transitions)
     return learners.result()
+
+
+def _fingerprint(config: TrainingConfig, seed: int) -> str:
+    """The arithmetic this refimpl trains ``config`` with, as 16 hex digits: the SHA-256 of the networks and
+    rewards of a probe of the same scenario, readings and seed — two episodes of at most 8 steps, a replay
+    of two steps on four samples after each. A checkpoint keeps it, and a refimpl whose probe gives other
+    bytes refuses to resume it. It sees a change of the products, networks, optimiser, episode loop or
+    readings; not one that shows only later in a long run."""
+    probe = dataclasses.replace(
+        config,
+        transitions=None,
+        episodes=2,
+        replay_every=1,
+        updates_per_replay=2,
+        batch_size=4,
+        memory_size=min(config.memory_size, 64),
+        max_steps=min(config.max_steps, 8),
+    )
+    result = train_batched(probe, seed)
+    digest = hashlib.sha256()
+    for network in result.networks:
+        digest.update(network.to_bytes())
+    digest.update(result.episode_rewards.astype(np.float64).tobytes())
+    return digest.hexdigest()[:16]
