@@ -133,6 +133,8 @@ def _rewritten(path, **changes):
             r"this refimpl's [0-9a-f]{16}\); resume it with the refimpl that wrote it, or remove it",
         ),
         ({"numerics": 7}, r"its numerics must be a fingerprint string, got 7"),
+        ({"cpu_seconds": -1.0}, r"its cpu_seconds must be a finite number >= 0, got -1\.0"),
+        ({"cpu_seconds": "9"}, r"its cpu_seconds must be a finite number >= 0, got '9'"),
     ],
     ids=lambda value: str(value)[:40],
 )
@@ -158,13 +160,32 @@ def test_a_checkpoint_names_its_arithmetic_and_one_from_before_the_fingerprint_s
     with np.load(checkpoint.path, allow_pickle=False) as archive:  # as refimpl wrote it before 2026-12-20
         arrays = {name: archive[name] for name in archive.files}
     header = _header_of(checkpoint.path)
-    del header["numerics"]
+    del header["numerics"], header["cpu_seconds"]
     arrays["header"] = np.frombuffer(json.dumps(header).encode(), dtype=np.uint8)
     buffer = io.BytesIO()
     np.savez(buffer, **arrays)
     checkpoint.path.write_bytes(buffer.getvalue())
     _same(train_batched(HISTORY, 3, checkpoint=checkpoint), train_batched(HISTORY, 3))
     assert _header_of(checkpoint.path)["numerics"] == _fingerprint(HISTORY, 3)  # named from the resume on
+    assert _header_of(checkpoint.path)["cpu_seconds"] > 0  # counted from the resume on
+
+
+def test_a_checkpoint_counts_the_cpu_time_of_its_training_across_resumes(tmp_path, monkeypatch):
+    clock = [100.0]
+
+    def process_time():  # one CPU second per call: the count does not depend on the machine's speed
+        clock[0] += 1.0
+        return clock[0]
+
+    monkeypatch.setattr(fast_learning.time, "process_time", process_time)
+    checkpoint = Checkpointing(tmp_path / "run.npz", every=0)
+    with pytest.raises(_StopError):
+        train_batched(RING, 1, progress=_stopped_after(2), checkpoint=checkpoint)
+    first = _header_of(checkpoint.path)["cpu_seconds"]
+    assert first >= 2.0  # the clock read at the start, then at two checkpoints
+    clock[0] = 0.0  # a new process: its own clock, from zero
+    train_batched(RING, 1, checkpoint=checkpoint)
+    assert _header_of(checkpoint.path)["cpu_seconds"] >= first + 2.0  # the resumed run adds its own time
 
 
 def test_the_fingerprint_is_the_arithmetic_of_the_config_and_seed(monkeypatch):

@@ -4,12 +4,13 @@ ends in the same bytes as a run that never stopped.
 
 A checkpoint holds what the next batch reads: the stacked parameters, Adam moments and step counts, the
 replay memories, the episode rewards so far, ε, the transitions done, how many episode generators were
-spawned and the replay generator's state (A-083). It is a ``.npz`` of plain arrays, read as a network
-file is (:func:`refimpl.network_file.read_npz`: headers first, nothing unpickled), with a JSON header
-naming the format, the training's config, its seed and the fingerprint of the arithmetic that wrote it;
-a file written for another training, by a refimpl that trains the config to other bytes, or not by
-refimpl, is refused with the rule it breaks. (A checkpoint written before the fingerprint, which names
-none, is resumed as before.)
+spawned and the replay generator's state (A-083), and the CPU seconds the training has taken so far,
+across resumes (a measurement: it leaves the training's bytes alone). It is a ``.npz`` of plain arrays,
+read as a network file is (:func:`refimpl.network_file.read_npz`: headers first, nothing unpickled), with
+a JSON header naming the format, the training's config, its seed and the fingerprint of the arithmetic
+that wrote it; a file written for another training, by a refimpl that trains the config to other bytes,
+or not by refimpl, is refused with the rule it breaks. (A checkpoint written before the fingerprint,
+which names none, is resumed as before.)
 """
 
 from __future__ import annotations
@@ -90,6 +91,7 @@ class TrainingState:
     transitions: int
     spawned: int
     replay_rng: dict[str, Any]
+    cpu_seconds: float = 0.0
 
     def save(self, path: Path, config: TrainingConfig, seed: int, numerics: str | None = None) -> None:
         """Write the state as ``path`` (replacing the previous checkpoint whole, never in part), with the
@@ -103,6 +105,7 @@ class TrainingState:
             "transitions": self.transitions,
             "spawned": self.spawned,
             "replay_rng": self.replay_rng,
+            "cpu_seconds": round(self.cpu_seconds, 3),
         }
         buffer = io.BytesIO()
         arrays = {name: getattr(self, name) for name in _ARRAYS}
@@ -127,6 +130,7 @@ class TrainingState:
             transitions=_count(path, header, "transitions"),
             spawned=_count(path, header, "spawned"),
             replay_rng=_generator_state(path, header.get("replay_rng")),
+            cpu_seconds=_seconds(path, header.get("cpu_seconds", 0.0)),  # none before 2026-12-20: 0
         )
         if set(stored) != set(_ARRAYS):
             _refuse(path, f"holds the arrays {sorted(stored)}, not {sorted(_ARRAYS)}")
@@ -182,9 +186,11 @@ def _fits_generator(state: dict[str, Any], rng: np.random.Generator) -> bool:
     return True
 
 
-def capture(learners: Learners, team: Any, memories: StackedMemories) -> TrainingState:
+def capture(
+    learners: Learners, team: Any, memories: StackedMemories, cpu_seconds: float = 0.0
+) -> TrainingState:
     """The state of a run of the training twin (:mod:`refimpl.fast.learning`: its learners, stacked team
-    and memories) between two episode batches."""
+    and memories) between two episode batches, which has taken ``cpu_seconds`` of CPU so far."""
     inputs, next_inputs, actions, rewards, ended = memories.in_use()
     return TrainingState(
         theta=team.theta,
@@ -203,15 +209,16 @@ def capture(learners: Learners, team: Any, memories: StackedMemories) -> Trainin
         transitions=learners.transitions,
         spawned=learners.episode_seeds.n_children_spawned,
         replay_rng=dict(learners.replay_rng.bit_generator.state),
+        cpu_seconds=cpu_seconds,
     )
 
 
 def resume(
     path: Path, learners: Learners, team: Any, memories: StackedMemories, numerics: str | None = None
-) -> None:
+) -> float:
     """Put the checkpoint ``path`` into a fresh run of the training twin (:func:`capture`'s objects), after
     checking that it was written for the same config and seed (by the arithmetic of the fingerprint
-    ``numerics``, when given) and fits the run."""
+    ``numerics``, when given) and fits the run; return the CPU seconds the training had taken."""
     state = TrainingState.load(path, learners.config, learners.seed, numerics)
     n_actions = team.networks[0].n_outputs
     shape, n_inputs = team.theta.shape, memories.inputs.shape[2]
@@ -226,6 +233,7 @@ def resume(
         seeds.entropy, spawn_key=seeds.spawn_key, pool_size=seeds.pool_size, n_children_spawned=state.spawned
     )
     learners.replay_rng.bit_generator.state = state.replay_rng
+    return state.cpu_seconds
 
 
 def _generator_state(path: Path, state: Any) -> dict[str, Any]:
@@ -295,6 +303,12 @@ def _float_hex(path: Path, value: Any) -> float:
     if not 0.0 <= number <= 1.0:
         _refuse(path, f"its epsilon must lie in [0, 1], got {number!r}")
     return number
+
+
+def _seconds(path: Path, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 <= value < float("inf"):
+        _refuse(path, f"its cpu_seconds must be a finite number >= 0, got {value!r}")
+    return float(value)
 
 
 def _count(path: Path, header: dict[str, Any], name: str) -> int:

@@ -375,12 +375,13 @@ def train_batched(
     batches (:class:`refimpl.fast.checkpoints.Checkpointing`), and a run that finds the file there resumes
     from it: the result is the same bytes as an uninterrupted run's.
     """
+    clock, spent = time.process_time(), 0.0  # the CPU time this run and the runs it resumes took
     fingerprint = None if checkpoint is None else _fingerprint(config, seed)
     learners = Learners.start(config, seed)
     team = _Team(learners.networks, learners.optimizers[0])
     memories = StackedMemories(config.n_agents, memory_capacity(config), learners.networks[0].n_inputs)
     if checkpoint is not None and os.path.lexists(checkpoint.path):
-        resume(checkpoint.path, learners, team, memories, fingerprint)
+        spent = resume(checkpoint.path, learners, team, memories, fingerprint)
     written = time.monotonic()
     while learners.within_budget:
         group = _Group(learners, learners.episode_generators(config.replay_every))
@@ -391,7 +392,8 @@ def train_batched(
         if checkpoint is not None and (
             not learners.within_budget or time.monotonic() - written >= checkpoint.every
         ):
-            capture(learners, team, memories).save(checkpoint.path, config, seed, fingerprint)
+            cpu_seconds = spent + time.process_time() - clock
+            capture(learners, team, memories, cpu_seconds).save(checkpoint.path, config, seed, fingerprint)
             written = time.monotonic()
         if progress is not None:
             progress(learners.transitions)
