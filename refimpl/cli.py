@@ -174,7 +174,12 @@ def _train(args: argparse.Namespace, folder: Path, shown: Path) -> None:
             **options,
         )
     save_policies(results, folder, force=args.force)
-    print(f"trained in {time.perf_counter() - started:.0f} s", file=sys.stderr)
+    cpu = sum(result.cpu_seconds for result in results)
+    resumed = " (summed across their resumes)" if checkpoints is not None else ""
+    print(
+        f"trained in {time.perf_counter() - started:.0f} s; the trainings took {cpu:,.0f} CPU-s{resumed}",
+        file=sys.stderr,
+    )
 
 
 def _checkpoint_folder(folder: Path | None, policy_set: Path, shown: Path) -> Path | None:

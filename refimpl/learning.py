@@ -25,6 +25,7 @@ parallel — and the same config and seed give byte-identical networks.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import cast
@@ -122,13 +123,15 @@ def q_target(
 
 @dataclass(frozen=True)
 class TrainingResult:
-    """The trained networks (one per agent) and the per-episode team reward (Fig. 2)."""
+    """The trained networks (one per agent) and the per-episode team reward (Fig. 2), with the CPU seconds
+    the training took (summed across the runs a checkpointed one resumed; a measurement, not compared)."""
 
     config: TrainingConfig
     seed: int
     networks: tuple[QNetwork, ...]
     episode_rewards: np.ndarray = field(repr=False)
     transitions: int
+    cpu_seconds: float = field(default=0.0, compare=False)
 
     @property
     def episodes(self) -> int:
@@ -305,8 +308,9 @@ class Learners:
             return len(self.rewards) < self.config.episodes
         return self.transitions < cast(int, self.config.transitions)  # one budget is set (__post_init__)
 
-    def result(self) -> TrainingResult:
-        return TrainingResult(self.config, self.seed, self.networks, np.array(self.rewards), self.transitions)
+    def result(self, cpu_seconds: float) -> TrainingResult:
+        rewards = np.array(self.rewards)
+        return TrainingResult(self.config, self.seed, self.networks, rewards, self.transitions, cpu_seconds)
 
 
 def memory_capacity(config: TrainingConfig) -> int | None:
@@ -323,6 +327,7 @@ def train(
     ``progress`` is called with the number of transitions done after each episode (for a progress bar).
     The same config and seed give byte-identical networks and rewards.
     """
+    clock = time.process_time()
     learners = Learners.start(config, seed)
     while learners.within_budget:
         (episode_rng,) = learners.episode_generators(1)
@@ -334,4 +339,4 @@ def train(
             learners.replay()
         if progress is not None:
             progress(learners.transitions)
-    return learners.result()
+    return learners.result(time.process_time() - clock)

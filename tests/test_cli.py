@@ -1,6 +1,7 @@
 """refimpl.cli: the commands, their help, their one-line errors, on a tiny trained policy set."""
 
 import json
+import re
 
 import pytest
 
@@ -76,6 +77,8 @@ def test_every_documented_budget_combination_trains_and_reproduces(tmp_path, cap
     wrote: each prints Table I and writes both figures (issue 12: an episode budget crashed Fig. 2)."""
     trained = tmp_path / "set"
     assert main(["train", "--out", str(trained), *budget]) == 0
+    last = capsys.readouterr().err.splitlines()[-1]
+    assert re.fullmatch(r"trained in \d+ s; the trainings took [\d,]+ CPU-s", last), last
     assert main(["reproduce", "--train", "--out", str(tmp_path / "r"), "--missions", "1", *budget]) == 0
     assert (
         main(["reproduce", "--weights", str(trained), "--missions", "1", "--out", str(tmp_path / "w")]) == 0

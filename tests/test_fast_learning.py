@@ -2,6 +2,7 @@
 
 import pytest
 
+from refimpl.fast.checkpoints import Checkpointing
 from refimpl.fast.learning import train_batched
 from refimpl.learning import MODEL_READINGS, TrainingConfig, train
 
@@ -22,11 +23,19 @@ def test_twin_equals_reference(config):
     assert twin.transitions == reference.transitions
 
 
-def test_twin_rejects_bad_arguments():
-    with pytest.raises(TypeError, match=r"config=.*TrainingConfig"):
-        train_batched(None, 0)
-    with pytest.raises(ValueError, match=r"seed=-2"):
-        train_batched(TrainingConfig(), -2)
+def test_twin_rejects_bad_arguments(tmp_path):
+    checkpoint = Checkpointing(tmp_path / "run.npz")
+    for options in ({}, {"checkpoint": checkpoint}):
+        with pytest.raises(TypeError, match=r"config=.*TrainingConfig"):
+            train_batched(None, 0, **options)
+        with pytest.raises(ValueError, match=r"seed=-2"):
+            train_batched(TrainingConfig(), -2, **options)
+
+
+def test_both_trainers_state_their_cpu_time():
+    config = TrainingConfig(n_rooms=4, n_agents=2, transitions=600, hidden=(8,), batch_size=16)
+    reference, twin = train(config, 3), train_batched(config, 3)
+    assert reference.cpu_seconds > 0 and twin.cpu_seconds > 0
 
 
 def test_twin_with_an_episode_budget():

@@ -245,6 +245,7 @@ def test_checkpointing_checks_its_arguments():
 def test_train_resumes_from_its_checkpoints_folder(tmp_path, capsys):
     flags = ["train", "--episodes", "10", "--checkpoints", str(tmp_path / "checkpoints")]
     assert main([*flags, "--out", str(tmp_path / "whole")]) == 0
+    assert "CPU-s (summed across their resumes)" in capsys.readouterr().err.splitlines()[-1]
     names = sorted(p.name for p in (tmp_path / "checkpoints").iterdir())
     assert names == ["10Lx3A-seed0.npz", "18Lx5A-seed0.npz", "20Lx6A-seed0.npz", "25Lx8A-seed0.npz"]
     assert main([*flags, "--out", str(tmp_path / "again")]) == 0  # every training resumes finished
@@ -265,8 +266,7 @@ def test_train_resumes_from_its_checkpoints_folder(tmp_path, capsys):
 KILLED_CHILD = """
 import sys
 from refimpl.fast.checkpoints import Checkpointing
-from refimpl.fast import learning as fast_learning
-from refimpl.fast.learning import _fingerprint, train_batched
+from refimpl.fast.learning import train_batched
 from refimpl.learning import COMPANION_REPLAY, TrainingConfig
 config = TrainingConfig(n_rooms=4, n_agents=2, transitions=3_000, hidden=(8,), next_state="own",
                         **(COMPANION_REPLAY | {"batch_size": 16, "updates_per_replay": 20}))

@@ -376,8 +376,8 @@ def train_batched(
     from it: the result is the same bytes as an uninterrupted run's.
     """
     clock, spent = time.process_time(), 0.0  # the CPU time this run and the runs it resumes took
+    learners = Learners.start(config, seed)  # checks the config and seed
     fingerprint = None if checkpoint is None else _fingerprint(config, seed)
-    learners = Learners.start(config, seed)
     team = _Team(learners.networks, learners.optimizers[0])
     memories = StackedMemories(config.n_agents, memory_capacity(config), learners.networks[0].n_inputs)
     if checkpoint is not None and os.path.lexists(checkpoint.path):
@@ -397,7 +397,7 @@ def train_batched(
             written = time.monotonic()
         if progress is not None:
             progress(learners.transitions)
-    return learners.result()
+    return learners.result(spent + time.process_time() - clock)
 
 
 def _fingerprint(config: TrainingConfig, seed: int) -> str:
