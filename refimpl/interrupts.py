@@ -18,7 +18,7 @@ __all__ = ["blocked", "catch", "exit_on_signals", "signals_deferred"]
 def catch(number: int, handler: Callable[[int, FrameType | None], Any]) -> Any:
     """Give the signal ``number`` to ``handler`` and return the handling before, unless the process was
     started with the signal ignored: then it stays ignored (A-154). A shell without job control starts a
-    background job so, with Ctrl-C ignored, because the terminal's Ctrl-C is not meant for it."""
+    background job with Ctrl-C ignored: the terminal's Ctrl-C is not meant for it."""
     before = signal.getsignal(number)
     if before != signal.SIG_IGN:
         signal.signal(number, handler)

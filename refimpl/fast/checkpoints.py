@@ -123,7 +123,7 @@ class TrainingState:
         stored = read_npz(data, f"checkpoint={str(path)!r}", kinds="biuf")  # nothing unpickled
         header = _header(path, stored.pop("header", None))
         _same_training(path, header, config, seed)
-        _same_numerics(path, header.get("numerics", numerics), numerics)
+        _same_numerics(path, header, numerics)
         state = cls(
             **{name: _array(path, stored, name) for name in _ARRAYS},
             epsilon=_float_hex(path, header.get("epsilon")),
@@ -274,8 +274,11 @@ def _same_training(path: Path, header: dict[str, Any], config: TrainingConfig, s
         _refuse(path, f"was written for training seed {header.get('seed')!r}, not {seed}")
 
 
-def _same_numerics(path: Path, written: Any, wanted: str | None) -> None:
-    if written is not None and not isinstance(written, str):
+def _same_numerics(path: Path, header: dict[str, Any], wanted: str | None) -> None:
+    if "numerics" not in header:
+        return  # written before checkpoints named their arithmetic: resumed as before
+    written = header["numerics"]
+    if not isinstance(written, str):
         _refuse(path, f"its numerics must be a fingerprint string, got {written!r}")
     if wanted is not None and written != wanted:
         _refuse(
