@@ -75,8 +75,8 @@ def test_the_site_home_gives_the_readme_commands():
 def test_the_training_time_is_measured_once_and_said_alike():
     results = " ".join((ROOT / "docs" / "results.md").read_text(encoding="utf-8").split())
     measured = re.search(r"`refimpl reproduce --train` took (\d+) s wall and (\d+) CPU-s", results).groups()
-    assert "({} s wall and {} CPU-s on two cores, as measured in docs/results.md)".format(
-        *measured
-    ) in (" ".join(README.split()))
+    assert "({} s wall and {} CPU-s on two cores, as measured in docs/results.md)".format(*measured) in (
+        " ".join(README.split())
+    )
     tutorial = (ROOT / "docs" / "tutorial.md").read_text(encoding="utf-8")
     assert "minute" not in tutorial, "the tutorial points to the README's figure rather than its own"
