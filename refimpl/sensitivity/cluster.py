@@ -59,6 +59,11 @@ def _dask_executor(scheduler: str | None, workers: int | None) -> Iterator[Execu
             yield client.get_executor()
         return
     cluster = client = None
+    # distributed's sync() answers an interrupt with a callback that can fail in its event loop's thread
+    # (a NameError of distributed's own), which tornado would print as a traceback: one line is promised
+    tornado = logging.getLogger("tornado.application")
+    level = tornado.level
+    tornado.setLevel(logging.CRITICAL + 1)
     try:
         # A cluster half started cannot be stopped: Ctrl-C and SIGTERM wait for its start. Its processes
         # and threads start with Ctrl-C blocked, for good: a terminal's Ctrl-C stops them through the parent.
@@ -79,6 +84,8 @@ def _dask_executor(scheduler: str | None, workers: int | None) -> Iterator[Execu
     except BaseException:
         _abandon(cluster, client)
         raise
+    finally:
+        tornado.setLevel(level)
     client.close()
     cluster.close()
 
